@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.16)
+project(simba VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Header-only C++17 SimBa networks and SAC for reinforcement learning")
+
+# Options default ON only when simba is the top-level project, so a parent
+# project that uses add_subdirectory() builds none of our tests or examples.
+set(SIMBA_IS_TOP_LEVEL OFF)
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(SIMBA_IS_TOP_LEVEL ON)
+endif()
+option(SIMBA_BUILD_TESTS "Build the simba unit tests" ${SIMBA_IS_TOP_LEVEL})
+option(SIMBA_BUILD_EXAMPLES "Build the simba examples" ${SIMBA_IS_TOP_LEVEL})
+option(SIMBA_BUILD_BENCHMARKS "Build the simba benchmarks" ${SIMBA_IS_TOP_LEVEL})
+option(SIMBA_USE_BLAS "Build the project's own programs with EIGEN_USE_BLAS against OpenBLAS" OFF)
+option(SIMBA_SANITIZE "Build the project's own programs with -fsanitize=address,undefined" OFF)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+add_library(simba INTERFACE)
+add_library(simba::simba ALIAS simba)
+target_include_directories(simba INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(simba INTERFACE cxx_std_17)
+target_link_libraries(simba INTERFACE Eigen3::Eigen)
+
+include(GNUInstallDirs)
+include(cmake/SimbaInstall.cmake)
+
+if(SIMBA_IS_TOP_LEVEL AND (SIMBA_BUILD_TESTS OR SIMBA_BUILD_EXAMPLES OR SIMBA_BUILD_BENCHMARKS))
+  include(cmake/SimbaProjectOptions.cmake)
+endif()
+
+if(SIMBA_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(SIMBA_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+if(SIMBA_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

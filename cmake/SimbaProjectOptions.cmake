@@ -1,0 +1,35 @@
+# Settings for the project's own programs (tests, examples, benchmarks).
+# Nothing here is attached to the simba::simba target, so users never
+# inherit our warnings or flags.
+add_library(simba_project_options INTERFACE)
+target_compile_options(simba_project_options INTERFACE
+  -Wall -Wextra -Wpedantic -Werror
+  # The golden environment data is reproduced bit for bit only without
+  # FMA contraction (see ../shared/golden/README.md).
+  -ffp-contract=off)
+target_link_libraries(simba_project_options INTERFACE simba::simba)
+
+find_package(OpenMP)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(simba_project_options INTERFACE OpenMP::OpenMP_CXX)
+endif()
+
+if(SIMBA_USE_BLAS)
+  set(BLA_VENDOR OpenBLAS)
+  find_package(BLAS REQUIRED)
+  target_compile_definitions(simba_project_options INTERFACE EIGEN_USE_BLAS)
+  target_link_libraries(simba_project_options INTERFACE BLAS::BLAS)
+endif()
+
+if(SIMBA_SANITIZE)
+  target_compile_options(simba_project_options INTERFACE
+    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  target_link_options(simba_project_options INTERFACE -fsanitize=address,undefined)
+endif()
+
+# -march=native turns on AVX2/AVX-512 for Eigen's kernels: a large part of the
+# speed on the CPUs we measure. Turn it off for binaries that must run elsewhere.
+option(SIMBA_NATIVE "Compile the project's own programs with -march=native" ON)
+if(SIMBA_NATIVE)
+  target_compile_options(simba_project_options INTERFACE -march=native)
+endif()

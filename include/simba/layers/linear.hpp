@@ -1,0 +1,87 @@
+// Linear layer: Y = W X + b.
+#pragma once
+
+#include <string>
+#include <utility>
+
+#include "simba/core/error.hpp"
+#include "simba/core/init.hpp"
+#include "simba/core/parameter_store.hpp"
+#include "simba/core/random.hpp"
+#include "simba/core/types.hpp"
+
+namespace simba {
+
+// Affine map from `in` to `out` features.
+//   Parameters: `<name>.weight` (out x in), `<name>.bias` (out x 1), in the store given.
+//   forward(X: in x B) -> Y: out x B, keeping a copy of X for backward.
+//   backward(dY: out x B) -> dX: in x B; adds dL/dW and dL/db into the store's gradients unless
+//   mode is kInputOnly. Requires a forward() on a batch of the same size first.
+template <typename Scalar>
+class Linear {
+ public:
+  Linear(ParameterStore<Scalar>& store, std::string name, Index in, Index out,
+         Init init = Init::orthogonal(1.0))
+      : store_(&store), name_(std::move(name)), in_(in), out_(out), init_(init) {
+    require(in > 0 && out > 0, label(), "dimensions must be positive");
+    weight_ = store.declare(name_ + ".weight", out, in);
+    bias_ = store.declare(name_ + ".bias", out, 1);
+  }
+
+  Index input_dim() const { return in_; }
+  Index output_dim() const { return out_; }
+  const std::string& name() const { return name_; }
+
+  // Weight from the layer's Init, bias zero.
+  void reset_parameters(Rng& rng) {
+    auto w = weight();
+    apply_init(init_, w, rng);
+    bias().setZero();
+  }
+
+  MatrixMap<Scalar> weight() { return store_->value(weight_); }
+  ConstMatrixMap<Scalar> weight() const { return std::as_const(*store_).value(weight_); }
+  MatrixMap<Scalar> bias() { return store_->value(bias_); }
+  ConstMatrixMap<Scalar> bias() const { return std::as_const(*store_).value(bias_); }
+
+  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) {
+    require_shape(label(), "input", x, in_, kAnyDim);
+    input_ = x;
+    output_.resize(out_, x.cols());
+    output_.noalias() = weight() * x;
+    output_.colwise() += bias().col(0);
+    return output_;
+  }
+
+  // Forward without caches; safe to call from several threads.
+  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const {
+    require_shape(label(), "input", x, in_, kAnyDim);
+    Matrix<Scalar> y = weight() * x;
+    y.colwise() += bias().col(0);
+    return y;
+  }
+
+  const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
+                                 GradMode mode = GradMode::kParamsAndInput) {
+    require_shape(label(), "output gradient", dy, out_, input_.cols());
+    if (mode == GradMode::kParamsAndInput) {
+      store_->grad(weight_).noalias() += dy * input_.transpose();
+      store_->grad(bias_).col(0) += dy.rowwise().sum();
+    }
+    input_grad_.resize(in_, dy.cols());
+    input_grad_.noalias() = weight().transpose() * dy;
+    return input_grad_;
+  }
+
+ private:
+  std::string label() const { return "Linear '" + name_ + "'"; }
+
+  ParameterStore<Scalar>* store_;
+  std::string name_;
+  Index in_, out_;
+  Init init_;
+  typename ParameterStore<Scalar>::Id weight_{}, bias_{};
+  Matrix<Scalar> input_, output_, input_grad_;
+};
+
+}  // namespace simba

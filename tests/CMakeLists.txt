@@ -1,0 +1,22 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One executable per test file (tests/<name>_test.cpp), so a test can be
+# built and run alone: cmake --build build --target <name>_test
+file(GLOB SIMBA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+foreach(source ${SIMBA_TEST_SOURCES})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE simba_project_options GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    SIMBA_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+    SIMBA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
+endforeach()
+
+# Extra test registrations (packaging, slow checks) live in their own files.
+file(GLOB SIMBA_TEST_CMAKE CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+foreach(extra ${SIMBA_TEST_CMAKE})
+  include(${extra})
+endforeach()
