@@ -15,6 +15,8 @@ option(SIMBA_USE_BLAS "Build the project's own programs with EIGEN_USE_BLAS agai
 option(SIMBA_SANITIZE "Build the project's own programs with -fsanitize=address,undefined" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+# Before the target: its install interface names CMAKE_INSTALL_INCLUDEDIR.
+include(GNUInstallDirs)
 
 add_library(simba INTERFACE)
 add_library(simba::simba ALIAS simba)
@@ -24,10 +26,10 @@ target_include_directories(simba INTERFACE
 target_compile_features(simba INTERFACE cxx_std_17)
 target_link_libraries(simba INTERFACE Eigen3::Eigen)
 
-include(GNUInstallDirs)
 include(cmake/SimbaInstall.cmake)
 
-if(SIMBA_IS_TOP_LEVEL AND (SIMBA_BUILD_TESTS OR SIMBA_BUILD_EXAMPLES OR SIMBA_BUILD_BENCHMARKS))
+# Also when a parent project turns one of these on explicitly: our programs need the options target.
+if(SIMBA_BUILD_TESTS OR SIMBA_BUILD_EXAMPLES OR SIMBA_BUILD_BENCHMARKS)
   include(cmake/SimbaProjectOptions.cmake)
 endif()
 

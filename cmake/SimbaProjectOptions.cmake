@@ -8,6 +8,13 @@ target_compile_options(simba_project_options INTERFACE
   # FMA contraction (see ../shared/golden/README.md).
   -ffp-contract=off)
 target_link_libraries(simba_project_options INTERFACE simba::simba)
+# GCC 12.1-12.2 report -W(maybe-)uninitialized inside their own AVX-512 intrinsics (the deliberate
+# `__m512 __Y = __Y;` of _mm512_undefined_*, GCC bug 105593) wherever Eigen's kernels are inlined
+# with -march=native on an AVX-512 CPU. The site is in the compiler's header, out of reach of a
+# pragma, so these two warnings are off for GCC 12 (later GCCs keep them).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(simba_project_options INTERFACE -Wno-uninitialized -Wno-maybe-uninitialized)
+endif()
 
 find_package(OpenMP)
 if(OpenMP_CXX_FOUND)

@@ -22,8 +22,13 @@ class Linear {
  public:
   Linear(ParameterStore<Scalar>& store, std::string name, Index in, Index out,
          Init init = Init::orthogonal(1.0))
-      : store_(&store), name_(std::move(name)), in_(in), out_(out), init_(init) {
-    require(in > 0 && out > 0, label(), "dimensions must be positive");
+      : store_(&store),
+        name_(std::move(name)),
+        label_("Linear '" + name_ + "'"),
+        in_(in),
+        out_(out),
+        init_(init) {
+    require(in > 0 && out > 0, label_, "dimensions must be positive");
     weight_ = store.declare(name_ + ".weight", out, in);
     bias_ = store.declare(name_ + ".bias", out, 1);
   }
@@ -45,7 +50,7 @@ class Linear {
   ConstMatrixMap<Scalar> bias() const { return std::as_const(*store_).value(bias_); }
 
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) {
-    require_shape(label(), "input", x, in_, kAnyDim);
+    require_shape(label_, "input", x, in_, kAnyDim);
     input_ = x;
     output_.resize(out_, x.cols());
     output_.noalias() = weight() * x;
@@ -55,7 +60,7 @@ class Linear {
 
   // Forward without caches; safe to call from several threads.
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const {
-    require_shape(label(), "input", x, in_, kAnyDim);
+    require_shape(label_, "input", x, in_, kAnyDim);
     Matrix<Scalar> y = weight() * x;
     y.colwise() += bias().col(0);
     return y;
@@ -63,7 +68,7 @@ class Linear {
 
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
                                  GradMode mode = GradMode::kParamsAndInput) {
-    require_shape(label(), "output gradient", dy, out_, input_.cols());
+    require_shape(label_, "output gradient", dy, out_, input_.cols());
     if (mode == GradMode::kParamsAndInput) {
       store_->grad(weight_).noalias() += dy * input_.transpose();
       store_->grad(bias_).col(0) += dy.rowwise().sum();
@@ -74,10 +79,9 @@ class Linear {
   }
 
  private:
-  std::string label() const { return "Linear '" + name_ + "'"; }
-
   ParameterStore<Scalar>* store_;
   std::string name_;
+  std::string label_;  // built once: forward/backward must not allocate
   Index in_, out_;
   Init init_;
   typename ParameterStore<Scalar>::Id weight_{}, bias_{};

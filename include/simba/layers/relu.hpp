@@ -14,36 +14,36 @@ namespace simba {
 template <typename Scalar>
 class ReLU {
  public:
-  explicit ReLU(Index dim, std::string name = "relu") : dim_(dim), name_(std::move(name)) {
-    require(dim > 0, label(), "dimension must be positive");
+  explicit ReLU(Index dim, std::string name = "relu")
+      : dim_(dim), name_(std::move(name)), label_("ReLU '" + name_ + "'") {
+    require(dim > 0, label_, "dimension must be positive");
   }
 
   Index input_dim() const { return dim_; }
   Index output_dim() const { return dim_; }
 
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) {
-    require_shape(label(), "input", x, dim_, kAnyDim);
+    require_shape(label_, "input", x, dim_, kAnyDim);
     output_ = x.cwiseMax(Scalar(0));
     return output_;
   }
 
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const {
-    require_shape(label(), "input", x, dim_, kAnyDim);
+    require_shape(label_, "input", x, dim_, kAnyDim);
     return x.cwiseMax(Scalar(0));
   }
 
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
                                  GradMode /*mode*/ = GradMode::kParamsAndInput) {
-    require_shape(label(), "output gradient", dy, dim_, output_.cols());
+    require_shape(label_, "output gradient", dy, dim_, output_.cols());
     input_grad_ = (output_.array() > Scalar(0)).select(dy, Scalar(0));
     return input_grad_;
   }
 
  private:
-  std::string label() const { return "ReLU '" + name_ + "'"; }
-
   Index dim_;
   std::string name_;
+  std::string label_;  // built once: forward/backward must not allocate
   Matrix<Scalar> output_, input_grad_;
 };
 

@@ -1,0 +1,41 @@
+// The interface SAC uses to hold a SimBa or an MLP encoder chosen at run time.
+#pragma once
+
+#include "simba/core/random.hpp"
+#include "simba/core/types.hpp"
+
+namespace simba {
+
+// A trainable map from input_dim() x B to output_dim() x B with the layer contract: forward()
+// caches what backward() needs and returns a buffer owned by the encoder (valid until the next
+// forward); predict() const keeps no cache; backward(dY) returns dX and adds parameter gradients
+// into the encoder's ParameterStore unless mode is kInputOnly.
+template <typename Scalar>
+class Encoder {
+ public:
+  virtual ~Encoder() = default;
+
+  virtual Index input_dim() const = 0;
+  virtual Index output_dim() const = 0;
+  virtual void reset_parameters(Rng& rng) = 0;
+  virtual const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) = 0;
+  virtual Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const = 0;
+
+  // Non-virtual so the default argument is the same whichever type the call names.
+  const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
+                                 GradMode mode = GradMode::kParamsAndInput) {
+    return backward_impl(dy, mode);
+  }
+
+ protected:
+  Encoder() = default;
+  // Copying through a base reference would slice; derived classes may still be copied or moved.
+  Encoder(const Encoder&) = default;
+  Encoder& operator=(const Encoder&) = default;
+  Encoder(Encoder&&) noexcept = default;
+  Encoder& operator=(Encoder&&) noexcept = default;
+
+  virtual const Matrix<Scalar>& backward_impl(const ConstMatrixRef<Scalar>& dy, GradMode mode) = 0;
+};
+
+}  // namespace simba

@@ -1,0 +1,55 @@
+// The critic's output layer (REFERENCE.md section 3).
+#pragma once
+
+#include <string>
+
+#include "simba/core/error.hpp"
+#include "simba/core/init.hpp"
+#include "simba/core/parameter_store.hpp"
+#include "simba/core/random.hpp"
+#include "simba/core/types.hpp"
+#include "simba/layers/linear.hpp"
+
+namespace simba {
+
+// Q = Linear(input_dim, 1)(Z), orthogonal init with gain 1, bias 0.
+//   Parameters: `<name>.weight` (1 x input_dim), `<name>.bias` (1 x 1).
+//   forward(Z: input_dim x B) -> Q: 1 x B; backward(dQ: 1 x B) -> dZ: input_dim x B, adding
+//   parameter gradients unless kInputOnly. Requires a forward() on a batch of the same size first.
+template <typename Scalar>
+class ValueHead {
+ public:
+  ValueHead(ParameterStore<Scalar>& store, const std::string& name, Index input_dim)
+      : label_("ValueHead '" + name + "'"),
+        linear_(store, name, input_dim, 1, Init::orthogonal(1.0)) {}
+
+  Index input_dim() const { return linear_.input_dim(); }
+  Index output_dim() const { return 1; }
+  const std::string& name() const { return linear_.name(); }
+
+  void reset_parameters(Rng& rng) { linear_.reset_parameters(rng); }
+
+  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& z) {
+    require_shape(label_, "input", z, input_dim(), kAnyDim);
+    batch_ = z.cols();
+    return linear_.forward(z);
+  }
+
+  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& z) const {
+    require_shape(label_, "input", z, input_dim(), kAnyDim);
+    return linear_.predict(z);
+  }
+
+  const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dq,
+                                 GradMode mode = GradMode::kParamsAndInput) {
+    require_shape(label_, "output gradient", dq, 1, batch_);
+    return linear_.backward(dq, mode);
+  }
+
+ private:
+  std::string label_;
+  Linear<Scalar> linear_;
+  Index batch_ = 0;
+};
+
+}  // namespace simba

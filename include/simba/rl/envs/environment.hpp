@@ -1,0 +1,149 @@
+// The environment concept shared by the toy tasks, and the small pieces every task uses: the step
+// result, the episode clock and the action checks.
+//
+// An environment is any type E with
+//   Index observation_dim() const;
+//   Index action_dim() const;
+//   int max_episode_steps() const;
+//   const Eigen::VectorXd& reset(Rng& rng);  // starts an episode; returns the first observation
+//   StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action);
+// (is_environment_v<E> below checks these). The action lies in the agent's space
+// [-1, 1]^action_dim and the environment maps it to its own bounds. Observations are double
+// vectors of observation_dim owned by the environment: the reference returned by reset() and
+// StepResult::observation is overwritten by the next reset() or step(), so an agent that needs
+// the previous observation keeps its own copy. A step allocates nothing.
+//
+// Episodes: the environment counts the steps of the current episode. `terminated` means the task
+// reached an absorbing state (no bootstrapping past it); `truncated` means the time limit of
+// max_episode_steps() was reached (SAC keeps bootstrapping). Both may be true on the same step, as
+// with Gymnasium's TimeLimit. After either, the episode has ended and step() throws
+// std::logic_error until the next reset(); step() before the first reset() throws too.
+// A wrong action size throws std::invalid_argument; a NaN or infinite action throws
+// std::domain_error.
+//
+// Each task also offers step_raw(native_action), the same transition with the action in the task's
+// own units (not rescaled from [-1, 1]), and state() / set_state(...) so tests and tools can start
+// from a recorded state.
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <utility>
+
+#include "simba/core/error.hpp"
+#include "simba/core/random.hpp"
+#include "simba/core/types.hpp"
+
+namespace simba::envs {
+
+// What one step returns. `observation` refers to the environment's own buffer (see above); the
+// reference member makes the struct non-assignable, so bind each result to a new variable.
+struct StepResult {
+  const Eigen::VectorXd& observation;
+  double reward;
+  bool terminated;
+  bool truncated;
+};
+
+// Step counter of one episode with a time limit. start() begins an episode (optionally as if
+// `elapsed` steps had already been taken, to resume from a recorded state); advance() counts a
+// step and reports whether the time limit is reached; an episode ends when a step terminates or
+// truncates.
+class EpisodeClock {
+ public:
+  // `owner` names the environment in error messages; it must outlive the clock (a literal).
+  EpisodeClock(const char* owner, int max_steps) : owner_(owner), max_steps_(max_steps) {
+    if (max_steps <= 0)
+      throw std::invalid_argument(std::string(owner) +
+                                  ": max_episode_steps must be positive, got " +
+                                  std::to_string(max_steps));
+  }
+
+  int max_steps() const { return max_steps_; }
+  int elapsed() const { return elapsed_; }
+  // True between start() and the step that terminates or truncates.
+  bool running() const { return running_; }
+
+  void start(int elapsed = 0) {
+    if (elapsed < 0 || elapsed >= max_steps_)
+      throw std::invalid_argument(std::string(owner_) + ": elapsed steps must lie in [0, " +
+                                  std::to_string(max_steps_) + "), got " + std::to_string(elapsed));
+    elapsed_ = elapsed;
+    running_ = true;
+  }
+
+  // Throws std::logic_error unless an episode is running.
+  void require_running() const {
+    if (running_) return;
+    throw std::logic_error(std::string(owner_) + ": step() called " +
+                           (elapsed_ == 0 ? std::string("before reset()")
+                                          : std::string("after the episode ended; call reset()")));
+  }
+
+  // Counts one step; returns true when the time limit is reached (truncation). Ends the episode on
+  // termination or truncation.
+  bool advance(bool terminated) {
+    ++elapsed_;
+    const bool truncated = elapsed_ >= max_steps_;
+    if (terminated || truncated) running_ = false;
+    return truncated;
+  }
+
+ private:
+  const char* owner_;
+  int max_steps_;
+  int elapsed_ = 0;
+  bool running_ = false;
+};
+
+// Throws std::invalid_argument unless `action` has `dim` entries and std::domain_error if one of
+// them is NaN or infinite. Builds no string unless it throws (it runs on every step).
+inline void check_action(const char* owner, const Eigen::Ref<const Eigen::VectorXd>& action,
+                         Index dim) {
+  if (action.rows() != dim || action.cols() != 1)
+    require_shape(owner, "action", action.rows(), action.cols(), dim, 1);
+  for (Index i = 0; i < dim; ++i) {
+    if (!std::isfinite(action[i]))
+      throw std::domain_error(std::string(owner) + ": action[" + std::to_string(i) +
+                              "] is not finite: " + std::to_string(action[i]));
+  }
+}
+
+// Same for a scalar action.
+inline void check_action(const char* owner, double action) {
+  if (!std::isfinite(action))
+    throw std::domain_error(std::string(owner) +
+                            ": action is not finite: " + std::to_string(action));
+}
+
+inline double clip(double x, double low, double high) {
+  return x < low ? low : (x > high ? high : x);
+}
+
+// is_environment_v<E>: E has the members of the concept above with the right return types.
+template <typename E, typename = void>
+struct is_environment : std::false_type {};
+
+template <typename E>
+struct is_environment<
+    E, std::void_t<decltype(std::declval<const E&>().observation_dim()),
+                   decltype(std::declval<const E&>().action_dim()),
+                   decltype(std::declval<const E&>().max_episode_steps()),
+                   decltype(std::declval<E&>().reset(std::declval<Rng&>())),
+                   decltype(std::declval<E&>().step(std::declval<const Eigen::VectorXd&>()))>>
+    : std::bool_constant<
+          std::is_convertible_v<decltype(std::declval<const E&>().observation_dim()), Index> &&
+          std::is_convertible_v<decltype(std::declval<const E&>().action_dim()), Index> &&
+          std::is_convertible_v<decltype(std::declval<const E&>().max_episode_steps()), int> &&
+          std::is_same_v<decltype(std::declval<E&>().reset(std::declval<Rng&>())),
+                         const Eigen::VectorXd&> &&
+          std::is_same_v<decltype(std::declval<E&>().step(std::declval<const Eigen::VectorXd&>())),
+                         StepResult>> {};
+
+template <typename E>
+inline constexpr bool is_environment_v = is_environment<E>::value;
+
+}  // namespace simba::envs

@@ -1,0 +1,96 @@
+// Pendulum-xK: K independent Pendulum-v1 copies stepped together, as defined in ENVIRONMENTS.md.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "simba/core/error.hpp"
+#include "simba/core/random.hpp"
+#include "simba/core/types.hpp"
+#include "simba/rl/envs/environment.hpp"
+#include "simba/rl/envs/pendulum.hpp"
+
+namespace simba::envs {
+
+// K independent Pendulum-v1 copies (K = 16: 48 observation dimensions, K = 32: 96).
+// Observation (3K): the K triples [cos theta_i, sin theta_i, thetadot_i] concatenated. Action (K):
+// the agent's a in [-1, 1]^K scaled by 2 to torques, clipped to [-2, 2] per pendulum. Reward: the
+// MEAN of the K pendulum rewards. Never terminates; truncates after 200 steps. Each pendulum resets
+// independently (theta_i, thetadot_i drawn in the order i = 0 .. K-1).
+class MultiPendulum {
+ public:
+  static constexpr const char* kName = "MultiPendulum";
+
+  explicit MultiPendulum(Index num_pendulums = 16,
+                         int max_episode_steps = pendulum::kMaxEpisodeSteps)
+      : k_(num_pendulums), clock_(kName, max_episode_steps) {
+    require(num_pendulums > 0, kName, "the number of pendulums must be positive");
+    states_.resize(static_cast<std::size_t>(k_));
+    observation_ = Eigen::VectorXd::Zero(3 * k_);
+    write_observation();
+  }
+
+  Index observation_dim() const { return 3 * k_; }
+  Index action_dim() const { return k_; }
+  Index num_pendulums() const { return k_; }
+  int max_episode_steps() const { return clock_.max_steps(); }
+  int elapsed_steps() const { return clock_.elapsed(); }
+
+  const Eigen::VectorXd& reset(Rng& rng) {
+    clock_.start();
+    for (PendulumState& s : states_) s = pendulum::sample_initial_state(rng);
+    write_observation();
+    return observation_;
+  }
+
+  StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action) {
+    check_action(kName, action, k_);
+    return advance(action, pendulum::kMaxTorque);
+  }
+
+  // Torques in native units, each clipped to [-2, 2].
+  StepResult step_raw(const Eigen::Ref<const Eigen::VectorXd>& torque) {
+    check_action(kName, torque, k_);
+    return advance(torque, 1.0);
+  }
+
+  // One state per pendulum.
+  const std::vector<PendulumState>& state() const { return states_; }
+  const Eigen::VectorXd& observation() const { return observation_; }
+
+  const Eigen::VectorXd& set_state(const std::vector<PendulumState>& states,
+                                   int elapsed_steps = 0) {
+    require(static_cast<Index>(states.size()) == k_, kName,
+            "expected " + std::to_string(k_) + " pendulum states, got " +
+                std::to_string(states.size()));
+    clock_.start(elapsed_steps);
+    states_ = states;
+    write_observation();
+    return observation_;
+  }
+
+ private:
+  StepResult advance(const Eigen::Ref<const Eigen::VectorXd>& action, double scale) {
+    clock_.require_running();
+    double sum = 0.0;
+    for (Index i = 0; i < k_; ++i)
+      sum += pendulum::transition(states_[static_cast<std::size_t>(i)], scale * action[i]);
+    write_observation();
+    const bool truncated = clock_.advance(false);
+    return StepResult{observation_, sum / static_cast<double>(k_), false, truncated};
+  }
+
+  void write_observation() {
+    for (Index i = 0; i < k_; ++i)
+      pendulum::write_observation(states_[static_cast<std::size_t>(i)],
+                                  observation_.data() + 3 * i);
+  }
+
+  Index k_;
+  EpisodeClock clock_;
+  std::vector<PendulumState> states_;
+  Eigen::VectorXd observation_;
+};
+
+}  // namespace simba::envs

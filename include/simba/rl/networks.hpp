@@ -1,0 +1,151 @@
+// The actor and critic networks of SAC: an encoder (SimBa or the MLP baseline, chosen at run time)
+// and a head, owning one ParameterStore each.
+#pragma once
+
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "simba/core/error.hpp"
+#include "simba/core/parameter_store.hpp"
+#include "simba/core/random.hpp"
+#include "simba/core/types.hpp"
+#include "simba/models/encoder.hpp"
+#include "simba/models/mlp_encoder.hpp"
+#include "simba/models/simba_encoder.hpp"
+#include "simba/models/tanh_gaussian_head.hpp"
+#include "simba/models/value_head.hpp"
+
+namespace simba {
+
+// Which encoder a network uses. For "simba", `depth` is the number of residual blocks (may be 0);
+// for "mlp", the number of Linear+ReLU layers (at least 1).
+struct NetworkConfig {
+  std::string arch = "simba";
+  Index hidden = 128;
+  Index depth = 1;
+};
+
+inline void validate(const NetworkConfig& c, const std::string& where) {
+  require(c.arch == "simba" || c.arch == "mlp", where,
+          "arch must be \"simba\" or \"mlp\", got \"" + c.arch + "\"");
+  require(c.hidden > 0, where, "hidden width must be positive");
+  require(c.arch == "simba" ? c.depth >= 0 : c.depth >= 1, where,
+          c.arch == "simba" ? "the number of blocks must be >= 0"
+                            : "the number of layers must be >= 1");
+}
+
+template <typename Scalar>
+std::unique_ptr<Encoder<Scalar>> make_encoder(ParameterStore<Scalar>& store,
+                                              const std::string& name, Index input_dim,
+                                              const NetworkConfig& c) {
+  validate(c, name);
+  if (c.arch == "simba")
+    return std::make_unique<SimbaEncoder<Scalar>>(store, name, input_dim, c.hidden, c.depth);
+  return std::make_unique<MlpEncoder<Scalar>>(store, name, input_dim, c.hidden, c.depth);
+}
+
+// Policy network: normalised observation (obs_dim x B) -> tanh-Gaussian action (act_dim x B).
+// Neither copyable nor movable (its layers point into its own store).
+template <typename Scalar>
+class Actor {
+ public:
+  Actor(Index obs_dim, Index act_dim, const NetworkConfig& config, Rng& rng)
+      : encoder_(make_encoder(store_, "actor.encoder", obs_dim, config)),
+        head_(store_, "actor.head", encoder_->output_dim(), act_dim) {
+    store_.allocate();
+    reset_parameters(rng);
+  }
+  Actor(const Actor&) = delete;
+  Actor& operator=(const Actor&) = delete;
+
+  void reset_parameters(Rng& rng) {
+    encoder_->reset_parameters(rng);
+    head_.reset_parameters(rng);
+  }
+
+  Index observation_dim() const { return encoder_->input_dim(); }
+  Index action_dim() const { return head_.action_dim(); }
+  ParameterStore<Scalar>& params() { return store_; }
+  const ParameterStore<Scalar>& params() const { return store_; }
+
+  // Reparameterised sample with caller-given standard normal noise (act_dim x B); caches for
+  // backward. log_prob() (1 x B) refers to the same call.
+  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& obs,
+                                const ConstMatrixRef<Scalar>& noise) {
+    return head_.forward(encoder_->forward(obs), noise);
+  }
+  const Matrix<Scalar>& log_prob() const { return head_.log_prob(); }
+
+  // Adds the parameter gradients of a loss with the given gradients wrt the last forward's
+  // action and log-probability.
+  void backward(const ConstMatrixRef<Scalar>& d_action, const ConstMatrixRef<Scalar>& d_log_prob) {
+    encoder_->backward(head_.backward(d_action, d_log_prob));
+  }
+
+  // Acting without caches: tanh(mean) when deterministic, else a sample with the given noise.
+  Matrix<Scalar> deterministic(const ConstMatrixRef<Scalar>& obs) const {
+    return head_.deterministic(encoder_->predict(obs));
+  }
+  Matrix<Scalar> sample(const ConstMatrixRef<Scalar>& obs,
+                        const ConstMatrixRef<Scalar>& noise) const {
+    return head_.sample(encoder_->predict(obs), noise).action;
+  }
+
+ private:
+  ParameterStore<Scalar> store_;  // declared first: the layers below register into it
+  std::unique_ptr<Encoder<Scalar>> encoder_;
+  TanhGaussianHead<Scalar> head_;
+};
+
+// Q network: concat(normalised observation, action) ((obs_dim + act_dim) x B) -> Q (1 x B).
+// Neither copyable nor movable.
+template <typename Scalar>
+class Critic {
+ public:
+  Critic(Index obs_dim, Index act_dim, const NetworkConfig& config, Rng& rng)
+      : obs_dim_(obs_dim),
+        encoder_(make_encoder(store_, "critic.encoder", obs_dim + act_dim, config)),
+        head_(store_, "critic.head", encoder_->output_dim()) {
+    store_.allocate();
+    reset_parameters(rng);
+  }
+  Critic(const Critic&) = delete;
+  Critic& operator=(const Critic&) = delete;
+
+  void reset_parameters(Rng& rng) {
+    encoder_->reset_parameters(rng);
+    head_.reset_parameters(rng);
+  }
+
+  Index input_dim() const { return encoder_->input_dim(); }
+  Index observation_dim() const { return obs_dim_; }
+  ParameterStore<Scalar>& params() { return store_; }
+  const ParameterStore<Scalar>& params() const { return store_; }
+
+  // Encoder output of the last forward (the critic's final features, for plasticity metrics).
+  const Matrix<Scalar>& features() const { return *features_; }
+
+  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& obs_action) {
+    features_ = &encoder_->forward(obs_action);
+    return head_.forward(*features_);
+  }
+  // Returns dL/d(obs_action); adds parameter gradients unless kInputOnly.
+  const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& d_q,
+                                 GradMode mode = GradMode::kParamsAndInput) {
+    return encoder_->backward(head_.backward(d_q, mode), mode);
+  }
+  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& obs_action) const {
+    return head_.predict(encoder_->predict(obs_action));
+  }
+
+ private:
+  ParameterStore<Scalar> store_;
+  Index obs_dim_;
+  std::unique_ptr<Encoder<Scalar>> encoder_;
+  ValueHead<Scalar> head_;
+  const Matrix<Scalar>* features_ = nullptr;
+};
+
+}  // namespace simba

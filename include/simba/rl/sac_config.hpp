@@ -1,0 +1,76 @@
+// Every hyperparameter of SAC with SimBa in one struct; the defaults are the paper's table
+// (REFERENCE.md section 3, the authors' sac_simba.yaml).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <string>
+
+#include "simba/core/error.hpp"
+#include "simba/rl/networks.hpp"
+
+namespace simba {
+
+struct SacConfig {
+  NetworkConfig actor{"simba", 128, 1};
+  NetworkConfig critic{"simba", 512, 2};
+  int num_critics = 1;  // 2 = clipped double Q (the paper turns it on for tasks that can terminate)
+
+  double actor_lr = 1e-4;
+  double critic_lr = 1e-4;
+  double temperature_lr = 1e-4;
+  double actor_weight_decay = 1e-2;
+  double critic_weight_decay = 1e-2;
+  double adam_beta1 = 0.9;
+  double adam_beta2 = 0.999;
+  double adam_eps = 1e-8;
+
+  double initial_temperature = 0.01;  // alpha_0
+  double target_entropy_scale = 0.5;  // target entropy = -scale * |A|
+  double tau = 5e-3;                  // Polyak rate of the target critic
+  double gamma = 0.99;                // see discount_heuristic()
+
+  Index batch_size = 256;
+  Index buffer_capacity = 1'000'000;
+  Index warmup_steps = 5000;  // uniform random actions before any update
+  double replay_ratio = 2.0;  // updates per environment step (fractions accumulate)
+  std::uint64_t seed = 0;
+};
+
+// The authors' discount heuristic: T = max_episode_steps / action_repeat,
+// gamma = clip((T/5 - 1) / (T/5), 0.95, 0.995).
+inline double discount_heuristic(double max_episode_steps, double action_repeat = 1.0) {
+  require(max_episode_steps > 0 && action_repeat > 0 && std::isfinite(max_episode_steps) &&
+              std::isfinite(action_repeat),
+          "discount_heuristic", "episode length and action repeat must be finite and positive");
+  const double horizon = max_episode_steps / action_repeat / 5.0;
+  return std::clamp((horizon - 1.0) / horizon, 0.95, 0.995);
+}
+
+// Throws std::invalid_argument naming the first field out of range.
+inline void validate(const SacConfig& c) {
+  const std::string where = "SacConfig";
+  validate(c.actor, where + ".actor");
+  validate(c.critic, where + ".critic");
+  require(c.num_critics == 1 || c.num_critics == 2, where, "num_critics must be 1 or 2");
+  const auto finite_nonneg = [&](double v, const char* name) {
+    require(std::isfinite(v) && v >= 0, where, std::string(name) + " must be finite and >= 0");
+  };
+  finite_nonneg(c.actor_lr, "actor_lr");
+  finite_nonneg(c.critic_lr, "critic_lr");
+  finite_nonneg(c.temperature_lr, "temperature_lr");
+  finite_nonneg(c.actor_weight_decay, "actor_weight_decay");
+  finite_nonneg(c.critic_weight_decay, "critic_weight_decay");
+  finite_nonneg(c.target_entropy_scale, "target_entropy_scale");
+  finite_nonneg(c.replay_ratio, "replay_ratio");
+  require(c.initial_temperature > 0 && std::isfinite(c.initial_temperature), where,
+          "initial_temperature must be positive");
+  require(c.tau >= 0 && c.tau <= 1, where, "tau must be in [0, 1]");
+  require(c.gamma >= 0 && c.gamma <= 1, where, "gamma must be in [0, 1]");
+  require(c.batch_size > 0, where, "batch_size must be positive");
+  require(c.buffer_capacity > 0, where, "buffer_capacity must be positive");
+  require(c.warmup_steps >= 0, where, "warmup_steps must be >= 0");
+}
+
+}  // namespace simba
