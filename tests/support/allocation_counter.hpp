@@ -1,0 +1,156 @@
+// Counts heap allocations made inside a measured region, for tests of the no-allocation rule.
+//
+// Two sources are counted:
+//   - every replaceable global operator new (plain, array, nothrow, aligned), which is how
+//     std::string, std::vector and friends allocate;
+//   - Eigen's own heap allocations (Matrix storage, GEMM packing buffers), which call std::malloc
+//     directly and so bypass operator new. Eigen reports them through EIGEN_RUNTIME_NO_MALLOC: once
+//     Eigen::internal::set_is_malloc_allowed(false), each allocation fails an eigen_assert, which
+//     this header routes to a counter instead of aborting (in every build type: eigen_assert is
+//     defined here, so NDEBUG does not silence it). Any other failed Eigen assertion aborts.
+//
+// Requirements: include this header before any Eigen or simba header (it configures Eigen), and
+// in exactly one translation unit of a program (it defines the replacement operators).
+// To find the call that allocates: `break simba_test::on_counted_allocation` in gdb.
+#pragma once
+
+#ifdef EIGEN_WORLD_VERSION
+#error "support/allocation_counter.hpp must be included before any Eigen header"
+#endif
+
+#include <atomic>
+#include <cstddef>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <new>
+
+namespace simba_test {
+
+struct AllocationCounts {
+  long operator_new = 0;  // calls of a global operator new
+  long eigen_heap = 0;    // heap allocations by Eigen (std::malloc, bypassing operator new)
+  long total() const { return operator_new + eigen_heap; }
+};
+
+namespace detail {
+
+inline std::atomic<bool> armed{false};
+inline std::atomic<long> operator_new_calls{0};
+inline std::atomic<long> eigen_heap_calls{0};
+
+}  // namespace detail
+
+// Called once per counted allocation, from the allocating thread; a place for a breakpoint.
+[[gnu::noinline]] inline void on_counted_allocation() { asm volatile(""); }
+
+inline void count_operator_new() {
+  if (!detail::armed.load(std::memory_order_relaxed)) return;
+  detail::operator_new_calls.fetch_add(1, std::memory_order_relaxed);
+  on_counted_allocation();
+}
+
+// Target of eigen_assert. Eigen's malloc check is the only assertion expected to fail.
+inline void eigen_assert_hook(bool ok, const char* expression, const char* file, int line) {
+  if (ok) return;
+  if (std::strstr(expression, "heap allocation is forbidden") != nullptr) {
+    detail::eigen_heap_calls.fetch_add(1, std::memory_order_relaxed);
+    on_counted_allocation();
+    return;
+  }
+  std::fprintf(stderr, "%s:%d: Eigen assertion failed: %s\n", file, line, expression);
+  std::abort();
+}
+
+}  // namespace simba_test
+
+#define EIGEN_RUNTIME_NO_MALLOC
+#define eigen_assert(x) \
+  ::simba_test::eigen_assert_hook(static_cast<bool>(x), #x, __FILE__, __LINE__)
+
+#include <Eigen/Core>
+
+namespace simba_test {
+
+// Runs f() and returns the allocations it made. Not reentrant; f may use Eigen's threads.
+template <typename F>
+AllocationCounts count_allocations(F&& f) {
+  struct Disarm {
+    ~Disarm() {
+      detail::armed.store(false);
+      Eigen::internal::set_is_malloc_allowed(true);
+    }
+  };
+  detail::operator_new_calls.store(0);
+  detail::eigen_heap_calls.store(0);
+  {
+    Disarm disarm;
+    Eigen::internal::set_is_malloc_allowed(false);
+    detail::armed.store(true);
+    f();
+  }
+  return {detail::operator_new_calls.load(), detail::eigen_heap_calls.load()};
+}
+
+namespace detail {
+
+inline void* allocate(std::size_t size) {
+  count_operator_new();
+  return std::malloc(size == 0 ? 1 : size);
+}
+
+inline void* allocate_aligned(std::size_t size, std::align_val_t alignment) {
+  count_operator_new();
+  const auto align = static_cast<std::size_t>(alignment);
+  // std::aligned_alloc wants a size that is a positive multiple of the alignment.
+  const std::size_t rounded = (size == 0 ? align : (size + align - 1) / align * align);
+  return std::aligned_alloc(align, rounded);
+}
+
+inline void* throw_if_null(void* p) {
+  if (p == nullptr) throw std::bad_alloc();
+  return p;
+}
+
+}  // namespace detail
+}  // namespace simba_test
+
+// Replacement global allocation functions ([new.delete]); deallocation goes to std::free, which
+// accepts both std::malloc and std::aligned_alloc memory.
+void* operator new(std::size_t size) {
+  return simba_test::detail::throw_if_null(simba_test::detail::allocate(size));
+}
+void* operator new[](std::size_t size) {
+  return simba_test::detail::throw_if_null(simba_test::detail::allocate(size));
+}
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+  return simba_test::detail::allocate(size);
+}
+void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
+  return simba_test::detail::allocate(size);
+}
+void* operator new(std::size_t size, std::align_val_t alignment) {
+  return simba_test::detail::throw_if_null(simba_test::detail::allocate_aligned(size, alignment));
+}
+void* operator new[](std::size_t size, std::align_val_t alignment) {
+  return simba_test::detail::throw_if_null(simba_test::detail::allocate_aligned(size, alignment));
+}
+void* operator new(std::size_t size, std::align_val_t alignment, const std::nothrow_t&) noexcept {
+  return simba_test::detail::allocate_aligned(size, alignment);
+}
+void* operator new[](std::size_t size, std::align_val_t alignment, const std::nothrow_t&) noexcept {
+  return simba_test::detail::allocate_aligned(size, alignment);
+}
+
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
