@@ -1,0 +1,213 @@
+// SimBa actor and critic networks at batch 256: predict, forward, forward+backward, the AdamW step
+// alone and a whole training step (forward+backward+AdamW), at 1 and 2 threads.
+//
+// Networks (benchmarks/README.md):
+//   critic91   SimbaEncoder(91, 512, 2 blocks) + ValueHead     the paper's critic, obs 85 + act 6
+//   critic261  SimbaEncoder(261, 512, 2 blocks) + ValueHead    a large input (DMC dog: 223 + 38)
+//   actor91    SimbaEncoder(91, 128, 1 block) + TanhGaussianHead(6 actions)
+//   tiny4      SimbaEncoder(4, 64, 1 block) + ValueHead        a Pendulum-sized critic (3 + 1)
+// Names are <network>/<item>/threads:<n>; benchmarks/pytorch/simba_torch.py times the same items
+// under the same names. The critic's loss is mean((q - y)^2) against fixed targets; the actor's is
+// mean(alpha * log pi - w . a) with fixed noise and fixed w, the shape of SAC's actor loss.
+#include <benchmark/benchmark.h>
+
+#include <memory>
+#include <string>
+
+#include "bench_support.hpp"
+#include "simba/optim/adamw.hpp"
+#include "simba/rl/networks.hpp"
+
+namespace {
+
+using simba_bench::Index;
+using simba_bench::kBatch;
+using simba_bench::Mat;
+
+struct CriticCase {
+  const char* name;
+  Index obs_dim, act_dim, hidden, blocks;
+};
+
+struct ActorCase {
+  const char* name;
+  Index obs_dim, act_dim, hidden, blocks;
+};
+
+// A critic with its optimiser, inputs and regression targets.
+class CriticBench {
+ public:
+  explicit CriticBench(const CriticCase& c)
+      : rng_(1),
+        critic_(c.obs_dim, c.act_dim, simba::NetworkConfig{"simba", c.hidden, c.blocks}, rng_),
+        opt_(critic_.params(), simba::AdamWConfig{}),
+        x_(simba_bench::random_matrix(c.obs_dim + c.act_dim, kBatch, 2)),
+        y_(simba_bench::random_matrix(1, kBatch, 3)),
+        dq_(1, kBatch),
+        flops_(simba_bench::critic_flops(c.obs_dim + c.act_dim, c.hidden, c.blocks, kBatch)) {}
+
+  void forward() { benchmark::DoNotOptimize(critic_.forward(x_).data()); }
+  void predict() {
+    Mat q = critic_.predict(x_);
+    benchmark::DoNotOptimize(q.data());
+  }
+  void forward_backward() {
+    critic_.params().zero_grad();
+    const Mat& q = critic_.forward(x_);
+    dq_.noalias() = (q - y_) * (2.0f / static_cast<float>(kBatch));
+    benchmark::DoNotOptimize(critic_.backward(dq_).data());
+  }
+  void adamw() {
+    opt_.step();
+    benchmark::ClobberMemory();
+  }
+  void train_step() {
+    forward_backward();
+    adamw();
+  }
+  const simba_bench::NetworkFlops& flops() const { return flops_; }
+  Index parameters() const { return critic_.params().size(); }
+
+ private:
+  simba::Rng rng_;
+  simba::Critic<float> critic_;
+  simba::AdamW<float> opt_;
+  Mat x_, y_, dq_;
+  simba_bench::NetworkFlops flops_;
+};
+
+class ActorBench {
+ public:
+  explicit ActorBench(const ActorCase& c)
+      : rng_(4),
+        actor_(c.obs_dim, c.act_dim, simba::NetworkConfig{"simba", c.hidden, c.blocks}, rng_),
+        opt_(actor_.params(), simba::AdamWConfig{}),
+        x_(simba_bench::random_matrix(c.obs_dim, kBatch, 5)),
+        noise_(simba_bench::random_matrix(c.act_dim, kBatch, 6)),
+        // d loss / d action = -w / B, d loss / d log pi = alpha / B (alpha = 0.01).
+        d_action_(simba_bench::random_matrix(c.act_dim, kBatch, 7) / -static_cast<float>(kBatch)),
+        d_log_prob_(Mat::Constant(1, kBatch, 0.01f / static_cast<float>(kBatch))),
+        flops_(simba_bench::actor_flops(c.obs_dim, c.hidden, c.blocks, c.act_dim, kBatch)) {}
+
+  void forward() { benchmark::DoNotOptimize(actor_.forward(x_, noise_).data()); }
+  void predict() {
+    Mat a = actor_.sample(x_, noise_);
+    benchmark::DoNotOptimize(a.data());
+  }
+  void forward_backward() {
+    actor_.params().zero_grad();
+    actor_.forward(x_, noise_);
+    actor_.backward(d_action_, d_log_prob_);
+    benchmark::ClobberMemory();
+  }
+  void adamw() {
+    opt_.step();
+    benchmark::ClobberMemory();
+  }
+  void train_step() {
+    forward_backward();
+    adamw();
+  }
+  const simba_bench::NetworkFlops& flops() const { return flops_; }
+  Index parameters() const { return actor_.params().size(); }
+
+ private:
+  simba::Rng rng_;
+  simba::Actor<float> actor_;
+  simba::AdamW<float> opt_;
+  Mat x_, noise_, d_action_, d_log_prob_;
+  simba_bench::NetworkFlops flops_;
+};
+
+enum class Item { kPredict, kForward, kForwardBackward, kAdamW, kTrainStep };
+
+const char* item_name(Item item) {
+  switch (item) {
+    case Item::kPredict:
+      return "predict";
+    case Item::kForward:
+      return "forward";
+    case Item::kForwardBackward:
+      return "fwd_bwd";
+    case Item::kAdamW:
+      return "adamw";
+    case Item::kTrainStep:
+      return "fwd_bwd_adamw";
+  }
+  return "?";
+}
+
+double item_flops(Item item, const simba_bench::NetworkFlops& f) {
+  switch (item) {
+    case Item::kPredict:
+    case Item::kForward:
+      return f.forward;
+    case Item::kForwardBackward:
+    case Item::kTrainStep:
+      return f.forward_backward();
+    case Item::kAdamW:
+      return 0;
+  }
+  return 0;
+}
+
+// Times one item of a network built from `spec`; the argument is the thread count.
+template <typename Bench, typename Spec>
+void run_item(benchmark::State& state, Spec spec, Item item) {
+  simba_bench::set_threads(static_cast<int>(state.range(0)));
+  Bench net(spec);
+  auto once = [&] {
+    switch (item) {
+      case Item::kPredict:
+        net.predict();
+        break;
+      case Item::kForward:
+        net.forward();
+        break;
+      case Item::kForwardBackward:
+        net.forward_backward();
+        break;
+      case Item::kAdamW:
+        net.adamw();
+        break;
+      case Item::kTrainStep:
+        net.train_step();
+        break;
+    }
+  };
+  once();  // sizes every buffer
+  for (auto _ : state) once();
+  if (item == Item::kAdamW) {
+    // AdamW reads p, g, m, v and writes p, m, v: 7 floats per parameter.
+    state.SetBytesProcessed(state.iterations() * net.parameters() * 7 *
+                            static_cast<int64_t>(sizeof(float)));
+  } else {
+    simba_bench::set_flop_counters(state, item_flops(item, net.flops()));
+  }
+  state.counters["params"] = static_cast<double>(net.parameters());
+}
+
+template <typename Bench, typename Spec>
+void register_network(const Spec& spec) {
+  for (Item item :
+       {Item::kPredict, Item::kForward, Item::kForwardBackward, Item::kAdamW, Item::kTrainStep}) {
+    const std::string name = std::string(spec.name) + "/" + item_name(item);
+    benchmark::RegisterBenchmark(name.c_str(), run_item<Bench, Spec>, spec, item)
+        ->Apply(simba_bench::thread_args);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  register_network<CriticBench>(CriticCase{"critic91", 85, 6, 512, 2});
+  register_network<CriticBench>(CriticCase{"critic261", 223, 38, 512, 2});
+  register_network<ActorBench>(ActorCase{"actor91", 91, 6, 128, 1});
+  register_network<CriticBench>(CriticCase{"tiny4", 3, 1, 64, 1});
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  simba_bench::add_build_context();
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,127 @@
+// Shared pieces of the benchmark programs: thread control, FLOP counts, counters, fixed inputs.
+#pragma once
+
+#include <benchmark/benchmark.h>
+
+#include <string>
+
+#include "simba/core/random.hpp"
+#include "simba/core/types.hpp"
+
+#ifdef EIGEN_USE_BLAS
+extern "C" void openblas_set_num_threads(int num_threads);
+#endif
+
+namespace simba_bench {
+
+using simba::Index;
+using Mat = simba::Matrix<float>;
+
+// The batch size of every network benchmark (the paper's).
+inline constexpr Index kBatch = 256;
+
+// Sets the number of threads the products use: Eigen's OpenMP threads, and OpenBLAS's own pool
+// when Eigen forwards its products to BLAS (SIMBA_USE_BLAS=ON).
+inline void set_threads(int threads) {
+  Eigen::setNbThreads(threads);
+#ifdef EIGEN_USE_BLAS
+  openblas_set_num_threads(threads);
+#endif
+}
+
+// Names the product backend in every benchmark's JSON context.
+inline void add_build_context() {
+#ifdef EIGEN_USE_BLAS
+  benchmark::AddCustomContext("gemm_backend", "OpenBLAS via EIGEN_USE_BLAS");
+#else
+  benchmark::AddCustomContext("gemm_backend",
+                              "Eigen " EIGEN_MAKESTRING(EIGEN_WORLD_VERSION) "." EIGEN_MAKESTRING(
+                                  EIGEN_MAJOR_VERSION) "." EIGEN_MAKESTRING(EIGEN_MINOR_VERSION));
+#endif
+}
+
+// --- FLOP counts. Only matrix products are counted: a product of an m x k and a k x n matrix is
+// 2*m*n*k FLOPs. For a Linear layer in -> out on a batch B:
+//   forward  Y = W X           2 * out * in * B
+//   backward dW += dY X^T      2 * out * in * B
+//            dX = W^T dY       2 * out * in * B   (not needed for the first layer of a network
+//                                                  trained on data: its input has no gradient)
+// Elementwise work (bias, ReLU, LayerNorm, tanh, AdamW) is not counted, so FLOP/s measures how
+// close a network gets to its GEMMs, and the same count serves the PyTorch comparison.
+inline double linear_flops(Index in, Index out, Index batch) {
+  return 2.0 * static_cast<double>(in) * static_cast<double>(out) * static_cast<double>(batch);
+}
+
+// Forward products of a SimbaEncoder: embed in -> h, then per block h -> e*h -> h.
+inline double simba_encoder_forward_flops(Index in, Index hidden, Index blocks, Index batch,
+                                          Index expansion = 4) {
+  return linear_flops(in, hidden, batch) +
+         static_cast<double>(blocks) * 2.0 * linear_flops(hidden, expansion * hidden, batch);
+}
+
+// Matrix-product FLOPs of one forward and of the backward that trains it.
+struct NetworkFlops {
+  double forward = 0;
+  double backward = 0;     // weight gradients of every layer + input gradients of all but the first
+  double first_layer = 0;  // forward FLOPs of the first layer (= its input gradient's FLOPs)
+  double forward_backward() const { return forward + backward; }
+  // Backward that also propagates to the network's input (SAC's actor loss through the critic).
+  double input_only_backward() const { return forward; }
+};
+
+// Critic: SimbaEncoder(in, h, blocks) + ValueHead(h -> 1).
+inline NetworkFlops critic_flops(Index in, Index hidden, Index blocks, Index batch) {
+  NetworkFlops f;
+  f.forward =
+      simba_encoder_forward_flops(in, hidden, blocks, batch) + linear_flops(hidden, 1, batch);
+  f.first_layer = linear_flops(in, hidden, batch);
+  f.backward = 2.0 * f.forward - f.first_layer;
+  return f;
+}
+
+// Actor: SimbaEncoder(in, h, blocks) + TanhGaussianHead (two Linear h -> A).
+inline NetworkFlops actor_flops(Index in, Index hidden, Index blocks, Index action_dim,
+                                Index batch) {
+  NetworkFlops f;
+  f.forward = simba_encoder_forward_flops(in, hidden, blocks, batch) +
+              2.0 * linear_flops(hidden, action_dim, batch);
+  f.first_layer = linear_flops(in, hidden, batch);
+  f.backward = 2.0 * f.forward - f.first_layer;
+  return f;
+}
+
+// Matrix-product FLOPs of one Sac::update with one critic (what the update needs, not what a given
+// implementation happens to compute):
+//   actor step:  actor forward + critic forward + critic backward to its input (weights frozen)
+//                + actor backward
+//   critic step: actor forward on s' + target forward + critic forward + critic backward
+inline double sac_update_flops(const NetworkFlops& actor, const NetworkFlops& critic) {
+  const double actor_step =
+      actor.forward + critic.forward + critic.input_only_backward() + actor.backward;
+  const double critic_step = actor.forward + 2.0 * critic.forward + critic.forward_backward();
+  return actor_step + critic_step;
+}
+
+// Adds the counters every network benchmark reports: `FLOPS` (matrix-product FLOPs per second of
+// wall time) and `GFLOP` (per iteration, for reading the table).
+inline void set_flop_counters(benchmark::State& state, double flops_per_iteration) {
+  state.counters["FLOPS"] =
+      benchmark::Counter(flops_per_iteration, benchmark::Counter::kIsIterationInvariantRate,
+                         benchmark::Counter::OneK::kIs1000);
+  state.counters["GFLOP"] = benchmark::Counter(flops_per_iteration * 1e-9);
+}
+
+// A rows x cols matrix of standard normal draws from a fixed seed.
+inline Mat random_matrix(Index rows, Index cols, std::uint64_t seed) {
+  simba::Rng rng(seed);
+  Mat m(rows, cols);
+  simba::fill_standard_normal(m, rng);
+  return m;
+}
+
+// The thread counts every benchmark runs at (argument "threads").
+inline void thread_args(benchmark::internal::Benchmark* b) {
+  b->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+}
+
+}  // namespace simba_bench

@@ -1,0 +1,289 @@
+#!/usr/bin/python3
+"""Times simba and PyTorch on the same items, alternately, in one session; prints medians and ratios.
+
+Each round, for each thread count, runs (in an order that rotates from round to round):
+  ceilings     bench_gemm: the FMA peak and the GEMMs of each network through OpenBLAS's AVX-512
+               kernels and through Eigen (best environment)
+  ours         bench_networks + bench_sac of the Eigen build                (best, default env)
+  ours-blas    the same programs of a -DSIMBA_USE_BLAS=ON build, if given   (best, default env)
+  torch        benchmarks/pytorch/simba_torch.py under /usr/bin/python3     (best, default env)
+Environments:
+  best     OPENBLAS_CORETYPE unset (OpenBLAS picks its AVX-512 kernels), OPENBLAS_NUM_THREADS =
+           thread count, GLIBC_TUNABLES=glibc.malloc.mmap_threshold=33554432:
+           glibc.malloc.trim_threshold=4294967295 (no mmap/munmap churn for large buffers)
+  default  the environment this script was started in, untouched (on the project's machines
+           OPENBLAS_CORETYPE=Haswell and OPENBLAS_NUM_THREADS unset, so OpenBLAS uses every core
+           whatever torch.set_num_threads says)
+Only the benchmark commands started here see the best environment; nothing else is changed.
+
+The tables report the median over rounds of each program's mean time per iteration, the ratio
+ours / torch (below 1: we are faster), matrix-product GFLOP/s (FLOPs counted by bench_support.hpp,
+the same count for both sides), and that rate as a percentage of the same-round ceilings: the
+network's own GEMMs through OpenBLAS (the best SGEMM on this machine) and the FMA peak.
+"""
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+TORCH_SCRIPT = os.path.join(HERE, "pytorch", "simba_torch.py")
+CLOCK = "real"  # or "cpu" (--clock)
+BEST_TUNABLES = "glibc.malloc.mmap_threshold=33554432:glibc.malloc.trim_threshold=4294967295"
+
+# name (without /threads:n) -> which GEMM set is its SGEMM ceiling
+ITEMS = {
+    "critic91/predict": "critic91",
+    "critic91/forward": "critic91",
+    "critic91/fwd_bwd": "critic91",
+    "critic91/adamw": None,
+    "critic91/fwd_bwd_adamw": "critic91",
+    "critic261/fwd_bwd": "critic261",
+    "critic261/fwd_bwd_adamw": "critic261",
+    "actor91/predict": "actor91",
+    "actor91/fwd_bwd": "actor91",
+    "actor91/fwd_bwd_adamw": "actor91",
+    "tiny4/predict": "tiny4",
+    "tiny4/fwd_bwd_adamw": "tiny4",
+    "sac_paper/update": "critic91",
+    "sac_small/update": "tiny4",
+}
+QUICK_ITEMS = ["critic91/fwd_bwd", "tiny4/fwd_bwd_adamw", "sac_small/update"]
+
+
+def env_for(config, threads):
+    env = dict(os.environ)
+    if config == "best":
+        env.pop("OPENBLAS_CORETYPE", None)
+        env["OPENBLAS_NUM_THREADS"] = str(threads)
+        env["GLIBC_TUNABLES"] = BEST_TUNABLES
+    return env
+
+
+def regex(names, threads):
+    return "^(" + "|".join(names) + f")/threads:{threads}(/|$)"
+
+
+def run(cmd, env):
+    """Runs cmd quietly; on failure shows its stderr and stops."""
+    done = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                          text=True)
+    if done.returncode != 0:
+        sys.stderr.write(done.stderr)
+        raise SystemExit(f"failed ({done.returncode}): {' '.join(cmd)}")
+
+
+def run_google_benchmark(binary, names, threads, env, min_time):
+    with tempfile.NamedTemporaryFile(suffix=".json") as out:
+        cmd = [binary, f"--benchmark_filter={regex(names, threads)}",
+               f"--benchmark_min_time={min_time}", f"--benchmark_out={out.name}",
+               "--benchmark_out_format=json"]
+        run(cmd, env)
+        data = json.load(open(out.name))
+    results = {}
+    for b in data["benchmarks"]:
+        name = b["name"].removesuffix("/real_time").rsplit("/threads:", 1)[0]
+        scale = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[b["time_unit"]]
+        results[name] = {"ms": b[CLOCK + "_time"] * scale, "gflop": b.get("GFLOP")}
+    return results
+
+
+def run_torch(names, threads, env, min_time, foreach):
+    with tempfile.NamedTemporaryFile(suffix=".json") as out:
+        cmd = ["/usr/bin/python3", TORCH_SCRIPT, "--threads", str(threads), "--min-time",
+               str(min_time), "--foreach", foreach, "--json", out.name, "--filter",
+               regex(names, threads)]
+        run(cmd, env)
+        data = json.load(open(out.name))
+    return {b["name"].rsplit("/threads:", 1)[0]: {"ms": b[CLOCK + "_time_ms"]}
+            for b in data["benchmarks"]}
+
+
+def load_average():
+    return os.getloadavg()[0]
+
+
+def median(values):
+    values = [v for v in values if v is not None]
+    return statistics.median(values) if values else None
+
+
+def fmt(v, digits=2):
+    return "-" if v is None else f"{v:.{digits}f}"
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--build", required=True, help="build directory of the Eigen build")
+    parser.add_argument("--blas-build", help="build directory of a -DSIMBA_USE_BLAS=ON build")
+    parser.add_argument("--threads", default="1,2")
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--min-time", type=float, default=0.5)
+    parser.add_argument("--foreach", choices=["on", "off"], default="off",
+                        help="torch AdamW foreach flag (see README: off is faster here)")
+    parser.add_argument("--clock", choices=["real", "cpu"], default="real",
+                        help="wall time (default), or CPU time when the machine is loaded: the "
+                             "main thread's for simba, the process's for torch; 1 thread only")
+    parser.add_argument("--quick", action="store_true", help="three items only (smoke test)")
+    parser.add_argument("--markdown", help="write the tables here")
+    parser.add_argument("--json", help="write every round's raw numbers here")
+    args = parser.parse_args()
+    global CLOCK
+    CLOCK = args.clock
+    if CLOCK == "cpu" and args.threads != "1":
+        parser.error("--clock cpu measures one thread only: use --threads 1")
+
+    names = QUICK_ITEMS if args.quick else list(ITEMS)
+    ours_names = [n for n in names if not n.startswith("sac_")]
+    sac_names = [n for n in names if n.startswith("sac_")]
+    ceiling_names = ["fma_peak"] + [f"gemms_{b}/{n}" for b in ("openblas", "eigen")
+                                    for n in sorted({ITEMS[x] for x in names if ITEMS[x]})]
+    threads_list = [int(t) for t in args.threads.split(",")]
+
+    builds = {"ours": args.build}
+    if args.blas_build:
+        builds["ours-blas"] = args.blas_build
+
+    def ours(build, config, threads):
+        def run():
+            env = env_for(config, threads)
+            r = {}
+            if ours_names:
+                r.update(run_google_benchmark(os.path.join(build, "benchmarks", "bench_networks"),
+                                              ours_names, threads, env, args.min_time))
+            if sac_names:
+                r.update(run_google_benchmark(os.path.join(build, "benchmarks", "bench_sac"),
+                                              sac_names, threads, env, args.min_time))
+            return r
+        return run
+
+    def torch(config, threads):
+        return lambda: run_torch(names, threads, env_for(config, threads), args.min_time,
+                                 args.foreach)
+
+    def ceilings(threads):
+        return lambda: run_google_benchmark(
+            os.path.join(args.build, "benchmarks", "bench_gemm"), ceiling_names, threads,
+            env_for("best", threads), args.min_time)
+
+    rounds = []
+    for r in range(args.rounds):
+        for threads in threads_list:
+            jobs = [("ceilings", ceilings(threads))]
+            for config in ("best", "default"):
+                for label, build in builds.items():
+                    jobs.append((f"{label}/{config}", ours(build, config, threads)))
+                jobs.append((f"torch/{config}", torch(config, threads)))
+            shift = r % len(jobs)
+            jobs = jobs[shift:] + jobs[:shift]
+            record = {"round": r, "threads": threads, "load_before": load_average(), "runs": {}}
+            for label, job in jobs:
+                record["runs"][label] = job()
+                print(f"round {r} threads {threads} {label} done (load {load_average():.2f})",
+                      file=sys.stderr, flush=True)
+            record["load_after"] = load_average()
+            rounds.append(record)
+
+    lines = [f"Measured {datetime.datetime.now().isoformat(timespec='minutes')} on "
+             f"{platform.node()}: {args.rounds} rounds, min time {args.min_time} s per item, "
+             f"load average {min(x['load_before'] for x in rounds):.1f}-"
+             f"{max(x['load_after'] for x in rounds):.1f}, {args.clock} time. "
+             f"torch AdamW foreach={args.foreach}.",
+             ""]
+    columns = [c for c in ["ours/best", "ours/default", "ours-blas/best", "ours-blas/default",
+                           "torch/best", "torch/default"]
+               if c.split("/")[0] in builds or c.startswith("torch")]
+    for threads in threads_list:
+        rs = [x for x in rounds if x["threads"] == threads]
+
+        def med(label, name, key="ms"):
+            return median([x["runs"][label].get(name, {}).get(key) for x in rs])
+
+        def best(label, name):
+            vals = [x["runs"][label].get(name, {}).get("ms") for x in rs]
+            vals = [v for v in vals if v is not None]
+            return min(vals) if vals else None
+
+        peak = median([x["runs"]["ceilings"]["fma_peak"]["gflop"] / x["runs"]["ceilings"]
+                       ["fma_peak"]["ms"] * 1e3 for x in rs])
+        lines.append(f"### {threads} thread{'s' if threads > 1 else ''}: median ms per iteration")
+        lines.append("")
+        lines.append(f"FMA peak {peak:.0f} GFLOP/s. Ratios are ours / torch in the best "
+                     "environment (below 1: simba is faster). GFLOP/s counts matrix products only; "
+                     "% SGEMM is relative to the same network's GEMMs run alone through OpenBLAS "
+                     "(AVX-512 kernels), % peak to the FMA peak.")
+        lines.append("")
+        header = ["item"] + [f"{c} ms" for c in columns]
+        header += ["ours/torch", "ours-blas/torch"] if "ours-blas" in builds else ["ours/torch"]
+        header += ["ours GFLOP/s", "ours % SGEMM", "ours % peak"]
+        header += ["ours-blas % SGEMM"] if "ours-blas" in builds else []
+        header += ["torch % SGEMM"]
+        lines.append("| " + " | ".join(header) + " |")
+        lines.append("|" + "---|" * len(header))
+        for name in names:
+            row = [name] + [fmt(med(c, name)) for c in columns]
+            t = med("torch/best", name)
+            for label in ["ours"] + (["ours-blas"] if "ours-blas" in builds else []):
+                o = med(f"{label}/best", name)
+                row.append(fmt(o / t if o and t else None))
+            o = med("ours/best", name)
+            gflop = med("ours/best", name, "gflop")
+            ceiling_set = ITEMS[name]
+            if gflop and o:
+                rate = gflop / o * 1e3
+                set_rate = median([x["runs"]["ceilings"][f"gemms_openblas/{ceiling_set}"]["gflop"] /
+                                   x["runs"]["ceilings"][f"gemms_openblas/{ceiling_set}"]["ms"] * 1e3
+                                   for x in rs])
+                row += [fmt(rate, 1), fmt(100 * rate / set_rate, 0), fmt(100 * rate / peak, 0)]
+                if "ours-blas" in builds:
+                    ob = med("ours-blas/best", name)
+                    row.append(fmt(100 * gflop / ob * 1e3 / set_rate, 0) if ob else "-")
+                row.append(fmt(100 * gflop / t * 1e3 / set_rate, 0) if t else "-")
+            else:
+                row += ["-"] * (5 if "ours-blas" in builds else 4)
+            lines.append("| " + " | ".join(row) + " |")
+        lines.append("")
+        lines.append(f"Ceilings, {threads} thread{'s' if threads > 1 else ''} (median ms, GFLOP/s):")
+        lines.append("")
+        lines.append("| GEMM set | OpenBLAS ms | OpenBLAS GFLOP/s | Eigen ms | Eigen GFLOP/s |")
+        lines.append("|---|---|---|---|---|")
+        for n in sorted({ITEMS[x] for x in names if ITEMS[x]}):
+            cells = [n]
+            for b in ("openblas", "eigen"):
+                ms = med("ceilings", f"gemms_{b}/{n}")
+                g = med("ceilings", f"gemms_{b}/{n}", "gflop")
+                cells += [fmt(ms), fmt(g / ms * 1e3 if ms else None, 1)]
+            lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+        lines.append(f"Best of {len(rs)} rounds (ms), best environment:")
+        lines.append("")
+        best_cols = ["ours/best"] + (["ours-blas/best"] if "ours-blas" in builds else []) + \
+            ["torch/best"]
+        ratio_cols = [c.split("/")[0] + "/torch" for c in best_cols[:-1]]
+        lines.append("| item | " + " | ".join(best_cols + ratio_cols) + " |")
+        lines.append("|" + "---|" * (len(best_cols) + len(ratio_cols) + 1))
+        for name in names:
+            vals = [best(c, name) for c in best_cols]
+            ratios = [v / vals[-1] if v and vals[-1] else None for v in vals[:-1]]
+            lines.append("| " + " | ".join([name] + [fmt(v) for v in vals + ratios]) + " |")
+        lines.append("")
+
+    text = "\n".join(lines)
+    print(text)
+    if args.markdown:
+        with open(args.markdown, "w") as f:
+            f.write(text + "\n")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(rounds, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

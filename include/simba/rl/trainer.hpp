@@ -1,0 +1,466 @@
+// The SAC training loop: warm-up, RSNorm updates, the replay-ratio accumulator, uniform replay,
+// periodic evaluation on a separate environment, logging callbacks, checkpoints and resume.
+#pragma once
+
+#include <Eigen/Core>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "simba/core/checkpoint.hpp"
+#include "simba/core/error.hpp"
+#include "simba/core/random.hpp"
+#include "simba/core/types.hpp"
+#include "simba/rl/agent_checkpoint.hpp"
+#include "simba/rl/env_checkpoint.hpp"
+#include "simba/rl/envs/environment.hpp"
+#include "simba/rl/replay_buffer.hpp"
+#include "simba/rl/replay_checkpoint.hpp"
+#include "simba/rl/sac.hpp"
+
+namespace simba {
+
+// How the loop evaluates and checkpoints. The agent's SacConfig gives the rest (warm-up, replay
+// ratio, batch size, buffer capacity, seed).
+struct TrainerConfig {
+  std::int64_t eval_every = 5000;  // evaluate after every multiple of this many env steps; 0: never
+  int eval_episodes = 10;
+  bool eval_at_start = true;          // also evaluate the untrained agent before the first step
+  std::int64_t checkpoint_every = 0;  // save after every multiple of this many env steps; 0: never
+  std::string checkpoint_path;        // where periodic checkpoints go
+};
+
+// M deterministic evaluation episodes. std is the population standard deviation.
+struct EvalResult {
+  std::vector<double> returns;
+  double mean = 0;
+  double std = 0;
+};
+
+// What the loop reports after each evaluation (one row of a learning curve). The loss columns are
+// means over the updates since the previous report (NaN when there were none, e.g. in warm-up);
+// the rates are over the same window.
+struct TrainingReport {
+  std::int64_t env_step = 0;
+  std::int64_t updates = 0;  // total
+  double wall_seconds = 0;   // total training time, across resumes
+  double eval_return_mean = 0;
+  double eval_return_std = 0;
+  double critic_loss = 0, actor_loss = 0, alpha = 0, entropy = 0, q_mean = 0;
+  double env_steps_per_s = 0;
+  double updates_per_s = 0;
+};
+
+// One finished training episode.
+struct EpisodeReport {
+  std::int64_t env_step = 0;  // total env steps when it ended
+  std::int64_t episode = 0;   // 1 for the first
+  double episode_return = 0;
+  int length = 0;
+  bool terminated = false;  // else truncated by the time limit
+};
+
+// Callbacks the loop calls; empty ones are skipped.
+struct TrainerCallbacks {
+  std::function<void(const TrainingReport&)> on_report;
+  std::function<void(const EpisodeReport&)> on_episode;
+  std::function<void(const std::string& path)> on_checkpoint;
+};
+
+// Seeds of the loop's engines, derived from the agent's seed with SplitMix64 so that the streams
+// are unrelated: 1 = trainer (warm-up actions, replay sampling), 2 = training resets, 3 =
+// evaluation resets.
+inline std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t stream) {
+  std::uint64_t z = seed + stream * 0x9E3779B97F4A7C15ULL;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+// Trains a Sac agent on one environment. Each env step:
+//   1. the agent's RSNorm statistics take the observation it acts from (Sac::observe), during
+//      warm-up too;
+//   2. the action is uniform on [-1, 1]^A for the first warmup_steps steps (trainer engine), then a
+//      sample of the policy (agent engine);
+//   3. the transition (raw observations, both flags) goes into the replay buffer; updates use only
+//      `terminated`, so a time-limit truncation never stops bootstrapping; after either flag the
+//      env is reset (reset engine) and the next step acts from the new episode's observation;
+//   4. after warm-up, the accumulator gains replay_ratio and one update runs per whole unit in it,
+//      each on a batch sampled uniformly with replacement (trainer engine) into a preallocated
+//      batch;
+//   5. every eval_every steps, eval_episodes episodes with deterministic actions run on the
+//      separate evaluation env, reset from an engine re-seeded identically for every evaluation
+//      (so each evaluation sees the same start states); evaluation changes neither the RSNorm
+//      statistics nor any engine of training; then on_report is called;
+//   6. every checkpoint_every steps, save_checkpoint(checkpoint_path).
+// The agent must outlive the trainer; it is not owned. Neither copyable nor movable.
+template <typename Env, typename Scalar = float>
+class Trainer {
+  static_assert(envs::is_environment_v<Env>, "Trainer needs a type of the environment concept");
+
+ public:
+  Trainer(Sac<Scalar>& agent, Env train_env, Env eval_env, TrainerConfig config = {},
+          TrainerCallbacks callbacks = {})
+      : agent_(agent),
+        train_env_(std::move(train_env)),
+        eval_env_(std::move(eval_env)),
+        config_(std::move(config)),
+        callbacks_(std::move(callbacks)),
+        rng_(derive_seed(agent.config().seed, 1)),
+        env_rng_(derive_seed(agent.config().seed, 2)),
+        buffer_(agent.config().buffer_capacity, agent.observation_dim(), agent.action_dim()),
+        action_(agent.action_dim()) {
+    check_env(train_env_, "training");
+    check_env(eval_env_, "evaluation");
+    require(config_.eval_every >= 0 && config_.checkpoint_every >= 0, "Trainer",
+            "eval_every and checkpoint_every must be >= 0");
+    require(config_.eval_episodes > 0, "Trainer", "eval_episodes must be positive");
+    require(config_.checkpoint_every == 0 || !config_.checkpoint_path.empty(), "Trainer",
+            "checkpoint_every needs a checkpoint_path");
+    require(config_.checkpoint_every == 0 || has_env_checkpoint_v<Env>, "Trainer",
+            "checkpoints need an EnvCheckpoint specialisation for the environment type");
+    obs_ = train_env_.reset(env_rng_);
+    session_start_ = Clock::now();
+    start_rate_window();
+  }
+  Trainer(const Trainer&) = delete;
+  Trainer& operator=(const Trainer&) = delete;
+
+  // Runs env steps until env_steps() == total_env_steps (a total, so a resumed run given the same
+  // number continues to the same end). Does nothing if already there.
+  void train(std::int64_t total_env_steps) {
+    while (env_steps_ < total_env_steps) step();
+  }
+
+  // One env step with everything that follows it (updates, evaluation, checkpoint).
+  void step() {
+    if (env_steps_ == 0 && config_.eval_at_start && config_.eval_every > 0 && !started_) report();
+    started_ = true;
+    const Index warmup = agent_.config().warmup_steps;
+    const bool warm = env_steps_ < warmup;
+    agent_.observe(obs_);
+    if (warm) {
+      for (Index i = 0; i < action_.size(); ++i) action_[i] = uniform(rng_, -1.0, 1.0);
+    } else {
+      action_ = agent_.act(obs_, false);
+    }
+    const envs::StepResult r = train_env_.step(action_);
+    buffer_.add(obs_, action_, r.reward, r.observation, r.terminated, r.truncated);
+    episode_return_ += r.reward;
+    ++episode_length_;
+    ++env_steps_;
+    if (r.terminated || r.truncated) {
+      ++episodes_;
+      if (callbacks_.on_episode)
+        callbacks_.on_episode(
+            {env_steps_, episodes_, episode_return_, episode_length_, r.terminated});
+      episode_return_ = 0;
+      episode_length_ = 0;
+      obs_ = train_env_.reset(env_rng_);
+    } else {
+      obs_ = r.observation;
+    }
+    if (!warm) {
+      accumulator_ += agent_.config().replay_ratio;
+      while (accumulator_ >= 1.0) {
+        accumulator_ -= 1.0;
+        update_once();
+      }
+    }
+    if (config_.eval_every > 0 && env_steps_ % config_.eval_every == 0) report();
+    if constexpr (has_env_checkpoint_v<Env>) {
+      if (config_.checkpoint_every > 0 && env_steps_ % config_.checkpoint_every == 0)
+        save_checkpoint(config_.checkpoint_path);
+    }
+  }
+
+  // Runs eval_episodes deterministic episodes on the evaluation env. Changes nothing the training
+  // depends on.
+  EvalResult evaluate() {
+    Rng rng(derive_seed(agent_.config().seed, 3));
+    EvalResult result;
+    for (int e = 0; e < config_.eval_episodes; ++e) {
+      Eigen::VectorXd obs = eval_env_.reset(rng);
+      double total = 0;
+      for (;;) {
+        const envs::StepResult r = eval_env_.step(agent_.act(obs, true));
+        total += r.reward;
+        if (r.terminated || r.truncated) break;
+        obs = r.observation;
+      }
+      result.returns.push_back(total);
+    }
+    double sum = 0, sq = 0;
+    for (const double v : result.returns) sum += v;
+    result.mean = sum / static_cast<double>(result.returns.size());
+    for (const double v : result.returns) sq += (v - result.mean) * (v - result.mean);
+    result.std = std::sqrt(sq / static_cast<double>(result.returns.size()));
+    return result;
+  }
+
+  // Evaluates, builds the report of the window since the previous one, calls on_report and starts
+  // a new window.
+  TrainingReport report() {
+    const EvalResult eval = evaluate();
+    const auto now = Clock::now();
+    const double window_s = seconds(window_start_, now);
+    TrainingReport rep;
+    rep.env_step = env_steps_;
+    rep.updates = agent_.updates();
+    rep.wall_seconds = wall_seconds();
+    rep.eval_return_mean = eval.mean;
+    rep.eval_return_std = eval.std;
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double n = static_cast<double>(window_.count);
+    rep.critic_loss = window_.count ? window_.critic_loss / n : nan;
+    rep.actor_loss = window_.count ? window_.actor_loss / n : nan;
+    rep.alpha = window_.count ? window_.alpha / n : agent_.alpha();
+    rep.entropy = window_.count ? window_.entropy / n : nan;
+    rep.q_mean = window_.count ? window_.q_mean / n : nan;
+    rep.env_steps_per_s =
+        window_s > 0 ? static_cast<double>(env_steps_ - rate_start_steps_) / window_s : 0;
+    rep.updates_per_s =
+        window_s > 0 ? static_cast<double>(agent_.updates() - rate_start_updates_) / window_s : 0;
+    last_report_ = rep;
+    has_report_ = true;
+    window_ = Window{};
+    start_rate_window();
+    if (callbacks_.on_report) callbacks_.on_report(rep);
+    return rep;
+  }
+
+  // --- Checkpoints. A trainer checkpoint holds the agent (write_sac, sections "sac.*") and the
+  // loop: step and episode counters, the replay-ratio accumulator, the trainer's and the reset
+  // engines, the current observation and episode, the logging window, the training env's state
+  // and the replay buffer (contents, position, size). Saving is atomic (CheckpointWriter::save).
+  void save_checkpoint(const std::string& path) const {
+    CheckpointWriter w;
+    write(w);
+    w.save(path);
+    if (callbacks_.on_checkpoint) callbacks_.on_checkpoint(path);
+  }
+
+  // Appends the sections of save_checkpoint to a writer (to add sections of one's own).
+  void write(CheckpointWriter& w) const {
+    static_assert(has_env_checkpoint_v<Env>,
+                  "checkpoints need an EnvCheckpoint specialisation for the environment type");
+    write_sac(w, agent_);
+    w.begin_section("trainer.state");
+    w.write_i64(env_steps_);
+    w.write_i64(episodes_);
+    w.write_f64(accumulator_);
+    w.write_string(rng_state(rng_));
+    w.write_string(rng_state(env_rng_));
+    w.write_array(obs_);
+    w.write_f64(episode_return_);
+    w.write_i64(episode_length_);
+    w.write_f64(wall_seconds());
+    w.write_u32(started_ ? 1 : 0);
+    w.write_i64(window_.count);
+    w.write_f64(window_.critic_loss);
+    w.write_f64(window_.actor_loss);
+    w.write_f64(window_.alpha);
+    w.write_f64(window_.entropy);
+    w.write_f64(window_.q_mean);
+    w.write_u32(has_report_ ? 1 : 0);
+    w.write_i64(last_report_.env_step);
+    w.write_i64(last_report_.updates);
+    for (const double v : report_values(last_report_)) w.write_f64(v);
+    w.begin_section("trainer.env");
+    EnvCheckpoint<Env>::write(w, train_env_);
+    write_replay_buffer(w, "trainer.replay", buffer_);
+  }
+
+  // Restores what save_checkpoint wrote into this trainer and its agent, which must have the same
+  // configuration. Everything is read and validated first: on CheckpointError (unreadable,
+  // truncated or corrupt file, another configuration, another environment) the trainer, its
+  // agent and its environments are unchanged.
+  void load_checkpoint(const std::string& path) {
+    const CheckpointReader reader(path);
+    load(reader);
+  }
+
+  void load(const CheckpointReader& reader) {
+    static_assert(has_env_checkpoint_v<Env>,
+                  "checkpoints need an EnvCheckpoint specialisation for the environment type");
+    SacCheckpointState<Scalar> agent_state = read_sac(reader, agent_);
+    LoopState loop = read_loop_state(reader);
+    SectionReader env_section = reader.section("trainer.env");
+    auto env_state = EnvCheckpoint<Env>::read(env_section, train_env_);
+    env_section.expect_end();
+    auto replay = read_replay_buffer(reader, "trainer.replay", buffer_);
+
+    apply_sac(agent_, agent_state);
+    EnvCheckpoint<Env>::apply(train_env_, env_state);
+    apply_replay_buffer(buffer_, replay);
+    env_steps_ = loop.env_steps;
+    episodes_ = loop.episodes;
+    accumulator_ = loop.accumulator;
+    rng_ = loop.rng;
+    env_rng_ = loop.env_rng;
+    obs_ = loop.obs;
+    episode_return_ = loop.episode_return;
+    episode_length_ = loop.episode_length;
+    wall_offset_ = loop.wall_seconds;
+    started_ = loop.started;
+    window_ = loop.window;
+    has_report_ = loop.has_report;
+    last_report_ = loop.last_report;
+    session_start_ = Clock::now();
+    start_rate_window();
+  }
+
+  // --- State.
+  Sac<Scalar>& agent() { return agent_; }
+  const Sac<Scalar>& agent() const { return agent_; }
+  const TrainerConfig& config() const { return config_; }
+  TrainerCallbacks& callbacks() { return callbacks_; }
+  std::int64_t env_steps() const { return env_steps_; }
+  std::int64_t episodes() const { return episodes_; }
+  std::int64_t updates() const { return agent_.updates(); }
+  double replay_accumulator() const { return accumulator_; }
+  const Eigen::VectorXd& observation() const { return obs_; }
+  Env& train_env() { return train_env_; }
+  Env& eval_env() { return eval_env_; }
+  ReplayBuffer<Scalar>& buffer() { return buffer_; }
+  const ReplayBuffer<Scalar>& buffer() const { return buffer_; }
+  Rng& rng() { return rng_; }
+  Rng& env_rng() { return env_rng_; }
+  bool has_report() const { return has_report_; }
+  const TrainingReport& last_report() const { return last_report_; }
+  // Training time so far, including the sessions before a resume.
+  double wall_seconds() const { return wall_offset_ + seconds(session_start_, Clock::now()); }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+
+  // Sums over the updates of the current logging window (saved with checkpoints, so that a resumed
+  // run reports the same means).
+  struct Window {
+    std::int64_t count = 0;
+    double critic_loss = 0, actor_loss = 0, alpha = 0, entropy = 0, q_mean = 0;
+  };
+
+  // The rates of a report are measured from here: the previous report or this session's start.
+  void start_rate_window() {
+    window_start_ = Clock::now();
+    rate_start_steps_ = env_steps_;
+    rate_start_updates_ = agent_.updates();
+  }
+
+  struct LoopState {
+    std::int64_t env_steps = 0, episodes = 0;
+    double accumulator = 0;
+    Rng rng, env_rng;
+    Eigen::VectorXd obs;
+    double episode_return = 0;
+    int episode_length = 0;
+    double wall_seconds = 0;
+    bool started = false;
+    Window window;
+    bool has_report = false;
+    TrainingReport last_report;
+  };
+
+  // The floating-point fields of a report, in the order read_loop_state reads them.
+  static std::vector<double> report_values(const TrainingReport& r) {
+    return {
+        r.wall_seconds, r.eval_return_mean, r.eval_return_std, r.critic_loss,     r.actor_loss,
+        r.alpha,        r.entropy,          r.q_mean,          r.env_steps_per_s, r.updates_per_s};
+  }
+
+  static double seconds(Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double>(b - a).count();
+  }
+
+  void check_env(const Env& env, const char* which) const {
+    require(env.observation_dim() == agent_.observation_dim() &&
+                env.action_dim() == agent_.action_dim(),
+            "Trainer",
+            std::string("the ") + which +
+                " environment's observation/action dimensions differ from the agent's");
+  }
+
+  void update_once() {
+    buffer_.sample(agent_.config().batch_size, rng_, batch_);
+    const SacUpdateStats s = agent_.update(batch_);
+    ++window_.count;
+    window_.critic_loss += s.critic_loss;
+    window_.actor_loss += s.actor_loss;
+    window_.alpha += s.alpha;
+    window_.entropy += s.entropy;
+    window_.q_mean += s.q_mean;
+  }
+
+  LoopState read_loop_state(const CheckpointReader& reader) const {
+    SectionReader r = reader.section("trainer.state");
+    LoopState s;
+    s.env_steps = r.read_i64();
+    s.episodes = r.read_i64();
+    s.accumulator = r.read_f64();
+    if (s.env_steps < 0 || s.episodes < 0) r.fail("negative step or episode count");
+    if (!(std::isfinite(s.accumulator) && s.accumulator >= 0 && s.accumulator < 1))
+      r.fail("replay-ratio accumulator outside [0, 1)");
+    try {
+      set_rng_state(s.rng, r.read_string());
+      set_rng_state(s.env_rng, r.read_string());
+    } catch (const std::invalid_argument&) {
+      r.fail("malformed random engine state");
+    }
+    s.obs = r.read_vector<double>();
+    if (s.obs.size() != agent_.observation_dim() || !s.obs.allFinite())
+      r.fail("the current observation has the wrong size or non-finite values");
+    s.episode_return = r.read_f64();
+    const std::int64_t length = r.read_i64();
+    if (length < 0 || length >= train_env_.max_episode_steps())
+      r.fail("episode length outside the time limit");
+    s.episode_length = static_cast<int>(length);
+    s.wall_seconds = r.read_f64();
+    s.started = r.read_u32() != 0;
+    s.window.count = r.read_i64();
+    s.window.critic_loss = r.read_f64();
+    s.window.actor_loss = r.read_f64();
+    s.window.alpha = r.read_f64();
+    s.window.entropy = r.read_f64();
+    s.window.q_mean = r.read_f64();
+    s.has_report = r.read_u32() != 0;
+    s.last_report.env_step = r.read_i64();
+    s.last_report.updates = r.read_i64();
+    double* values[] = {&s.last_report.wall_seconds,    &s.last_report.eval_return_mean,
+                        &s.last_report.eval_return_std, &s.last_report.critic_loss,
+                        &s.last_report.actor_loss,      &s.last_report.alpha,
+                        &s.last_report.entropy,         &s.last_report.q_mean,
+                        &s.last_report.env_steps_per_s, &s.last_report.updates_per_s};
+    for (double* v : values) *v = r.read_f64();
+    r.expect_end();
+    return s;
+  }
+
+  Sac<Scalar>& agent_;
+  Env train_env_, eval_env_;
+  TrainerConfig config_;
+  TrainerCallbacks callbacks_;
+  Rng rng_, env_rng_;
+  ReplayBuffer<Scalar> buffer_;
+  typename ReplayBuffer<Scalar>::Batch batch_;
+  Eigen::VectorXd obs_, action_;
+  std::int64_t env_steps_ = 0, episodes_ = 0;
+  double accumulator_ = 0;
+  double episode_return_ = 0;
+  int episode_length_ = 0;
+  bool started_ = false;
+  Window window_;
+  bool has_report_ = false;
+  TrainingReport last_report_;
+  double wall_offset_ = 0;
+  Clock::time_point session_start_, window_start_;
+  std::int64_t rate_start_steps_ = 0, rate_start_updates_ = 0;
+};
+
+}  // namespace simba

@@ -1,0 +1,170 @@
+// Tests of include/simba/rl/env_registry.hpp (AnyEnv, make_env, presets) and
+// include/simba/rl/env_checkpoint.hpp (saving and restoring a running environment).
+#include "simba/rl/env_registry.hpp"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "simba/core/checkpoint.hpp"
+#include "simba/rl/env_checkpoint.hpp"
+#include "simba/rl/envs/pendulum.hpp"
+
+namespace simba {
+namespace {
+
+TEST(EnvRegistry, MakesEveryTaskByName) {
+  struct Expected {
+    const char* name;
+    Index obs, act;
+    int horizon;
+  };
+  const std::vector<Expected> all = {{"pendulum", 3, 1, 200},     {"mountaincar", 2, 1, 999},
+                                     {"lqr64", 64, 4, 200},       {"lqr256", 256, 8, 200},
+                                     {"pendulum16", 48, 16, 200}, {"reacher16", 52, 16, 200}};
+  ASSERT_EQ(env_names().size(), all.size());
+  for (const auto& e : all) {
+    AnyEnv env = make_env(e.name);
+    EXPECT_EQ(env.name(), e.name);
+    EXPECT_EQ(env.observation_dim(), e.obs) << e.name;
+    EXPECT_EQ(env.action_dim(), e.act) << e.name;
+    EXPECT_EQ(env.max_episode_steps(), e.horizon) << e.name;
+    EXPECT_TRUE(env.checkpointable()) << e.name;
+    EXPECT_TRUE(is_env_name(e.name));
+  }
+}
+
+TEST(EnvRegistry, UnknownNamesAreRefusedListingTheValidOnes) {
+  EXPECT_FALSE(is_env_name("cartpole"));
+  try {
+    (void)make_env("cartpole");
+    FAIL() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("cartpole"), std::string::npos);
+    EXPECT_NE(what.find("reacher16"), std::string::npos);
+  }
+  EXPECT_THROW((void)env_preset("cartpole"), std::invalid_argument);
+}
+
+TEST(EnvRegistry, AnyEnvStepsExactlyLikeTheWrappedTask) {
+  AnyEnv any = make_env("pendulum");
+  envs::Pendulum direct;
+  Rng a(5), b(5);
+  EXPECT_EQ(any.reset(a), direct.reset(b));
+  ASSERT_NE(any.get<envs::Pendulum>(), nullptr);
+  EXPECT_EQ(any.get<envs::MultiPendulum>(), nullptr);
+  Eigen::VectorXd action(1);
+  for (int t = 0; t < 200; ++t) {
+    action[0] = std::sin(0.1 * t);
+    const envs::StepResult x = any.step(action);
+    const envs::StepResult y = direct.step(action);
+    ASSERT_EQ(x.observation, y.observation) << t;
+    ASSERT_EQ(x.reward, y.reward) << t;
+    ASSERT_EQ(x.truncated, y.truncated) << t;
+  }
+  EXPECT_THROW(any.step(action), std::logic_error) << "the episode has ended";
+}
+
+// Runs `name` into an episode, checkpoints it, restores into a fresh instance and checks that
+// both continue identically to the end of the episode (noise engines included).
+void check_round_trip(const std::string& name, int steps_before) {
+  AnyEnv env = make_env(name);
+  Rng rng(17);
+  env.reset(rng);
+  Rng actions(3);
+  Eigen::VectorXd a(env.action_dim());
+  for (int t = 0; t < steps_before; ++t) {
+    fill_uniform(a, actions, -1.0, 1.0);
+    env.step(a);
+  }
+  CheckpointWriter w;
+  w.begin_section("env");
+  EnvCheckpoint<AnyEnv>::write(w, env);
+  const std::string path = ::testing::TempDir() + "env_registry_test_" + name;
+  w.save(path);
+
+  AnyEnv restored = make_env(name);
+  Rng other(99);
+  restored.reset(other);  // a different episode, replaced by the load
+  const CheckpointReader reader(path);
+  SectionReader r = reader.section("env");
+  const auto state = EnvCheckpoint<AnyEnv>::read(r, restored);
+  r.expect_end();
+  EnvCheckpoint<AnyEnv>::apply(restored, state);
+  for (int t = steps_before; t < env.max_episode_steps(); ++t) {
+    fill_uniform(a, actions, -1.0, 1.0);
+    const envs::StepResult x = env.step(a);
+    const envs::StepResult y = restored.step(a);
+    ASSERT_EQ(x.observation, y.observation) << name << " step " << t;
+    ASSERT_EQ(x.reward, y.reward) << name << " step " << t;
+    ASSERT_EQ(x.terminated, y.terminated) << name << " step " << t;
+    ASSERT_EQ(x.truncated, y.truncated) << name << " step " << t;
+    if (x.terminated) break;
+  }
+  std::remove(path.c_str());
+}
+
+TEST(EnvCheckpoint, EveryTaskContinuesBitIdenticallyAfterARestore) {
+  for (const auto& name : env_names()) check_round_trip(name, 37);
+  check_round_trip("pendulum", 0);
+}
+
+TEST(EnvCheckpoint, RefusesAnotherTaskOrShape) {
+  const auto saved = [](const std::string& name) {
+    AnyEnv env = make_env(name);
+    Rng rng(1);
+    env.reset(rng);
+    CheckpointWriter w;
+    w.begin_section("env");
+    EnvCheckpoint<AnyEnv>::write(w, env);
+    const std::string path = ::testing::TempDir() + "env_registry_test_refuse_" + name;
+    w.save(path);
+    return path;
+  };
+  const auto refused = [](const std::string& path, AnyEnv target, const std::string& needle) {
+    const CheckpointReader reader(path);
+    SectionReader r = reader.section("env");
+    try {
+      (void)EnvCheckpoint<AnyEnv>::read(r, target);
+      ADD_FAILURE() << "accepted";
+    } catch (const CheckpointError& e) {
+      EXPECT_EQ(e.kind(), CheckpointError::Kind::kLayout);
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  const std::string lqr = saved("lqr64");
+  refused(lqr, make_env("lqr256"), "lqr64");                                  // by name
+  refused(lqr, AnyEnv("lqr64", envs::LqrDistractor(8, 240)), "integrators");  // by shape
+  refused(saved("pendulum"), AnyEnv("pendulum", envs::Pendulum(100)), "time limit");
+  std::remove(lqr.c_str());
+}
+
+TEST(EnvPreset, EveryPresetIsAValidConfigurationWithTheHeuristicDiscount) {
+  for (const auto& name : env_names()) {
+    for (const bool paper : {false, true}) {
+      const EnvPreset p = env_preset(name, paper);
+      EXPECT_NO_THROW(validate(p.sac)) << name;
+      EXPECT_EQ(p.env, name);
+      EXPECT_GT(p.steps, p.sac.warmup_steps) << name;
+      EXPECT_GT(p.eval_every, 0) << name;
+      const AnyEnv env = make_env(name);
+      EXPECT_EQ(p.sac.gamma, discount_heuristic(env.max_episode_steps())) << name;
+      // Only the task that can terminate uses clipped double Q.
+      EXPECT_EQ(p.sac.num_critics, name == "mountaincar" ? 2 : 1) << name;
+      if (paper) {
+        EXPECT_EQ(p.sac.actor.hidden, 128);
+        EXPECT_EQ(p.sac.actor.depth, 1);
+        EXPECT_EQ(p.sac.critic.hidden, 512);
+        EXPECT_EQ(p.sac.critic.depth, 2);
+        EXPECT_EQ(p.sac.critic_lr, 1e-4);
+      }
+    }
+  }
+  EXPECT_DOUBLE_EQ(env_preset("pendulum").sac.gamma, 0.975);
+}
+
+}  // namespace
+}  // namespace simba

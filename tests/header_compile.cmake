@@ -1,0 +1,36 @@
+# Each public header compiles on its own: one generated translation unit per header under
+# include/simba/ (found again whenever a header is added), all linked into one program that the
+# default build makes, so a header that lacks an include, or defines a non-inline function, breaks
+# the build. The program links simba_project_options, so the headers are held to -Werror as well.
+# A property of the headers alone: the sanitizer and BLAS builds (CI phases 2 and 3) skip it.
+if(SIMBA_SANITIZE OR SIMBA_USE_BLAS)
+  return()
+endif()
+
+file(GLOB_RECURSE SIMBA_PUBLIC_HEADERS CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/include
+     ${PROJECT_SOURCE_DIR}/include/simba/*.hpp)
+list(SORT SIMBA_PUBLIC_HEADERS)
+
+set(simba_header_sources)
+set(SIMBA_HEADER_ARRAY)
+foreach(SIMBA_HEADER ${SIMBA_PUBLIC_HEADERS})
+  string(MAKE_C_IDENTIFIER "${SIMBA_HEADER}" id)
+  # configure_file rewrites only on change, so a reconfigure recompiles nothing.
+  configure_file(${CMAKE_CURRENT_SOURCE_DIR}/support/header_compile.cpp.in
+                 ${CMAKE_CURRENT_BINARY_DIR}/header_compile/${id}.cpp @ONLY)
+  list(APPEND simba_header_sources ${CMAKE_CURRENT_BINARY_DIR}/header_compile/${id}.cpp)
+  string(APPEND SIMBA_HEADER_ARRAY "\n      \"${SIMBA_HEADER}\",")
+endforeach()
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/support/header_compile_main.cpp.in
+               ${CMAKE_CURRENT_BINARY_DIR}/header_compile/main.cpp @ONLY)
+
+add_executable(simba_header_compile ${CMAKE_CURRENT_BINARY_DIR}/header_compile/main.cpp
+                                    ${simba_header_sources})
+target_link_libraries(simba_header_compile PRIVATE simba_project_options)
+add_test(NAME simba_headers_compile_alone COMMAND simba_header_compile)
+set_tests_properties(simba_headers_compile_alone PROPERTIES LABELS unit)
+
+add_test(NAME simba_umbrella_includes_all_headers
+  COMMAND ${CMAKE_COMMAND} -DINCLUDE_DIR=${PROJECT_SOURCE_DIR}/include
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/support/check_umbrella.cmake)
+set_tests_properties(simba_umbrella_includes_all_headers PROPERTIES LABELS unit)

@@ -1,0 +1,35 @@
+# no_allocation_test.cpp built twice more, to measure what removes the allocations that remain at
+# the paper's sizes (Eigen's GEMM packing buffers): a stack limit large enough for every packing
+# buffer, and the BLAS backend. In both, single-threaded steps must allocate nothing at any size
+# (SIMBA_GEMM_ALLOCATION_FREE). Built in the default configuration only: a SIMBA_USE_BLAS build's
+# no_allocation_test is itself the BLAS measurement, and sanitizer builds change stack and heap.
+if(SIMBA_USE_BLAS AND NOT SIMBA_SANITIZE)
+  # no_allocation_test itself is the BLAS build.
+  target_compile_definitions(no_allocation_test PRIVATE SIMBA_GEMM_ALLOCATION_FREE)
+elseif(NOT SIMBA_SANITIZE)
+  # Eigen sizes its packing blocks from the CPU's cache sizes at run time; on a 48 KiB L1 / 1 MiB
+  # L2 core the largest buffer of a critic step (hidden 512) is 2 MiB. Measurement only: this is
+  # not a setting to recommend, as one product then puts up to twice the limit on the stack.
+  set(SIMBA_TEST_STACK_LIMIT 3145728)
+  add_executable(no_allocation_stack_limit_test no_allocation_test.cpp)
+  target_include_directories(no_allocation_stack_limit_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(no_allocation_stack_limit_test PRIVATE simba_project_options
+                        GTest::gtest GTest::gtest_main)
+  target_compile_definitions(no_allocation_stack_limit_test PRIVATE
+    EIGEN_STACK_ALLOCATION_LIMIT=${SIMBA_TEST_STACK_LIMIT} SIMBA_GEMM_ALLOCATION_FREE)
+  gtest_discover_tests(no_allocation_stack_limit_test DISCOVERY_TIMEOUT 60
+                       TEST_PREFIX "stack_limit." PROPERTIES LABELS "unit")
+
+  set(BLA_VENDOR OpenBLAS)
+  find_package(BLAS)
+  if(BLAS_FOUND)
+    add_executable(no_allocation_blas_test no_allocation_test.cpp)
+    target_include_directories(no_allocation_blas_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(no_allocation_blas_test PRIVATE simba_project_options BLAS::BLAS
+                          GTest::gtest GTest::gtest_main)
+    target_compile_definitions(no_allocation_blas_test PRIVATE
+      EIGEN_USE_BLAS SIMBA_GEMM_ALLOCATION_FREE)
+    gtest_discover_tests(no_allocation_blas_test DISCOVERY_TIMEOUT 60
+                         TEST_PREFIX "blas." PROPERTIES LABELS "unit")
+  endif()
+endif()

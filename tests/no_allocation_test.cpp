@@ -1,0 +1,222 @@
+// The no-allocation rule: a steady-state training step (forward, backward, AdamW step with an
+// unchanged batch size) allocates nothing. Also reports, without asserting, what remains at the
+// paper's actor and critic sizes, where Eigen's GEMM packing buffers outgrow the stack.
+//
+// The same file is built three times (tests/no_allocation.cmake): as is, with a large
+// EIGEN_STACK_ALLOCATION_LIMIT and with EIGEN_USE_BLAS. SIMBA_GEMM_ALLOCATION_FREE marks the two
+// builds where single-threaded steps must allocate nothing at every size.
+
+// Must precede every other include: it configures Eigen's allocation checks.
+#include "support/allocation_counter.hpp"
+// (the comment keeps clang-format from sorting the line above below the others)
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <optional>
+#include <string>
+
+#include "simba/core/parameter_store.hpp"
+#include "simba/core/random.hpp"
+#include "simba/core/types.hpp"
+#include "simba/models/simba_encoder.hpp"
+#include "simba/models/tanh_gaussian_head.hpp"
+#include "simba/models/value_head.hpp"
+#include "simba/optim/adamw.hpp"
+
+namespace {
+
+using simba::Index;
+using simba_test::AllocationCounts;
+using simba_test::count_allocations;
+using Mat = simba::Matrix<float>;
+
+// Restores Eigen's thread count on scope exit.
+class EigenThreads {
+ public:
+  explicit EigenThreads(int n) : saved_(Eigen::nbThreads()) { Eigen::setNbThreads(n); }
+  ~EigenThreads() { Eigen::setNbThreads(saved_); }
+  EigenThreads(const EigenThreads&) = delete;
+  EigenThreads& operator=(const EigenThreads&) = delete;
+
+ private:
+  int saved_;
+};
+
+// A critic: SimbaEncoder + ValueHead trained on a squared error against fixed targets.
+class Critic {
+ public:
+  Critic(Index input_dim, Index hidden, Index blocks, Index batch)
+      : encoder_(store_, "critic.encoder", input_dim, hidden, blocks),
+        head_(store_, "critic.head", hidden) {
+    store_.allocate();
+    simba::Rng rng(42);
+    encoder_.reset_parameters(rng);
+    head_.reset_parameters(rng);
+    optimizer_.emplace(store_, simba::AdamWConfig{1e-3});
+    x_.resize(input_dim, batch);
+    target_.resize(1, batch);
+    simba::fill_standard_normal(x_, rng);
+    simba::fill_standard_normal(target_, rng);
+    dq_.resize(1, batch);
+  }
+
+  // One training step; returns the loss before the update.
+  float step() {
+    store_.zero_grad();
+    const Mat& q = head_.forward(encoder_.forward(x_));
+    dq_.noalias() = (q - target_) * (2.0f / static_cast<float>(q.cols()));
+    const float loss = (q - target_).squaredNorm() / static_cast<float>(q.cols());
+    encoder_.backward(head_.backward(dq_));
+    optimizer_->step();
+    return loss;
+  }
+
+  const simba::ParameterStore<float>& store() const { return store_; }
+
+ private:
+  simba::ParameterStore<float> store_;
+  simba::SimbaEncoder<float> encoder_;
+  simba::ValueHead<float> head_;
+  std::optional<simba::AdamW<float>> optimizer_;
+  Mat x_, target_, dq_;
+};
+
+// An actor: SimbaEncoder + TanhGaussianHead with fixed noise and fixed upstream gradients (what
+// SAC's actor loss would provide for the action and the log-density).
+class Actor {
+ public:
+  Actor(Index input_dim, Index hidden, Index blocks, Index action_dim, Index batch)
+      : encoder_(store_, "actor.encoder", input_dim, hidden, blocks),
+        head_(store_, "actor.head", hidden, action_dim) {
+    store_.allocate();
+    simba::Rng rng(43);
+    encoder_.reset_parameters(rng);
+    head_.reset_parameters(rng);
+    optimizer_.emplace(store_, simba::AdamWConfig{1e-3});
+    x_.resize(input_dim, batch);
+    noise_.resize(action_dim, batch);
+    d_action_.resize(action_dim, batch);
+    simba::fill_standard_normal(x_, rng);
+    simba::fill_standard_normal(noise_, rng);
+    simba::fill_standard_normal(d_action_, rng);
+    d_log_prob_ = Mat::Constant(1, batch, 0.1f / static_cast<float>(batch));
+  }
+
+  float step() {
+    store_.zero_grad();
+    const Mat& action = head_.forward(encoder_.forward(x_), noise_);
+    const float objective = action.cwiseProduct(d_action_).sum();
+    encoder_.backward(head_.backward(d_action_, d_log_prob_));
+    optimizer_->step();
+    return objective;
+  }
+
+  const simba::ParameterStore<float>& store() const { return store_; }
+
+ private:
+  simba::ParameterStore<float> store_;
+  simba::SimbaEncoder<float> encoder_;
+  simba::TanhGaussianHead<float> head_;
+  std::optional<simba::AdamW<float>> optimizer_;
+  Mat x_, noise_, d_action_, d_log_prob_;
+};
+
+// Warm-up step, then the allocations of one more step. Checks the measured step trained.
+template <typename Network>
+AllocationCounts steady_state_step_allocations(Network& net) {
+  net.step();
+  const simba::Vector<float> before = net.store().values();
+  float result = 0;
+  const AllocationCounts counts = count_allocations([&] { result = net.step(); });
+  EXPECT_TRUE(std::isfinite(result));
+  EXPECT_GT((net.store().values() - before).cwiseAbs().maxCoeff(), 0.0f)
+      << "the measured step did not change the parameters";
+  return counts;
+}
+
+std::string describe(const AllocationCounts& c) {
+  return std::to_string(c.operator_new) + " operator new, " + std::to_string(c.eigen_heap) +
+         " Eigen heap";
+}
+
+void record(const std::string& key, const AllocationCounts& c) {
+  std::printf("%s: %s\n", key.c_str(), describe(c).c_str());
+  testing::Test::RecordProperty(key + "_operator_new", static_cast<int>(c.operator_new));
+  testing::Test::RecordProperty(key + "_eigen_heap", static_cast<int>(c.eigen_heap));
+}
+
+TEST(AllocationCounter, SeesOperatorNewAndEigenHeapAllocations) {
+  const AllocationCounts by_new = count_allocations([] {
+    // A volatile pointer: a new/delete pair whose pointer does not escape may be elided.
+    int* volatile p = new int(3);
+    delete p;
+    std::string s(100, 'x');
+    EXPECT_EQ(s.size(), 100u);
+  });
+  EXPECT_EQ(by_new.operator_new, 2);
+  EXPECT_EQ(by_new.eigen_heap, 0);
+
+  const AllocationCounts by_eigen = count_allocations([] {
+    Mat m = Mat::Zero(64, 64);
+    EXPECT_EQ(m.sum(), 0.0f);
+  });
+  EXPECT_EQ(by_eigen.operator_new, 0);
+  EXPECT_EQ(by_eigen.eigen_heap, 1);
+
+  const AllocationCounts none = count_allocations([] {});
+  EXPECT_EQ(none.total(), 0);
+}
+
+// The rule itself, at a size where Eigen's packing buffers fit on the stack. One thread: Eigen's
+// multi-threaded GEMM allocates its shared packing buffer on every product (see the report).
+TEST(NoAllocation, CriticSteadyStateStepAllocatesNothing) {
+  EigenThreads threads(1);
+  Critic critic(/*input_dim=*/17, /*hidden=*/32, /*blocks=*/2, /*batch=*/64);
+  const AllocationCounts c = steady_state_step_allocations(critic);
+  EXPECT_EQ(c.total(), 0) << describe(c);
+}
+
+TEST(NoAllocation, ActorSteadyStateStepAllocatesNothing) {
+  EigenThreads threads(1);
+  Actor actor(/*input_dim=*/17, /*hidden=*/32, /*blocks=*/1, /*action_dim=*/6, /*batch=*/64);
+  const AllocationCounts c = steady_state_step_allocations(actor);
+  EXPECT_EQ(c.total(), 0) << describe(c);
+}
+
+// Measurements at the paper's sizes: printed and recorded as test properties. operator new must
+// stay at zero everywhere; Eigen heap allocations are GEMM packing buffers larger than
+// EIGEN_STACK_ALLOCATION_LIMIT, or the buffer shared by Eigen's threads.
+void report(const std::string& name, int threads, AllocationCounts c) {
+  record(name + "_threads" + std::to_string(threads), c);
+  EXPECT_EQ(c.operator_new, 0) << name << ": " << describe(c);
+#ifdef SIMBA_GEMM_ALLOCATION_FREE
+  if (threads == 1) {
+    EXPECT_EQ(c.eigen_heap, 0) << name << ": " << describe(c);
+  }
+#endif
+}
+
+TEST(AllocationReport, SmallCriticWithEigenThreads) {
+  Critic critic(/*input_dim=*/17, /*hidden=*/32, /*blocks=*/2, /*batch=*/64);
+  report("small_critic", Eigen::nbThreads(), steady_state_step_allocations(critic));
+}
+
+TEST(AllocationReport, ActorSize) {
+  for (int threads : {1, Eigen::nbThreads()}) {
+    EigenThreads scope(threads);
+    Actor actor(/*input_dim=*/91, /*hidden=*/128, /*blocks=*/1, /*action_dim=*/6, /*batch=*/256);
+    report("actor", threads, steady_state_step_allocations(actor));
+  }
+}
+
+TEST(AllocationReport, CriticSize) {
+  for (int threads : {1, Eigen::nbThreads()}) {
+    EigenThreads scope(threads);
+    Critic critic(/*input_dim=*/91 + 6, /*hidden=*/512, /*blocks=*/2, /*batch=*/256);
+    report("critic", threads, steady_state_step_allocations(critic));
+  }
+}
+
+}  // namespace

@@ -1,0 +1,27 @@
+# cmake -DINCLUDE_DIR=<include root> -P check_umbrella.cmake
+# Fails unless simba/simba.hpp includes every other header under simba/, and nothing else.
+file(GLOB_RECURSE headers RELATIVE "${INCLUDE_DIR}" "${INCLUDE_DIR}/simba/*.hpp")
+list(REMOVE_ITEM headers simba/simba.hpp)
+file(STRINGS "${INCLUDE_DIR}/simba/simba.hpp" lines REGEX "^#include \"simba/")
+set(included)
+foreach(line ${lines})
+  string(REGEX REPLACE "^#include \"([^\"]+)\".*$" "\\1" header "${line}")
+  list(APPEND included ${header})
+endforeach()
+
+set(missing ${headers})
+if(included)
+  list(REMOVE_ITEM missing ${included})
+endif()
+set(unknown ${included})
+if(headers)
+  list(REMOVE_ITEM unknown ${headers})
+endif()
+if(missing OR unknown)
+  list(JOIN missing "\n  " missing)
+  list(JOIN unknown "\n  " unknown)
+  message(FATAL_ERROR "include/simba/simba.hpp is out of date.\n"
+                      "Not included:\n  ${missing}\nIncluded but not a header of the tree:\n  ${unknown}")
+endif()
+list(LENGTH headers count)
+message(STATUS "simba/simba.hpp includes all ${count} headers")

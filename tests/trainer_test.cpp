@@ -1,0 +1,354 @@
+// Tests of the training loop (include/simba/rl/trainer.hpp): RSNorm bookkeeping, warm-up, the
+// replay-ratio accumulator, episode boundaries, evaluation, callbacks and determinism.
+#include "simba/rl/trainer.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "simba/core/random.hpp"
+#include "simba/layers/running_norm.hpp"
+#include "simba/rl/agent_checkpoint.hpp"
+#include "simba/rl/envs/pendulum.hpp"
+
+namespace simba {
+namespace {
+
+using envs::Pendulum;
+
+SacConfig tiny_config(std::uint64_t seed = 7) {
+  SacConfig c;
+  c.actor = {"simba", 8, 1};
+  c.critic = {"simba", 16, 1};
+  c.batch_size = 16;
+  c.buffer_capacity = 1000;
+  c.warmup_steps = 20;
+  c.replay_ratio = 1.0;
+  c.actor_lr = c.critic_lr = c.temperature_lr = 1e-3;
+  c.seed = seed;
+  return c;
+}
+
+TrainerConfig quiet_loop() {
+  TrainerConfig t;
+  t.eval_every = 0;
+  t.eval_at_start = false;
+  t.eval_episodes = 1;
+  return t;
+}
+
+// Observation [episode, step]; action 1-D. Odd episodes terminate on their 3rd step, even ones are
+// truncated by the time limit of 5 steps. Reward = step index after the step.
+class ScriptedEnv {
+ public:
+  Index observation_dim() const { return 2; }
+  Index action_dim() const { return 1; }
+  int max_episode_steps() const { return 5; }
+  const Eigen::VectorXd& reset(Rng&) {
+    ++episode_;
+    step_ = 0;
+    write();
+    return obs_;
+  }
+  envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action) {
+    if (action.size() != 1 || std::abs(action[0]) > 1) throw std::invalid_argument("action");
+    ++step_;
+    write();
+    const bool terminated = episode_ % 2 == 1 && step_ == 3;
+    const bool truncated = step_ == 5;
+    return envs::StepResult{obs_, static_cast<double>(step_), terminated, truncated};
+  }
+
+ private:
+  void write() {
+    obs_[0] = episode_;
+    obs_[1] = step_;
+  }
+  int episode_ = -1;
+  int step_ = 0;
+  Eigen::VectorXd obs_ = Eigen::VectorXd::Zero(2);
+};
+
+template <typename Env>
+std::vector<std::int64_t> updates_after_each_step(Trainer<Env>& t, int steps) {
+  std::vector<std::int64_t> counts;
+  for (int i = 0; i < steps; ++i) {
+    t.step();
+    counts.push_back(t.updates());
+  }
+  return counts;
+}
+
+TEST(Trainer, RsnormSeesEachActedObservationOnceIncludingWarmupAndNeverEvaluation) {
+  SacConfig c = tiny_config();
+  c.warmup_steps = 30;
+  Sac<float> agent(3, 1, c);
+  TrainerConfig tc;
+  tc.eval_every = 25;  // evaluations inside warm-up and after it
+  tc.eval_episodes = 2;
+  tc.eval_at_start = true;
+  Trainer<Pendulum> t(agent, Pendulum(40), Pendulum(40), tc);
+
+  RunningNorm<float> expected(3);
+  const int steps = 100;  // 2.5 episodes: resets included
+  for (int i = 0; i < steps; ++i) {
+    expected.update(t.observation().cast<float>());
+    t.step();
+  }
+  (void)t.evaluate();
+  (void)t.report();
+  EXPECT_EQ(agent.rsnorm().count(), RunningNorm<float>::kInitialCount + steps);
+  for (Index i = 0; i < 3; ++i) {
+    EXPECT_EQ(agent.rsnorm().mean()[i], expected.mean()[i]) << i;
+    EXPECT_EQ(agent.rsnorm().var()[i], expected.var()[i]) << i;
+  }
+}
+
+TEST(Trainer, NoUpdatesDuringWarmupAndWarmupActionsAreUniformFromTheTrainerEngine) {
+  SacConfig c = tiny_config();
+  c.warmup_steps = 60;
+  Sac<float> agent(3, 1, c);
+  const std::uint32_t initial = parameter_checksum(agent);
+  const std::string agent_engine = rng_state(agent.rng());
+  Trainer<Pendulum> t(agent, Pendulum(), Pendulum(), quiet_loop());
+  const auto counts = updates_after_each_step(t, 60);
+  for (const auto n : counts) EXPECT_EQ(n, 0);
+  EXPECT_EQ(parameter_checksum(agent), initial);
+  EXPECT_EQ(agent.actor_optimizer().step_count(), 0);
+  EXPECT_EQ(rng_state(agent.rng()), agent_engine) << "warm-up must not sample the policy";
+  ASSERT_EQ(t.buffer().size(), 60);
+  const auto actions = t.buffer().actions().leftCols(60);
+  EXPECT_LE(actions.maxCoeff(), 1.0f);
+  EXPECT_GE(actions.minCoeff(), -1.0f);
+  EXPECT_GT(actions.maxCoeff(), 0.5f);
+  EXPECT_LT(actions.minCoeff(), -0.5f);
+
+  t.step();  // the first policy step: one update, the agent's engine is used
+  EXPECT_EQ(t.updates(), 1);
+  EXPECT_NE(parameter_checksum(agent), initial);
+  EXPECT_NE(rng_state(agent.rng()), agent_engine);
+}
+
+TEST(Trainer, ReplayRatioHalfUpdatesEveryOtherStep) {
+  SacConfig c = tiny_config();
+  c.warmup_steps = 10;
+  c.replay_ratio = 0.5;
+  Sac<float> agent(3, 1, c);
+  Trainer<Pendulum> t(agent, Pendulum(), Pendulum(), quiet_loop());
+  const auto counts = updates_after_each_step(t, 30);
+  for (int i = 0; i < 30; ++i) {
+    const int steps = i + 1;
+    const std::int64_t want = steps <= 10 ? 0 : (steps - 10) / 2;
+    EXPECT_EQ(counts[static_cast<std::size_t>(i)], want) << "after " << steps << " steps";
+  }
+  EXPECT_EQ(t.replay_accumulator(), 0.0);
+  t.step();
+  EXPECT_EQ(t.replay_accumulator(), 0.5);
+}
+
+TEST(Trainer, ReplayRatioTwoUpdatesTwicePerStep) {
+  SacConfig c = tiny_config();
+  c.warmup_steps = 10;
+  c.replay_ratio = 2.0;
+  Sac<float> agent(3, 1, c);
+  Trainer<Pendulum> t(agent, Pendulum(), Pendulum(), quiet_loop());
+  const auto counts = updates_after_each_step(t, 20);
+  for (int i = 0; i < 20; ++i) {
+    const int steps = i + 1;
+    EXPECT_EQ(counts[static_cast<std::size_t>(i)], steps <= 10 ? 0 : 2 * (steps - 10))
+        << "after " << steps << " steps";
+  }
+}
+
+TEST(Trainer, FractionalReplayRatioKeepsItsLongRunAverage) {
+  SacConfig c = tiny_config();
+  c.warmup_steps = 5;
+  c.replay_ratio = 0.3;
+  Sac<float> agent(3, 1, c);
+  Trainer<Pendulum> t(agent, Pendulum(), Pendulum(), quiet_loop());
+  const auto counts = updates_after_each_step(t, 105);
+  for (int i = 0; i < 105; ++i) {
+    const double ideal = 0.3 * std::max(0, i + 1 - 5);
+    EXPECT_LE(std::abs(static_cast<double>(counts[static_cast<std::size_t>(i)]) - ideal), 1.0);
+  }
+  EXPECT_GE(t.replay_accumulator(), 0.0);
+  EXPECT_LT(t.replay_accumulator(), 1.0);
+}
+
+TEST(Trainer, StoresBothFlagsKeepsTheFinalObservationAndResetsAfterEitherEnd) {
+  SacConfig c = tiny_config();
+  c.warmup_steps = 100;  // random actions only: this test is about the bookkeeping
+  Sac<float> agent(2, 1, c);
+  std::vector<EpisodeReport> episodes;
+  TrainerCallbacks cb;
+  cb.on_episode = [&](const EpisodeReport& e) { episodes.push_back(e); };
+  Trainer<ScriptedEnv> t(agent, ScriptedEnv(), ScriptedEnv(), quiet_loop(), cb);
+  // Episodes: 0 truncated after 5 steps, 1 terminated after 3, 2 truncated after 5.
+  for (int i = 0; i < 13; ++i) t.step();
+  const auto& b = t.buffer();
+  ASSERT_EQ(b.size(), 13);
+  const std::vector<int> episode = {0, 0, 0, 0, 0, 1, 1, 1, 2, 2, 2, 2, 2};
+  const std::vector<int> step = {0, 1, 2, 3, 4, 0, 1, 2, 0, 1, 2, 3, 4};
+  for (Index i = 0; i < 13; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    EXPECT_EQ(b.observations()(0, i), episode[k]) << i;
+    EXPECT_EQ(b.observations()(1, i), step[k]) << i;
+    // next_obs is the observation the step returned, also on the last step of an episode.
+    EXPECT_EQ(b.next_observations()(0, i), episode[k]) << i;
+    EXPECT_EQ(b.next_observations()(1, i), step[k] + 1) << i;
+    EXPECT_EQ(b.terminations()(0, i), i == 7 ? 1.0f : 0.0f) << i;
+    EXPECT_EQ(b.truncations()(0, i), i == 4 || i == 12 ? 1.0f : 0.0f) << i;
+  }
+  ASSERT_EQ(episodes.size(), 3u);
+  EXPECT_EQ(episodes[0].length, 5);
+  EXPECT_FALSE(episodes[0].terminated);
+  EXPECT_EQ(episodes[0].episode_return, 1 + 2 + 3 + 4 + 5);
+  EXPECT_EQ(episodes[1].length, 3);
+  EXPECT_TRUE(episodes[1].terminated);
+  EXPECT_EQ(episodes[1].env_step, 8);
+  EXPECT_EQ(t.episodes(), 3);
+  EXPECT_EQ(t.observation()[0], 3);  // the loop acts next from the fresh episode's observation
+  EXPECT_EQ(t.observation()[1], 0);
+}
+
+TEST(Trainer, SameSeedGivesBitIdenticalRunsAndAnotherSeedDoesNot) {
+  const auto run = [](std::uint64_t seed) {
+    auto agent = std::make_unique<Sac<float>>(3, 1, tiny_config(seed));
+    Trainer<Pendulum> t(*agent, Pendulum(50), Pendulum(50), quiet_loop());
+    t.train(120);
+    EXPECT_EQ(t.updates(), 100);
+    return agent;
+  };
+  const auto a = run(3), b = run(3), other = run(4);
+  EXPECT_EQ(a->actor().params().values(), b->actor().params().values());
+  EXPECT_EQ(a->critic(0).params().values(), b->critic(0).params().values());
+  EXPECT_EQ(a->target_critic(0).params().values(), b->target_critic(0).params().values());
+  EXPECT_EQ(a->temperature().values(), b->temperature().values());
+  EXPECT_EQ(parameter_checksum(*a), parameter_checksum(*b));
+  EXPECT_NE(parameter_checksum(*a), parameter_checksum(*other));
+}
+
+TEST(Trainer, EvaluationIsDeterministicOnTheSeparateEnvAndChangesNothingOfTraining) {
+  Sac<float> agent(3, 1, tiny_config());
+  TrainerConfig tc = quiet_loop();
+  tc.eval_episodes = 3;
+  Trainer<Pendulum> t(agent, Pendulum(30), Pendulum(30), tc);
+  t.train(45);  // mid-episode, after some updates
+
+  const std::uint32_t params = parameter_checksum(agent);
+  const std::string engines = rng_state(agent.rng()) + rng_state(t.rng()) + rng_state(t.env_rng());
+  const Eigen::VectorXd obs = t.observation();
+  const envs::PendulumState state = t.train_env().state();
+  const double count = agent.rsnorm().count();
+
+  const EvalResult first = t.evaluate();
+  const EvalResult second = t.evaluate();
+  ASSERT_EQ(first.returns.size(), 3u);
+  EXPECT_EQ(first.returns, second.returns);
+
+  // The same episodes by hand: deterministic actions, resets from the evaluation seed.
+  Rng rng(derive_seed(agent.config().seed, 3));
+  Pendulum env(30);
+  double sum = 0;
+  for (int e = 0; e < 3; ++e) {
+    Eigen::VectorXd o = env.reset(rng);
+    double total = 0;
+    for (;;) {
+      const auto r = env.step(agent.act(o, true));
+      total += r.reward;
+      if (r.truncated) break;
+      o = r.observation;
+    }
+    EXPECT_EQ(first.returns[static_cast<std::size_t>(e)], total) << e;
+    sum += total;
+  }
+  EXPECT_DOUBLE_EQ(first.mean, sum / 3);
+  double sq = 0;
+  for (const double v : first.returns) sq += (v - first.mean) * (v - first.mean);
+  EXPECT_DOUBLE_EQ(first.std, std::sqrt(sq / 3));
+
+  EXPECT_EQ(parameter_checksum(agent), params);
+  EXPECT_EQ(rng_state(agent.rng()) + rng_state(t.rng()) + rng_state(t.env_rng()), engines);
+  EXPECT_EQ(t.observation(), obs);
+  EXPECT_EQ(t.train_env().state().theta, state.theta);
+  EXPECT_EQ(t.train_env().elapsed_steps(), 45 - 30);
+  EXPECT_EQ(agent.rsnorm().count(), count);
+  EXPECT_EQ(t.env_steps(), 45);
+}
+
+TEST(Trainer, ReportsAfterEveryEvaluationIntervalWithWindowMeans) {
+  SacConfig c = tiny_config();
+  c.warmup_steps = 30;
+  Sac<float> agent(3, 1, c);
+  TrainerConfig tc;
+  tc.eval_every = 25;
+  tc.eval_episodes = 1;
+  tc.eval_at_start = true;
+  std::vector<TrainingReport> reports;
+  TrainerCallbacks cb;
+  cb.on_report = [&](const TrainingReport& r) { reports.push_back(r); };
+  Trainer<Pendulum> t(agent, Pendulum(20), Pendulum(20), tc, cb);
+  t.train(100);
+  ASSERT_EQ(reports.size(), 5u);
+  for (std::size_t i = 0; i < reports.size(); ++i)
+    EXPECT_EQ(reports[i].env_step, static_cast<std::int64_t>(25 * i));
+  EXPECT_EQ(reports[1].updates, 0);
+  EXPECT_TRUE(std::isnan(reports[1].critic_loss)) << "no updates in the window";
+  EXPECT_EQ(reports[2].updates, 20);
+  EXPECT_TRUE(std::isfinite(reports[2].critic_loss));
+  EXPECT_GT(reports[2].alpha, 0);
+  EXPECT_EQ(reports[4].updates, 70);
+  EXPECT_GE(reports[4].wall_seconds, reports[3].wall_seconds);
+  EXPECT_EQ(t.last_report().env_step, 100);
+  // Training episodes of 20 steps: 5 of them in 100 steps.
+  EXPECT_EQ(t.episodes(), 5);
+}
+
+TEST(Trainer, PeriodicCheckpointsAreWrittenAndAnnounced) {
+  const std::string path = ::testing::TempDir() + "trainer_test_periodic.simba";
+  std::remove(path.c_str());
+  TrainerConfig tc = quiet_loop();
+  tc.checkpoint_every = 40;
+  tc.checkpoint_path = path;
+  std::vector<std::int64_t> saved_at;
+  Sac<float> agent(3, 1, tiny_config());
+  Trainer<Pendulum>* self = nullptr;
+  TrainerCallbacks cb;
+  cb.on_checkpoint = [&](const std::string& p) {
+    EXPECT_EQ(p, path);
+    saved_at.push_back(self->env_steps());
+  };
+  Trainer<Pendulum> t(agent, Pendulum(), Pendulum(), tc, cb);
+  self = &t;
+  t.train(100);
+  EXPECT_EQ(saved_at, (std::vector<std::int64_t>{40, 80}));
+  const CheckpointReader reader(path);
+  EXPECT_TRUE(reader.has_section("trainer.state"));
+  EXPECT_TRUE(reader.has_section("sac.actor.parameters"));
+  std::remove(path.c_str());
+}
+
+TEST(Trainer, RejectsEnvironmentsOfOtherDimensionsAndBadSettings) {
+  Sac<float> agent(4, 1, tiny_config());
+  EXPECT_THROW(Trainer<Pendulum>(agent, Pendulum(), Pendulum(), quiet_loop()),
+               std::invalid_argument);
+  Sac<float> good(3, 1, tiny_config());
+  TrainerConfig tc = quiet_loop();
+  tc.eval_episodes = 0;
+  EXPECT_THROW(Trainer<Pendulum>(good, Pendulum(), Pendulum(), tc), std::invalid_argument);
+  tc = quiet_loop();
+  tc.checkpoint_every = 10;  // without a path
+  EXPECT_THROW(Trainer<Pendulum>(good, Pendulum(), Pendulum(), tc), std::invalid_argument);
+}
+
+TEST(Trainer, DeriveSeedSeparatesStreams) {
+  EXPECT_NE(derive_seed(0, 1), derive_seed(0, 2));
+  EXPECT_NE(derive_seed(0, 1), derive_seed(1, 1));
+  EXPECT_EQ(derive_seed(5, 3), derive_seed(5, 3));
+}
+
+}  // namespace
+}  // namespace simba
