@@ -57,8 +57,8 @@ class SimbaSacCli : public ::testing::Test {
 
   Result run(const std::string& args, const char* program = kExecutable) const {
     const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string command = std::string("'") + program + "' " + args + " >'" +
-                                out.string() + "' 2>'" + err.string() + "'";
+    const std::string command = std::string("'") + program + "' " + args + " >'" + out.string() +
+                                "' 2>'" + err.string() + "'";
     const int raw = std::system(command.c_str());
     Result r;
     r.status = raw != -1 && WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
