@@ -1,5 +1,6 @@
 // End-to-end smoke tests: SAC with SimBa networks learns Pendulum through the Trainer.
-//   SacSmoke.PendulumSmallNetworksLearnInFiveThousandSteps  default set (a few seconds)
+//   SacSmoke.PendulumSmallNetworksLearnInFiveThousandSteps  default set (a few seconds; skipped
+//     in sanitizer builds)
 //   SacSmoke.DISABLED_PendulumPresetReachesMinus200          the example's preset (20k steps,
 //     about a minute of CPU), run by ctest as sac_smoke.pendulum_preset with the label "slow"
 //     (tests/sac_smoke.cmake)
@@ -40,6 +41,11 @@ Outcome train_pendulum(const SacConfig& config, std::int64_t steps, int eval_epi
 }
 
 TEST(SacSmoke, PendulumSmallNetworksLearnInFiveThousandSteps) {
+#if defined(__SANITIZE_ADDRESS__)
+  // About 30 times slower under ASan/UBSan (two minutes); the loop's memory safety is covered by
+  // trainer_test and agent_checkpoint_test, which run there.
+  GTEST_SKIP() << "learning check skipped in sanitizer builds";
+#endif
   SacConfig c;
   c.actor = {"simba", 32, 1};
   c.critic = {"simba", 64, 1};
