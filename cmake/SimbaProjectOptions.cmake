@@ -30,7 +30,11 @@ endif()
 
 if(SIMBA_SANITIZE)
   target_compile_options(simba_project_options INTERFACE
-    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+    # Instrumented Eigen code compiles slowly: a test at RelWithDebInfo's -O2 -g takes about 4x
+    # its Release compile, at -O1 -g1 about 2.5x, with the same checks and file:line stack traces.
+    # These come after the configuration's flags, so they win; Debug keeps its -O0 -g.
+    "$<$<CONFIG:RelWithDebInfo,Release,MinSizeRel>:-O1;-g1>")
   target_link_options(simba_project_options INTERFACE -fsanitize=address,undefined)
 endif()
 

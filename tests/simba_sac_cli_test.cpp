@@ -20,15 +20,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-#ifdef SIMBA_SAC_EXECUTABLE
+#if !defined(SIMBA_SAC_EXECUTABLE) || !defined(SIMBA_SAC_WORK_DIR) || !defined(SIMBA_PLOT_SCRIPT)
+#error "tests/simba_sac_cli.cmake defines the paths this test needs"
+#endif
 constexpr const char* kExecutable = SIMBA_SAC_EXECUTABLE;
 constexpr const char* kWorkDir = SIMBA_SAC_WORK_DIR;
 constexpr const char* kPlotScript = SIMBA_PLOT_SCRIPT;
-#else
-constexpr const char* kExecutable = nullptr;
-constexpr const char* kWorkDir = nullptr;
-constexpr const char* kPlotScript = nullptr;
-#endif
 
 // A tiny, fast run: small networks, short warm-up, an evaluation every 100 steps.
 const std::string kTiny =
@@ -48,7 +45,6 @@ std::string slurp(const fs::path& path) {
 class SimbaSacCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (kExecutable == nullptr) GTEST_SKIP() << "built without the simba_sac example";
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
     dir_ = fs::path(kWorkDir) / info->name();
     fs::remove_all(dir_);
