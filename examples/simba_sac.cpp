@@ -4,7 +4,7 @@
 //   simba_sac --resume runs/pendulum_seed0 --steps 40000      (continue the same run)
 //
 // Writes OUT/progress.csv (one row per evaluation), OUT/summary.json and OUT/checkpoint.simba (the
-// whole training state, saved atomically). Usage errors exit with status 2, training errors with 1.
+// whole training state, saved atomically); with --log-plasticity also OUT/plasticity.csv. Usage errors exit with status 2, training errors with 1.
 #include <unistd.h>
 
 #include <Eigen/Core>
@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "simba/rl/agent_checkpoint.hpp"
+#include "simba/rl/critic_plasticity.hpp"
 #include "simba/rl/env_registry.hpp"
 #include "simba/rl/sac.hpp"
 #include "simba/rl/trainer.hpp"
@@ -33,6 +34,7 @@ constexpr const char* kCheckpointFile = "checkpoint.simba";
 constexpr const char* kProgressHeader =
     "env_step,wall_s,eval_return_mean,eval_return_std,critic_loss,actor_loss,alpha,entropy,q_mean,"
     "updates_per_s";
+constexpr const char* kPlasticityHeader = "env_step,dormant_ratio,srank,feature_norm";
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -42,13 +44,14 @@ struct UsageError : std::runtime_error {
 struct Options {
   std::string env = "pendulum";
   bool paper_sizes = false;
-  std::optional<std::int64_t> steps, seed, warmup, eval_every, eval_episodes, checkpoint_every,
+  std::optional<std::int64_t> steps, seed, warmup, warmup_repeat, eval_every, eval_episodes, checkpoint_every,
       batch, critics, actor_hidden, critic_hidden, actor_blocks, critic_blocks, buffer_size;
   std::optional<std::string> actor_arch, critic_arch;
   std::optional<double> replay_ratio, lr, actor_lr, critic_lr, gamma;
   int threads = 1;
   std::string out, resume;
   bool quiet = false;
+  bool log_plasticity = false;
 };
 
 const char* kUsage = R"(usage: simba_sac [options]
@@ -73,6 +76,8 @@ steps, warm-up, replay ratio, discount from the horizon heuristic, critics); fla
   --replay-ratio X       updates per environment step (fractions accumulate)
   --batch N              batch size
   --warmup N             uniform random steps before the first update
+  --warmup-repeat N      hold each uniform warm-up action for N steps (default 1; the
+                         mountaincar preset uses 20)
   --buffer-size N        replay capacity
   --eval-every N         evaluate every N steps (0: only at the end)
   --eval-episodes N      deterministic episodes per evaluation
@@ -82,6 +87,10 @@ steps, warm-up, replay ratio, discount from the horizon heuristic, critics); fla
                          resumed directory)
   --resume DIR           continue the run saved in DIR/checkpoint.simba; give the same
                          configuration flags as the first run (a different one is refused)
+  --log-plasticity       at every evaluation, also write the critic's plasticity metrics
+                         (dormant ratio at tau 0.1, srank at delta 0.01, mean feature norm of
+                         its final features on a batch drawn from the replay buffer) to
+                         OUT/plasticity.csv; training is unchanged by it
   --quiet                no progress output
   --help                 this text
 )";
@@ -139,6 +148,9 @@ Options parse_options(int argc, char** argv, bool& help) {
     } else if (flag == "--quiet") {
       no_value();
       o.quiet = true;
+    } else if (flag == "--log-plasticity") {
+      no_value();
+      o.log_plasticity = true;
     } else if (flag == "--env") {
       o.env = value();
       if (!simba::is_env_name(o.env)) {
@@ -152,6 +164,8 @@ Options parse_options(int argc, char** argv, bool& help) {
       o.seed = parse_int(flag, value(), 0);
     } else if (flag == "--warmup") {
       o.warmup = parse_int(flag, value(), 0);
+    } else if (flag == "--warmup-repeat") {
+      o.warmup_repeat = parse_int(flag, value(), 1);
     } else if (flag == "--eval-every") {
       o.eval_every = parse_int(flag, value(), 0);
     } else if (flag == "--eval-episodes") {
@@ -218,6 +232,7 @@ RunConfig make_config(const Options& o) {
   if (o.steps) p.steps = *o.steps;
   if (o.seed) c.seed = static_cast<std::uint64_t>(*o.seed);
   if (o.warmup) c.warmup_steps = *o.warmup;
+  if (o.warmup_repeat) c.warmup_action_repeat = *o.warmup_repeat;
   if (o.eval_every) p.eval_every = *o.eval_every;
   if (o.eval_episodes) p.eval_episodes = static_cast<int>(*o.eval_episodes);
   if (o.batch) c.batch_size = *o.batch;
@@ -303,17 +318,18 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
   std::filesystem::rename(tmp, path);
 }
 
-// Keeps the rows of an existing progress.csv up to `last_step` (a resumed run repeats the steps
-// after its checkpoint, so later rows would appear twice), or starts a new file.
-void prepare_progress(const std::filesystem::path& path, const std::filesystem::path& previous,
-                      std::int64_t last_step) {
-  std::string kept = std::string(kProgressHeader) + "\n";
+// Keeps the rows of an existing per-evaluation CSV (progress.csv, plasticity.csv) up to
+// `last_step` (a resumed run repeats the steps after its checkpoint, so later rows would appear
+// twice), or starts a new file with `header`.
+void prepare_csv(const std::filesystem::path& path, const char* header,
+                 const std::filesystem::path& previous, std::int64_t last_step) {
+  std::string kept = std::string(header) + "\n";
   std::ifstream in(previous);
   std::string line;
-  bool header = true;
+  bool first = true;
   while (std::getline(in, line)) {
-    if (header) {
-      header = false;
+    if (first) {  // the previous file's header
+      first = false;
       continue;
     }
     if (line.empty()) continue;
@@ -347,6 +363,9 @@ std::string summary_json(const RunConfig& rc, const simba::Sac<float>& agent,
   j << "  \"updates_per_s\": " << json_number(wall_seconds > 0 ? updates / wall_seconds : 0)
     << ",\n";
   j << "  \"parameter_checksum\": " << json_string(checksum) << ",\n";
+  // Per network (each critic has this many; targets are copies).
+  j << "  \"actor_parameters\": " << agent.actor().params().size() << ",\n";
+  j << "  \"critic_parameters\": " << agent.critic(0).params().size() << ",\n";
   j << "  \"config\": {\n";
   j << "    \"env\": " << json_string(p.env) << ",\n";
   j << "    \"steps\": " << p.steps << ",\n";
@@ -391,18 +410,29 @@ int run(const Options& o) {
   // Load before creating anything, so that a refused resume leaves no trace.
   if (!o.resume.empty()) trainer.load_checkpoint((fs::path(o.resume) / kCheckpointFile).string());
   fs::create_directories(out);
-  if (!o.resume.empty()) {
-    prepare_progress(progress, fs::path(o.resume) / "progress.csv", trainer.env_steps());
-    if (!o.quiet)
-      std::printf("resumed %s at step %lld\n", (fs::path(o.resume) / kCheckpointFile).c_str(),
-                  static_cast<long long>(trainer.env_steps()));
-  } else {
-    prepare_progress(progress, fs::path(), -1);
-  }
+  const fs::path plasticity = out / "plasticity.csv";
+  // A resumed run keeps the rows of the resumed directory's files up to its checkpoint.
+  const auto previous = [&](const char* file) {
+    return o.resume.empty() ? fs::path() : fs::path(o.resume) / file;
+  };
+  const std::int64_t kept_until = o.resume.empty() ? -1 : trainer.env_steps();
+  prepare_csv(progress, kProgressHeader, previous("progress.csv"), kept_until);
+  if (o.log_plasticity)
+    prepare_csv(plasticity, kPlasticityHeader, previous("plasticity.csv"), kept_until);
+  if (!o.resume.empty() && !o.quiet)
+    std::printf("resumed %s at step %lld\n", previous(kCheckpointFile).c_str(),
+                static_cast<long long>(trainer.env_steps()));
   const bool tty = !o.quiet && ::isatty(STDOUT_FILENO);
 
   std::ofstream csv(progress, std::ios::app);
   if (!csv) throw std::runtime_error("cannot open " + progress.string());
+  std::ofstream plasticity_csv;
+  if (o.log_plasticity) {
+    plasticity_csv.open(plasticity, std::ios::app);
+    if (!plasticity_csv) throw std::runtime_error("cannot open " + plasticity.string());
+  }
+  simba::CriticPlasticityOptions probe_options;
+  probe_options.batch_size = p.sac.batch_size;
   double last_eval = trainer.has_report() ? trainer.last_report().eval_return_mean
                                           : std::numeric_limits<double>::quiet_NaN();
   trainer.callbacks().on_report = [&](const simba::TrainingReport& r) {
@@ -412,12 +442,30 @@ int run(const Options& o) {
         << ',' << csv_number(r.q_mean) << ',' << csv_number(r.updates_per_s) << '\n';
     csv.flush();
     last_eval = r.eval_return_mean;
+    if (!csv) throw std::runtime_error("cannot write " + progress.string());
     if (!o.quiet && !tty)
       std::printf(
           "step %lld  eval %.1f +- %.1f  critic_loss %.4g  alpha %.4g  %.0f steps/s  "
           "%.0f updates/s  %.1f s\n",
           static_cast<long long>(r.env_step), r.eval_return_mean, r.eval_return_std, r.critic_loss,
           r.alpha, r.env_steps_per_s, r.updates_per_s, r.wall_seconds);
+    // Before the first step the buffer is empty and there is nothing to probe with.
+    if (o.log_plasticity && trainer.buffer().size() > 0) {
+      // The probe's own engine, a function of (seed, step): reproducible, and no training engine
+      // moves.
+      const std::uint64_t probe_seed =
+          p.sac.seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(r.env_step);
+      const simba::PlasticityMetrics m =
+          simba::critic_plasticity(agent, trainer.buffer(), probe_seed, probe_options);
+      plasticity_csv << r.env_step << ',' << csv_number(m.dormant_ratio) << ',' << m.srank << ','
+                     << csv_number(m.feature_norm) << '\n';
+      plasticity_csv.flush();
+      if (!plasticity_csv) throw std::runtime_error("cannot write " + plasticity.string());
+      if (!o.quiet && !tty)
+        std::printf("step %lld  critic features: dormant %.3f  srank %lld  norm %.4g\n",
+                    static_cast<long long>(r.env_step), m.dormant_ratio,
+                    static_cast<long long>(m.srank), m.feature_norm);
+    }
     std::fflush(stdout);
   };
 

@@ -86,7 +86,7 @@ void expect_same_training_state(Trainer<Env>& a, Trainer<Env>& b) {
 // 2N steps in one go == N steps, save, load into a fresh agent and trainer, N more steps.
 template <typename Env>
 void check_resume_equivalence(const SacConfig& config, const std::function<Env()>& make_env,
-                              const std::string& name) {
+                              const std::string& name, double accumulator_at_save = 0.5) {
   const int n = 151;  // odd: the accumulator holds 0.5 at the save; mid-episode; buffer wrapped
   Sac<float> straight_agent(make_env().observation_dim(), make_env().action_dim(), config);
   Trainer<Env> straight(straight_agent, make_env(), make_env(), loop_config());
@@ -97,14 +97,14 @@ void check_resume_equivalence(const SacConfig& config, const std::function<Env()
     Sac<float> first_agent(make_env().observation_dim(), make_env().action_dim(), config);
     Trainer<Env> first(first_agent, make_env(), make_env(), loop_config());
     first.train(n);
-    ASSERT_EQ(first.replay_accumulator(), 0.5);
+    ASSERT_EQ(first.replay_accumulator(), accumulator_at_save);
     first.save_checkpoint(path);
   }
   Sac<float> resumed_agent(make_env().observation_dim(), make_env().action_dim(), config);
   Trainer<Env> resumed(resumed_agent, make_env(), make_env(), loop_config());
   resumed.load_checkpoint(path);
   EXPECT_EQ(resumed.env_steps(), n);
-  EXPECT_EQ(resumed.replay_accumulator(), 0.5);
+  EXPECT_EQ(resumed.replay_accumulator(), accumulator_at_save);
   resumed.train(2 * n);
   EXPECT_GT(resumed_agent.updates(), 100);
   expect_same_training_state(straight, resumed);
@@ -119,6 +119,14 @@ TEST(AgentCheckpoint, ResumedTrainingIsBitIdenticalToAnUninterruptedRun) {
 TEST(AgentCheckpoint, ResumeRestoresAnEnvironmentsOwnNoiseEngineAndTwoCritics) {
   check_resume_equivalence<LqrDistractor>(
       small_config(2), [] { return LqrDistractor(2, 3, 70); }, "resume_lqr");
+}
+
+TEST(AgentCheckpoint, ResumeInsideAHeldWarmupActionIsBitIdentical) {
+  SacConfig c = small_config();
+  c.warmup_steps = 200;         // the save at step 151 is inside the warm-up,
+  c.warmup_action_repeat = 7;   // 4 steps into a held action
+  check_resume_equivalence<Pendulum>(
+      c, [] { return Pendulum(60); }, "resume_held_warmup", 0.0);
 }
 
 TEST(AgentCheckpoint, AgentAloneRoundTripsEveryPiece) {

@@ -147,6 +147,11 @@ TEST_F(SimbaSacCli, WritesProgressSummaryAndCheckpoint) {
   EXPECT_EQ(json_value(summary, "critic.hidden"), "8");
   EXPECT_EQ(json_value(summary, "actor.arch"), "\"simba\"");
   EXPECT_EQ(json_value(summary, "seed"), "3");
+  // Hand counts. Critic: input Linear 4x8 + 8; block LN 2*8, fc1 8x32 + 32, fc2 32x8 + 8; post-LN
+  // 2*8; value head 8 + 1. Actor: input Linear 3x8 + 8, the same block and post-LN, mean and
+  // log-std heads 2 * (8 + 1).
+  EXPECT_EQ(json_value(summary, "critic_parameters"), std::to_string(40 + 568 + 16 + 9));
+  EXPECT_EQ(json_value(summary, "actor_parameters"), std::to_string(32 + 568 + 16 + 18));
 
   const simba::CheckpointReader checkpoint((dir_ / "run" / "checkpoint.simba").string());
   EXPECT_TRUE(checkpoint.has_section("sac.config"));
@@ -185,6 +190,36 @@ TEST_F(SimbaSacCli, ResumeInAFreshProcessIsBitIdentical) {
   EXPECT_EQ(lines(slurp(dir_ / "split" / "progress.csv")).size(), rows_a.size());
   EXPECT_EQ(json_value(slurp(dir_ / "split" / "summary.json"), "parameter_checksum"),
             json_value(a, "parameter_checksum"));
+}
+
+TEST_F(SimbaSacCli, LogPlasticityWritesOneRowPerEvaluationAndChangesNoTraining) {
+  ASSERT_EQ(run(kTiny + " --steps 400 --out " + dir("plain")).status, 0);
+  const Result r = run(kTiny + " --steps 400 --log-plasticity --out " + dir("logged"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "plain" / "plasticity.csv")) << "only when asked";
+  EXPECT_EQ(json_value(slurp(dir_ / "plain" / "summary.json"), "parameter_checksum"),
+            json_value(slurp(dir_ / "logged" / "summary.json"), "parameter_checksum"))
+      << "logging must not change training";
+
+  const auto rows = lines(slurp(dir_ / "logged" / "plasticity.csv"));
+  ASSERT_EQ(rows.size(), 5u) << "the step-0 evaluation has an empty buffer and no row";
+  EXPECT_EQ(rows[0], "env_step,dormant_ratio,srank,feature_norm");
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const auto f = fields(rows[i]);
+    ASSERT_EQ(f.size(), 4u) << rows[i];
+    EXPECT_EQ(f[0], std::to_string(100 * i));
+    EXPECT_GE(std::stod(f[1]), 0);
+    EXPECT_LE(std::stod(f[1]), 1);
+    EXPECT_GE(std::stoi(f[2]), 1);
+    EXPECT_LE(std::stoi(f[2]), 8) << "at most the critic's width";
+    EXPECT_GT(std::stod(f[3]), 0);
+  }
+
+  // A resumed run continues the file without repeating rows, with the same values.
+  ASSERT_EQ(run(kTiny + " --steps 200 --log-plasticity --out " + dir("split")).status, 0);
+  ASSERT_EQ(run(kTiny + " --steps 400 --log-plasticity --resume " + dir("split")).status, 0);
+  EXPECT_EQ(lines(slurp(dir_ / "split" / "plasticity.csv")), rows);
+  EXPECT_EQ(run("--log-plasticity=1").status, 2);
 }
 
 TEST_F(SimbaSacCli, ResumeRefusesAnotherConfigurationAndADamagedCheckpoint) {

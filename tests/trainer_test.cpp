@@ -132,6 +132,33 @@ TEST(Trainer, NoUpdatesDuringWarmupAndWarmupActionsAreUniformFromTheTrainerEngin
   EXPECT_NE(rng_state(agent.rng()), agent_engine);
 }
 
+TEST(Trainer, WarmupActionRepeatHoldsEachUniformDrawForThatManySteps) {
+  SacConfig c = tiny_config();
+  c.warmup_steps = 60;
+  c.warmup_action_repeat = 7;
+  Sac<float> agent(3, 1, c);
+  Trainer<Pendulum> t(agent, Pendulum(25), Pendulum(25), quiet_loop());  // episodes end mid-block
+  t.train(60);
+  const auto actions = t.buffer().actions().leftCols(60);
+  for (Index i = 0; i < 60; ++i) {
+    if (i % 7 == 0) {
+      if (i > 0) {
+        EXPECT_NE(actions(0, i), actions(0, i - 1)) << "a new draw at step " << i;
+      }
+    } else {
+      EXPECT_EQ(actions(0, i), actions(0, i - 1)) << "held at step " << i;
+    }
+  }
+  // One draw of the trainer engine per block, in order: 9 of them for 60 steps.
+  Rng engine(derive_seed(c.seed, 1));
+  for (Index block = 0; block < 9; ++block)
+    EXPECT_EQ(actions(0, 7 * block), static_cast<float>(uniform(engine, -1.0, 1.0)))
+        << "block " << block;
+  SacConfig bad = c;
+  bad.warmup_action_repeat = 0;
+  EXPECT_THROW(Sac<float>(3, 1, bad), std::invalid_argument);
+}
+
 TEST(Trainer, ReplayRatioHalfUpdatesEveryOtherStep) {
   SacConfig c = tiny_config();
   c.warmup_steps = 10;

@@ -26,6 +26,7 @@
 #include "simba/models/value_head.hpp"
 #include "simba/optim/adamw.hpp"
 #include "simba/rl/agent_checkpoint.hpp"
+#include "simba/rl/critic_plasticity.hpp"
 #include "simba/rl/env_checkpoint.hpp"
 #include "simba/rl/env_registry.hpp"
 #include "simba/rl/envs/environment.hpp"

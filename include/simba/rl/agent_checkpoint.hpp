@@ -67,6 +67,7 @@ inline std::vector<std::pair<std::string, std::string>> sac_config_fields(const 
   f.emplace_back("batch_size", std::to_string(c.batch_size));
   f.emplace_back("buffer_capacity", std::to_string(c.buffer_capacity));
   f.emplace_back("warmup_steps", std::to_string(c.warmup_steps));
+  f.emplace_back("warmup_action_repeat", std::to_string(c.warmup_action_repeat));
   f.emplace_back("replay_ratio", exact_text(c.replay_ratio));
   f.emplace_back("seed", std::to_string(c.seed));
   return f;
@@ -84,20 +85,10 @@ struct SacCheckpointState {
   std::int64_t updates = 0;
 };
 
-namespace detail {
-
-// Sac exposes its optimisers and engine through non-const accessors only; saving reads them.
-template <typename Scalar>
-Sac<Scalar>& readable(const Sac<Scalar>& agent) {
-  return const_cast<Sac<Scalar>&>(agent);
-}
-
-}  // namespace detail
-
 // Appends the agent's sections, named `prefix` + the names above.
 template <typename Scalar>
 void write_sac(CheckpointWriter& w, const Sac<Scalar>& agent, const std::string& prefix = "sac.") {
-  Sac<Scalar>& a = detail::readable(agent);
+  const Sac<Scalar>& a = agent;
   const auto name = [&](const std::string& s) { return prefix + s; };
   w.begin_section(name("config"));
   w.write_string(detail::scalar_type_name<Scalar>());
@@ -131,7 +122,7 @@ void write_sac(CheckpointWriter& w, const Sac<Scalar>& agent, const std::string&
 template <typename Scalar>
 SacCheckpointState<Scalar> read_sac(const CheckpointReader& reader, const Sac<Scalar>& agent,
                                     const std::string& prefix = "sac.") {
-  Sac<Scalar>& a = detail::readable(agent);
+  const Sac<Scalar>& a = agent;
   const auto name = [&](const std::string& s) { return prefix + s; };
   {
     SectionReader r = reader.section(name("config"));

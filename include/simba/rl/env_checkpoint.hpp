@@ -147,7 +147,7 @@ struct EnvCheckpoint<envs::LqrDistractor> {
     detail::write_vector(w, env.state().velocity);
     detail::write_vector(w, env.state().distractors);
     // LqrDistractor exposes its noise engine through a non-const accessor only; this reads it.
-    w.write_string(rng_state(const_cast<envs::LqrDistractor&>(env).noise_rng()));
+    w.write_string(rng_state(env.noise_rng()));
   }
   static State read(SectionReader& r, const envs::LqrDistractor& env) {
     State s;

@@ -207,6 +207,9 @@ inline EnvPreset env_preset(const std::string& name, bool paper_sizes = false) {
     c.num_critics = 2;  // the task can terminate: clipped double Q
     c.actor_lr = c.critic_lr = c.temperature_lr = 3e-4;
     c.warmup_steps = 5000;
+    // With iid uniform warm-up actions the buffer never holds a goal transition and SAC settles on
+    // doing nothing (return 0); held actions reach the goal in most warm-up episodes.
+    c.warmup_action_repeat = 20;
     c.replay_ratio = 1.0;
     p.steps = 50'000;
     p.eval_every = 5'000;

@@ -139,6 +139,10 @@ class Critic {
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& obs_action) const {
     return head_.predict(encoder_->predict(obs_action));
   }
+  // The final features (encoder output) for obs_action, without touching the training caches.
+  Matrix<Scalar> predict_features(const ConstMatrixRef<Scalar>& obs_action) const {
+    return encoder_->predict(obs_action);
+  }
 
  private:
   ParameterStore<Scalar> store_;

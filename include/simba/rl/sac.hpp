@@ -230,13 +230,19 @@ class Sac {
     return *targets_.at(static_cast<std::size_t>(i));
   }
   AdamW<Scalar>& actor_optimizer() { return actor_opt_; }
+  const AdamW<Scalar>& actor_optimizer() const { return actor_opt_; }
   AdamW<Scalar>& critic_optimizer(int i) { return *critic_opts_.at(static_cast<std::size_t>(i)); }
+  const AdamW<Scalar>& critic_optimizer(int i) const {
+    return *critic_opts_.at(static_cast<std::size_t>(i));
+  }
   ParameterStore<Scalar>& temperature() { return temperature_; }
   const ParameterStore<Scalar>& temperature() const { return temperature_; }
   AdamW<Scalar>& temperature_optimizer() { return *temperature_opt_; }
+  const AdamW<Scalar>& temperature_optimizer() const { return *temperature_opt_; }
   RunningNorm<Scalar>& rsnorm() { return rsnorm_; }
   const RunningNorm<Scalar>& rsnorm() const { return rsnorm_; }
   Rng& rng() { return rng_; }
+  const Rng& rng() const { return rng_; }
   std::int64_t updates() const { return updates_; }
   void set_updates(std::int64_t n) { updates_ = n; }
 

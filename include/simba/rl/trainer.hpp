@@ -86,8 +86,8 @@ inline std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t stream) {
 // Trains a Sac agent on one environment. Each env step:
 //   1. the agent's RSNorm statistics take the observation it acts from (Sac::observe), during
 //      warm-up too;
-//   2. the action is uniform on [-1, 1]^A for the first warmup_steps steps (trainer engine), then a
-//      sample of the policy (agent engine);
+//   2. the action is uniform on [-1, 1]^A for the first warmup_steps steps (trainer engine; a draw
+//      is held for warmup_action_repeat steps), then a sample of the policy (agent engine);
 //   3. the transition (raw observations, both flags) goes into the replay buffer; updates use only
 //      `terminated`, so a time-limit truncation never stops bootstrapping; after either flag the
 //      env is reset (reset engine) and the next step acts from the new episode's observation;
@@ -146,7 +146,9 @@ class Trainer {
     const bool warm = env_steps_ < warmup;
     agent_.observe(obs_);
     if (warm) {
-      for (Index i = 0; i < action_.size(); ++i) action_[i] = uniform(rng_, -1.0, 1.0);
+      // Between multiples of warmup_action_repeat, action_ still holds the last draw.
+      if (env_steps_ % agent_.config().warmup_action_repeat == 0)
+        for (Index i = 0; i < action_.size(); ++i) action_[i] = uniform(rng_, -1.0, 1.0);
     } else {
       action_ = agent_.act(obs_, false);
     }
@@ -272,6 +274,7 @@ class Trainer {
     w.write_i64(last_report_.env_step);
     w.write_i64(last_report_.updates);
     for (const double v : report_values(last_report_)) w.write_f64(v);
+    w.write_array(action_);  // the held warm-up action
     w.begin_section("trainer.env");
     EnvCheckpoint<Env>::write(w, train_env_);
     write_replay_buffer(w, "trainer.replay", buffer_);
@@ -305,6 +308,7 @@ class Trainer {
     rng_ = loop.rng;
     env_rng_ = loop.env_rng;
     obs_ = loop.obs;
+    action_ = loop.action;
     episode_return_ = loop.episode_return;
     episode_length_ = loop.episode_length;
     wall_offset_ = loop.wall_seconds;
@@ -358,7 +362,7 @@ class Trainer {
     std::int64_t env_steps = 0, episodes = 0;
     double accumulator = 0;
     Rng rng, env_rng;
-    Eigen::VectorXd obs;
+    Eigen::VectorXd obs, action;
     double episode_return = 0;
     int episode_length = 0;
     double wall_seconds = 0;
@@ -438,6 +442,9 @@ class Trainer {
                         &s.last_report.entropy,         &s.last_report.q_mean,
                         &s.last_report.env_steps_per_s, &s.last_report.updates_per_s};
     for (double* v : values) *v = r.read_f64();
+    s.action = r.read_vector<double>();
+    if (s.action.size() != agent_.action_dim() || !s.action.allFinite())
+      r.fail("the held action has the wrong size or non-finite values");
     r.expect_end();
     return s;
   }
