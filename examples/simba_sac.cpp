@@ -4,7 +4,8 @@
 //   simba_sac --resume runs/pendulum_seed0 --steps 40000      (continue the same run)
 //
 // Writes OUT/progress.csv (one row per evaluation), OUT/summary.json and OUT/checkpoint.simba (the
-// whole training state, saved atomically); with --log-plasticity also OUT/plasticity.csv. Usage errors exit with status 2, training errors with 1.
+// whole training state, saved atomically); with --log-plasticity also OUT/plasticity.csv. Usage
+// errors exit with status 2, training errors with 1.
 #include <unistd.h>
 
 #include <Eigen/Core>
@@ -44,8 +45,9 @@ struct UsageError : std::runtime_error {
 struct Options {
   std::string env = "pendulum";
   bool paper_sizes = false;
-  std::optional<std::int64_t> steps, seed, warmup, warmup_repeat, eval_every, eval_episodes, checkpoint_every,
-      batch, critics, actor_hidden, critic_hidden, actor_blocks, critic_blocks, buffer_size;
+  std::optional<std::int64_t> steps, seed, warmup, warmup_repeat, eval_every, eval_episodes,
+      checkpoint_every, batch, critics, actor_hidden, critic_hidden, actor_blocks, critic_blocks,
+      buffer_size;
   std::optional<std::string> actor_arch, critic_arch;
   std::optional<double> replay_ratio, lr, actor_lr, critic_lr, gamma;
   int threads = 1;

@@ -123,8 +123,8 @@ TEST(AgentCheckpoint, ResumeRestoresAnEnvironmentsOwnNoiseEngineAndTwoCritics) {
 
 TEST(AgentCheckpoint, ResumeInsideAHeldWarmupActionIsBitIdentical) {
   SacConfig c = small_config();
-  c.warmup_steps = 200;         // the save at step 151 is inside the warm-up,
-  c.warmup_action_repeat = 7;   // 4 steps into a held action
+  c.warmup_steps = 200;        // the save at step 151 is inside the warm-up,
+  c.warmup_action_repeat = 7;  // 4 steps into a held action
   check_resume_equivalence<Pendulum>(
       c, [] { return Pendulum(60); }, "resume_held_warmup", 0.0);
 }

@@ -29,20 +29,19 @@ struct CriticPlasticityOptions {
 // std::invalid_argument on a bad option or a buffer of other dimensions.
 template <typename Scalar>
 PlasticityMetrics critic_plasticity(const Sac<Scalar>& agent, const ReplayBuffer<Scalar>& buffer,
-                                    std::uint64_t seed, const CriticPlasticityOptions& options = {}) {
+                                    std::uint64_t seed,
+                                    const CriticPlasticityOptions& options = {}) {
   constexpr const char* kName = "critic_plasticity";
   require(options.batch_size > 0, kName,
           "batch_size must be positive, got " + std::to_string(options.batch_size));
   require(options.critic >= 0 && options.critic < agent.num_critics(), kName,
           "critic " + std::to_string(options.critic) + " out of range: the agent has " +
               std::to_string(agent.num_critics()));
-  require(buffer.obs_dim() == agent.observation_dim() &&
-              buffer.act_dim() == agent.action_dim(),
-          kName,
-          "buffer holds " + std::to_string(buffer.obs_dim()) + "-d observations and " +
-              std::to_string(buffer.act_dim()) + "-d actions, the agent expects " +
-              std::to_string(agent.observation_dim()) + " and " +
-              std::to_string(agent.action_dim()));
+  require(
+      buffer.obs_dim() == agent.observation_dim() && buffer.act_dim() == agent.action_dim(), kName,
+      "buffer holds " + std::to_string(buffer.obs_dim()) + "-d observations and " +
+          std::to_string(buffer.act_dim()) + "-d actions, the agent expects " +
+          std::to_string(agent.observation_dim()) + " and " + std::to_string(agent.action_dim()));
   Rng rng(seed);
   typename ReplayBuffer<Scalar>::Batch batch;
   buffer.sample(options.batch_size, rng, batch);

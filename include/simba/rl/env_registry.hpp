@@ -187,8 +187,8 @@ inline EnvPreset env_preset(const std::string& name, bool paper_sizes = false) {
   p.zero_action_return = nan;
   p.reference_return = nan;
   if (name == "pendulum") {
-    // Measured (benchmarks/results/pendulum_preset/README.md): about 45 s of one core for 20k steps,
-    // final evaluation -137 to -172 over seeds 0-3. A critic of width 128 learns as well but
+    // Measured (benchmarks/results/pendulum_preset/README.md): about 45 s of one core for 20k
+    // steps, final evaluation -137 to -172 over seeds 0-3. A critic of width 128 learns as well but
     // costs 2.5 times as much.
     c.actor = {"simba", 64, 1};
     c.critic = {"simba", 64, 1};
