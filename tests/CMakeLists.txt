@@ -3,9 +3,14 @@ include(GoogleTest)
 
 # One executable per test file (tests/<name>_test.cpp), so a test can be
 # built and run alone: cmake --build build --target <name>_test
+set(SIMBA_TEST_PROGRAMS "" CACHE STRING
+    "Test programs to build, e.g. linear_test;sac_test (empty: every tests/*_test.cpp)")
 file(GLOB SIMBA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(source ${SIMBA_TEST_SOURCES})
   get_filename_component(name ${source} NAME_WE)
+  if(SIMBA_TEST_PROGRAMS AND NOT name IN_LIST SIMBA_TEST_PROGRAMS)
+    continue()
+  endif()
   # It runs the simba_sac example, so it exists only where that example is built.
   if(name STREQUAL "simba_sac_cli_test" AND NOT TARGET simba_sac)
     continue()

@@ -3,7 +3,7 @@
 # default build makes, so a header that lacks an include, or defines a non-inline function, breaks
 # the build. The program links simba_project_options, so the headers are held to -Werror as well.
 # A property of the headers alone: the sanitizer and BLAS builds (CI phases 2 and 3) skip it.
-if(SIMBA_SANITIZE OR SIMBA_USE_BLAS)
+if(SIMBA_SANITIZE OR SIMBA_USE_BLAS OR SIMBA_TEST_PROGRAMS)
   return()
 endif()
 

@@ -3,6 +3,9 @@
 # buffer, and the BLAS backend. In both, single-threaded steps must allocate nothing at any size
 # (SIMBA_GEMM_ALLOCATION_FREE). Built in the default configuration only: a SIMBA_USE_BLAS build's
 # no_allocation_test is itself the BLAS measurement, and sanitizer builds change stack and heap.
+if(NOT TARGET no_allocation_test)  # left out by SIMBA_TEST_PROGRAMS
+  return()
+endif()
 if(SIMBA_USE_BLAS AND NOT SIMBA_SANITIZE)
   # no_allocation_test itself is the BLAS build.
   target_compile_definitions(no_allocation_test PRIVATE SIMBA_GEMM_ALLOCATION_FREE)
