@@ -7,14 +7,16 @@
 # SIMBA_SAC is the built program (build/examples/simba_sac); ENV pendulum16 or reacher16; STEPS
 # defaults to the preset's; SEEDS is a list such as "0 1 2" (the default); JOBS runs that many
 # at once, one thread each (default 2, one per core). Writes OUT_DIR/{simba,mlp}_seedS/ (each a
-# simba_sac output directory) and OUT_DIR/learning_curves.png.
+# simba_sac output directory with its log.txt), OUT_DIR/commands.txt and
+# OUT_DIR/learning_curves.png, and prints a table. Runs that already have a summary.json are
+# kept, so an interrupted study continues where it stopped.
 #
 # SimBa is the preset (actor SimBa h=64, 1 block; critic SimBa h=128, 1 block). The MLP baseline
 # has 2 ReLU hidden layers of widths chosen for the same parameter count (summary.json reports both
 # counts): actor 160, critic 343 (within 1 percent on both tasks).
 set -euo pipefail
 
-(($# >= 3)) || { sed -n '2,15s/^# \{0,1\}//p' "$0" >&2; exit 2; }
+(($# >= 3)) || { sed -n '2,17s/^# \{0,1\}//p' "$0" >&2; exit 2; }
 simba_sac=$1
 env=$2
 out=$3
@@ -38,13 +40,15 @@ for seed in $seeds; do
     flags="--env $env --seed $seed --threads 1 --quiet --out $out/${arch}_seed$seed"
     [[ -n $steps ]] && flags+=" --steps $steps"
     [[ $arch == mlp ]] && flags+=" $MLP_FLAGS"
+    # A finished run is kept (delete its directory to redo it).
+    [[ -f $out/${arch}_seed$seed/summary.json ]] && continue
     commands+=("$simba_sac $flags")
   done
 done
-printf '%s\n' "${commands[@]}" >"$out/commands.txt"
+((${#commands[@]} == 0)) || printf '%s\n' "${commands[@]}" >>"$out/commands.txt"
 # Each command's output goes to its run directory's log.txt, ending with its user, system and wall
 # seconds (bash's time).
-printf '%s\n' "${commands[@]}" |
+((${#commands[@]} == 0)) || printf '%s\n' "${commands[@]}" |
   xargs -P "$jobs" -I{} bash -c 'cmd="{}"; dir=${cmd##*--out }; dir=${dir%% *}; mkdir -p "$dir";
     TIMEFORMAT="user_s %U sys_s %S wall_s %R"
     { time $cmd; } >"$dir/log.txt" 2>&1 || { echo "failed: $cmd (see $dir/log.txt)" >&2; exit 255; }'
