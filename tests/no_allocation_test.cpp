@@ -24,6 +24,7 @@
 #include "simba/models/tanh_gaussian_head.hpp"
 #include "simba/models/value_head.hpp"
 #include "simba/optim/adamw.hpp"
+#include "simba/rl/sac.hpp"
 
 namespace {
 
@@ -217,6 +218,64 @@ TEST(AllocationReport, CriticSize) {
     Critic critic(/*input_dim=*/91 + 6, /*hidden=*/512, /*blocks=*/2, /*batch=*/256);
     report("critic", threads, steady_state_step_allocations(critic));
   }
+}
+
+// A whole SAC update (actor, temperature, critic, target) on a fixed batch, the step Trainer
+// repeats. Inputs are drawn once; every update after the first must reuse the agent's buffers.
+class SacUpdate {
+ public:
+  SacUpdate(Index obs_dim, Index action_dim, simba::NetworkConfig actor,
+            simba::NetworkConfig critic, int critics, Index batch) {
+    simba::SacConfig c;
+    c.actor = actor;
+    c.critic = critic;
+    c.num_critics = critics;
+    c.batch_size = batch;
+    agent_.emplace(obs_dim, action_dim, c);
+    simba::Rng rng(5);
+    obs_.resize(obs_dim, batch);
+    next_obs_.resize(obs_dim, batch);
+    action_.resize(action_dim, batch);
+    reward_.resize(1, batch);
+    simba::fill_standard_normal(obs_, rng);
+    simba::fill_standard_normal(next_obs_, rng);
+    simba::fill_uniform(action_, rng, -1.0, 1.0);
+    simba::fill_standard_normal(reward_, rng);
+    terminated_ = Mat::Zero(1, batch);
+    terminated_(0, 0) = 1;
+  }
+
+  float step() {
+    return static_cast<float>(
+        agent_->update(obs_, action_, reward_, next_obs_, terminated_).critic_loss);
+  }
+  const simba::ParameterStore<float>& store() const { return agent_->critic(0).params(); }
+
+ private:
+  std::optional<simba::Sac<float>> agent_;
+  Mat obs_, next_obs_, action_, reward_, terminated_;
+};
+
+TEST(NoAllocation, SacUpdateAllocatesNothingAtSmallSizes) {
+  EigenThreads threads(1);
+  for (int critics : {1, 2}) {
+    SacUpdate update(/*obs_dim=*/11, /*action_dim=*/3, {"simba", 32, 1}, {"simba", 32, 2}, critics,
+                     /*batch=*/64);
+    const AllocationCounts c = steady_state_step_allocations(update);
+    EXPECT_EQ(c.total(), 0) << critics << " critics: " << describe(c);
+    SacUpdate mlp(11, 3, {"mlp", 32, 2}, {"mlp", 32, 2}, critics, 64);
+    const AllocationCounts m = steady_state_step_allocations(mlp);
+    EXPECT_EQ(m.total(), 0) << "MLP networks, " << critics << " critics: " << describe(m);
+  }
+}
+
+// The paper's sizes (actor SimBa h128 1 block, critic SimBa h512 2 blocks, batch 256, the
+// 91-dimensional observation and 6-dimensional action of the benchmarks): allocation-free at one
+// thread in the BLAS and raised-stack-limit builds, reported in the plain one.
+TEST(AllocationReport, SacUpdatePaperSize) {
+  EigenThreads scope(1);
+  SacUpdate update(91, 6, {"simba", 128, 1}, {"simba", 512, 2}, 1, 256);
+  report("sac_update_paper", 1, steady_state_step_allocations(update));
 }
 
 }  // namespace

@@ -142,6 +142,13 @@ void* operator new[](std::size_t size, std::align_val_t alignment, const std::no
   return simba_test::detail::allocate_aligned(size, alignment);
 }
 
+// GCC 12 inlines these replacements into callers of operator new and then reports free() on a
+// pointer from operator new (-Wmismatched-new-delete); the pair is matched here by construction,
+// since every replacement operator new above allocates with malloc / aligned_alloc.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
@@ -154,3 +161,6 @@ void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept 
 void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
