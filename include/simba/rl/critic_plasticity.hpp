@@ -25,7 +25,8 @@ struct CriticPlasticityOptions {
 // training moves), normalises their observations with the agent's current RSNorm statistics, and
 // returns the plasticity metrics of critic(options.critic)'s final features on (s, a). Uses the
 // networks' const predict path, so nothing the next update reads changes: a run that logs these
-// trains bit-identically to one that does not. Throws std::logic_error on an empty buffer and
+// trains bit-identically to one that does not. It allocates its batch and an SVD: a diagnostic for
+// evaluation time, not for the update loop. Throws std::logic_error on an empty buffer and
 // std::invalid_argument on a bad option or a buffer of other dimensions.
 template <typename Scalar>
 PlasticityMetrics critic_plasticity(const Sac<Scalar>& agent, const ReplayBuffer<Scalar>& buffer,
