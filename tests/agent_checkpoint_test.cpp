@@ -86,7 +86,8 @@ void expect_same_training_state(Trainer<Env>& a, Trainer<Env>& b) {
 // 2N steps in one go == N steps, save, load into a fresh agent and trainer, N more steps.
 template <typename Env>
 void check_resume_equivalence(const SacConfig& config, const std::function<Env()>& make_env,
-                              const std::string& name, double accumulator_at_save = 0.5) {
+                              const std::string& name, double accumulator_at_save = 0.5,
+                              std::int64_t min_updates = 101) {
   const int n = 151;  // odd: the accumulator holds 0.5 at the save; mid-episode; buffer wrapped
   Sac<float> straight_agent(make_env().observation_dim(), make_env().action_dim(), config);
   Trainer<Env> straight(straight_agent, make_env(), make_env(), loop_config());
@@ -106,7 +107,7 @@ void check_resume_equivalence(const SacConfig& config, const std::function<Env()
   EXPECT_EQ(resumed.env_steps(), n);
   EXPECT_EQ(resumed.replay_accumulator(), accumulator_at_save);
   resumed.train(2 * n);
-  EXPECT_GT(resumed_agent.updates(), 100);
+  EXPECT_GE(resumed_agent.updates(), min_updates) << "the resumed run must train";
   expect_same_training_state(straight, resumed);
   std::remove(path.c_str());
 }
@@ -126,7 +127,7 @@ TEST(AgentCheckpoint, ResumeInsideAHeldWarmupActionIsBitIdentical) {
   c.warmup_steps = 200;        // the save at step 151 is inside the warm-up,
   c.warmup_action_repeat = 7;  // 4 steps into a held action
   check_resume_equivalence<Pendulum>(
-      c, [] { return Pendulum(60); }, "resume_held_warmup", 0.0);
+      c, [] { return Pendulum(60); }, "resume_held_warmup", 0.0, /*min_updates=*/51);
 }
 
 TEST(AgentCheckpoint, AgentAloneRoundTripsEveryPiece) {
