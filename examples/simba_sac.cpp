@@ -409,14 +409,15 @@ int run(const Options& o) {
   tc.checkpoint_path = checkpoint.string();
   simba::Trainer<simba::AnyEnv> trainer(agent, simba::make_env(p.env), simba::make_env(p.env), tc);
 
-  // Load before creating anything, so that a refused resume leaves no trace.
-  if (!o.resume.empty()) trainer.load_checkpoint((fs::path(o.resume) / kCheckpointFile).string());
-  fs::create_directories(out);
-  const fs::path plasticity = out / "plasticity.csv";
-  // A resumed run keeps the rows of the resumed directory's files up to its checkpoint.
+  // A file of the resumed directory (empty without --resume).
   const auto previous = [&](const char* file) {
     return o.resume.empty() ? fs::path() : fs::path(o.resume) / file;
   };
+  // Load before creating anything, so that a refused resume leaves no trace.
+  if (!o.resume.empty()) trainer.load_checkpoint(previous(kCheckpointFile).string());
+  fs::create_directories(out);
+  const fs::path plasticity = out / "plasticity.csv";
+  // A resumed run keeps the rows of the resumed directory's files up to its checkpoint.
   const std::int64_t kept_until = o.resume.empty() ? -1 : trainer.env_steps();
   prepare_csv(progress, kProgressHeader, previous("progress.csv"), kept_until);
   if (o.log_plasticity)

@@ -11,6 +11,7 @@
 #include "simba/rl/agent_checkpoint.hpp"
 #include "simba/rl/envs/pendulum.hpp"
 #include "simba/rl/trainer.hpp"
+#include "support/tiny_sac.hpp"
 
 namespace simba {
 namespace {
@@ -18,25 +19,11 @@ namespace {
 using envs::Pendulum;
 
 SacConfig tiny_config(int critics = 1) {
-  SacConfig c;
-  c.actor = {"simba", 8, 1};
-  c.critic = {"simba", 16, 1};
+  SacConfig c = simba_test::tiny_sac_config(11);
   c.num_critics = critics;
-  c.batch_size = 16;
-  c.buffer_capacity = 1000;
-  c.warmup_steps = 20;
-  c.actor_lr = c.critic_lr = c.temperature_lr = 1e-3;
-  c.seed = 11;
   return c;
 }
-
-TrainerConfig quiet_loop() {
-  TrainerConfig t;
-  t.eval_every = 0;
-  t.eval_at_start = false;
-  t.eval_episodes = 1;
-  return t;
-}
+using simba_test::quiet_loop;
 
 TEST(CriticPlasticity, MeasuresTheCriticsFeaturesOnTheSeededProbeBatch) {
   Sac<float> agent(3, 1, tiny_config(2));

@@ -13,32 +13,15 @@
 #include "simba/layers/running_norm.hpp"
 #include "simba/rl/agent_checkpoint.hpp"
 #include "simba/rl/envs/pendulum.hpp"
+#include "support/tiny_sac.hpp"
 
 namespace simba {
 namespace {
 
 using envs::Pendulum;
 
-SacConfig tiny_config(std::uint64_t seed = 7) {
-  SacConfig c;
-  c.actor = {"simba", 8, 1};
-  c.critic = {"simba", 16, 1};
-  c.batch_size = 16;
-  c.buffer_capacity = 1000;
-  c.warmup_steps = 20;
-  c.replay_ratio = 1.0;
-  c.actor_lr = c.critic_lr = c.temperature_lr = 1e-3;
-  c.seed = seed;
-  return c;
-}
-
-TrainerConfig quiet_loop() {
-  TrainerConfig t;
-  t.eval_every = 0;
-  t.eval_at_start = false;
-  t.eval_episodes = 1;
-  return t;
-}
+using simba_test::quiet_loop;
+using simba_test::tiny_sac_config;
 
 // Observation [episode, step]; action 1-D. Odd episodes terminate on their 3rd step, even ones are
 // truncated by the time limit of 5 steps. Reward = step index after the step.
@@ -83,7 +66,7 @@ std::vector<std::int64_t> updates_after_each_step(Trainer<Env>& t, int steps) {
 }
 
 TEST(Trainer, RsnormSeesEachActedObservationOnceIncludingWarmupAndNeverEvaluation) {
-  SacConfig c = tiny_config();
+  SacConfig c = tiny_sac_config();
   c.warmup_steps = 30;
   Sac<float> agent(3, 1, c);
   TrainerConfig tc;
@@ -108,7 +91,7 @@ TEST(Trainer, RsnormSeesEachActedObservationOnceIncludingWarmupAndNeverEvaluatio
 }
 
 TEST(Trainer, NoUpdatesDuringWarmupAndWarmupActionsAreUniformFromTheTrainerEngine) {
-  SacConfig c = tiny_config();
+  SacConfig c = tiny_sac_config();
   c.warmup_steps = 60;
   Sac<float> agent(3, 1, c);
   const std::uint32_t initial = parameter_checksum(agent);
@@ -133,7 +116,7 @@ TEST(Trainer, NoUpdatesDuringWarmupAndWarmupActionsAreUniformFromTheTrainerEngin
 }
 
 TEST(Trainer, WarmupActionRepeatHoldsEachUniformDrawForThatManySteps) {
-  SacConfig c = tiny_config();
+  SacConfig c = tiny_sac_config();
   c.warmup_steps = 60;
   c.warmup_action_repeat = 7;
   Sac<float> agent(3, 1, c);
@@ -160,7 +143,7 @@ TEST(Trainer, WarmupActionRepeatHoldsEachUniformDrawForThatManySteps) {
 }
 
 TEST(Trainer, ReplayRatioHalfUpdatesEveryOtherStep) {
-  SacConfig c = tiny_config();
+  SacConfig c = tiny_sac_config();
   c.warmup_steps = 10;
   c.replay_ratio = 0.5;
   Sac<float> agent(3, 1, c);
@@ -177,7 +160,7 @@ TEST(Trainer, ReplayRatioHalfUpdatesEveryOtherStep) {
 }
 
 TEST(Trainer, ReplayRatioTwoUpdatesTwicePerStep) {
-  SacConfig c = tiny_config();
+  SacConfig c = tiny_sac_config();
   c.warmup_steps = 10;
   c.replay_ratio = 2.0;
   Sac<float> agent(3, 1, c);
@@ -191,7 +174,7 @@ TEST(Trainer, ReplayRatioTwoUpdatesTwicePerStep) {
 }
 
 TEST(Trainer, FractionalReplayRatioKeepsItsLongRunAverage) {
-  SacConfig c = tiny_config();
+  SacConfig c = tiny_sac_config();
   c.warmup_steps = 5;
   c.replay_ratio = 0.3;
   Sac<float> agent(3, 1, c);
@@ -206,7 +189,7 @@ TEST(Trainer, FractionalReplayRatioKeepsItsLongRunAverage) {
 }
 
 TEST(Trainer, StoresBothFlagsKeepsTheFinalObservationAndResetsAfterEitherEnd) {
-  SacConfig c = tiny_config();
+  SacConfig c = tiny_sac_config();
   c.warmup_steps = 100;  // random actions only: this test is about the bookkeeping
   Sac<float> agent(2, 1, c);
   std::vector<EpisodeReport> episodes;
@@ -243,7 +226,7 @@ TEST(Trainer, StoresBothFlagsKeepsTheFinalObservationAndResetsAfterEitherEnd) {
 
 TEST(Trainer, SameSeedGivesBitIdenticalRunsAndAnotherSeedDoesNot) {
   const auto run = [](std::uint64_t seed) {
-    auto agent = std::make_unique<Sac<float>>(3, 1, tiny_config(seed));
+    auto agent = std::make_unique<Sac<float>>(3, 1, tiny_sac_config(seed));
     Trainer<Pendulum> t(*agent, Pendulum(50), Pendulum(50), quiet_loop());
     t.train(120);
     EXPECT_EQ(t.updates(), 100);
@@ -259,7 +242,7 @@ TEST(Trainer, SameSeedGivesBitIdenticalRunsAndAnotherSeedDoesNot) {
 }
 
 TEST(Trainer, EvaluationIsDeterministicOnTheSeparateEnvAndChangesNothingOfTraining) {
-  Sac<float> agent(3, 1, tiny_config());
+  Sac<float> agent(3, 1, tiny_sac_config());
   TrainerConfig tc = quiet_loop();
   tc.eval_episodes = 3;
   Trainer<Pendulum> t(agent, Pendulum(30), Pendulum(30), tc);
@@ -307,7 +290,7 @@ TEST(Trainer, EvaluationIsDeterministicOnTheSeparateEnvAndChangesNothingOfTraini
 }
 
 TEST(Trainer, ReportsAfterEveryEvaluationIntervalWithWindowMeans) {
-  SacConfig c = tiny_config();
+  SacConfig c = tiny_sac_config();
   c.warmup_steps = 30;
   Sac<float> agent(3, 1, c);
   TrainerConfig tc;
@@ -341,7 +324,7 @@ TEST(Trainer, PeriodicCheckpointsAreWrittenAndAnnounced) {
   tc.checkpoint_every = 40;
   tc.checkpoint_path = path;
   std::vector<std::int64_t> saved_at;
-  Sac<float> agent(3, 1, tiny_config());
+  Sac<float> agent(3, 1, tiny_sac_config());
   Trainer<Pendulum>* self = nullptr;
   TrainerCallbacks cb;
   cb.on_checkpoint = [&](const std::string& p) {
@@ -359,10 +342,10 @@ TEST(Trainer, PeriodicCheckpointsAreWrittenAndAnnounced) {
 }
 
 TEST(Trainer, RejectsEnvironmentsOfOtherDimensionsAndBadSettings) {
-  Sac<float> agent(4, 1, tiny_config());
+  Sac<float> agent(4, 1, tiny_sac_config());
   EXPECT_THROW(Trainer<Pendulum>(agent, Pendulum(), Pendulum(), quiet_loop()),
                std::invalid_argument);
-  Sac<float> good(3, 1, tiny_config());
+  Sac<float> good(3, 1, tiny_sac_config());
   TrainerConfig tc = quiet_loop();
   tc.eval_episodes = 0;
   EXPECT_THROW(Trainer<Pendulum>(good, Pendulum(), Pendulum(), tc), std::invalid_argument);
