@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "simba/analysis/lqr_policy_report.hpp"
 #include "simba/rl/agent_checkpoint.hpp"
 #include "simba/rl/critic_plasticity.hpp"
 #include "simba/rl/env_registry.hpp"
@@ -342,7 +343,7 @@ void prepare_csv(const std::filesystem::path& path, const char* header,
 
 std::string summary_json(const RunConfig& rc, const simba::Sac<float>& agent,
                          const simba::TrainingReport& last, std::int64_t env_steps,
-                         double wall_seconds) {
+                         double wall_seconds, const std::optional<simba::LqrPolicyReport>& lqr) {
   const simba::EnvPreset& p = rc.preset;
   const double updates = static_cast<double>(agent.updates());
   const double normalized =
@@ -368,6 +369,16 @@ std::string summary_json(const RunConfig& rc, const simba::Sac<float>& agent,
   // Per network (each critic has this many; targets are copies).
   j << "  \"actor_parameters\": " << agent.actor().params().size() << ",\n";
   j << "  \"critic_parameters\": " << agent.critic(0).params().size() << ",\n";
+  if (lqr) {
+    j << "  \"lqr_policy\": {\n";
+    j << "    \"episodes\": " << lqr->episodes << ",\n";
+    j << "    \"mean_return\": " << json_number(lqr->mean_return) << ",\n";
+    j << "    \"policy_normalized_score\": " << json_number(lqr->normalized_score) << ",\n";
+    j << "    \"mean_action_cost\": " << json_number(lqr->mean_action_cost) << ",\n";
+    j << "    \"mean_squared_action_gap\": " << json_number(lqr->mean_squared_action_gap) << ",\n";
+    j << "    \"distractor_sensitivity\": " << json_number(lqr->distractor_sensitivity) << "\n";
+    j << "  },\n";
+  }
   j << "  \"config\": {\n";
   j << "    \"env\": " << json_string(p.env) << ",\n";
   j << "    \"steps\": " << p.steps << ",\n";
@@ -507,10 +518,21 @@ int run(const Options& o) {
     trainer.report();
   trainer.save_checkpoint(checkpoint.string());
 
+  // On LQR-D, also how the final deterministic policy compares with the exact optimum (its own
+  // seed stream, after the checkpoint: training state is untouched).
+  std::optional<simba::LqrPolicyReport> lqr;
+  if (p.env == "lqr64" || p.env == "lqr256") {
+    const auto env = p.env == "lqr64" ? simba::envs::LqrDistractor::preset_64()
+                                      : simba::envs::LqrDistractor::preset_256();
+    lqr = simba::lqr_policy_report(
+        env, [&](const Eigen::VectorXd& obs) { return agent.act(obs, true); },
+        rc.trainer.eval_episodes, simba::derive_seed(p.sac.seed, 4));
+  }
+
   const simba::TrainingReport& last = trainer.last_report();
   const double wall = trainer.wall_seconds();
   write_file_atomically(out / "summary.json",
-                        summary_json(rc, agent, last, trainer.env_steps(), wall));
+                        summary_json(rc, agent, last, trainer.env_steps(), wall, lqr));
   if (!o.quiet)
     std::printf(
         "%s: %lld steps, %lld updates in %.1f s (%.0f steps/s, %.0f updates/s); final "

@@ -159,6 +159,31 @@ TEST_F(SimbaSacCli, WritesProgressSummaryAndCheckpoint) {
   EXPECT_FALSE(fs::exists(dir_ / "run" / "checkpoint.simba.tmp"));
 }
 
+TEST_F(SimbaSacCli, LqrRunsReportThePolicyAgainstTheOptimum) {
+  ASSERT_EQ(run(kTiny + " --steps 150 --out " + dir("pendulum")).status, 0);
+  const std::string pendulum = slurp(dir_ / "pendulum" / "summary.json");
+  EXPECT_NE(json_value(pendulum, "env_steps"), "<missing>");
+  EXPECT_EQ(json_value(pendulum, "lqr_policy"), "<missing>") << "only LQR-D runs have the report";
+  const Result r =
+      run("--env lqr64 --actor-hidden 8 --critic-hidden 8 --batch 16 --warmup 100 --steps 200 "
+          "--eval-every 0 --eval-episodes 2 --seed 1 --quiet --out " +
+          dir("lqr"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string summary = slurp(dir_ / "lqr" / "summary.json");
+  EXPECT_EQ(json_value(summary, "episodes"), "2");
+  const double mean_return = std::stod(json_value(summary, "mean_return"));
+  EXPECT_LT(mean_return, 0.0);
+  // The score is the return normalised by the exact optimum (-29.3191) and zero action (-266.67).
+  EXPECT_NEAR(std::stod(json_value(summary, "policy_normalized_score")),
+              (mean_return + 266.6667) / (266.6667 - 29.3191), 1e-3);
+  EXPECT_GT(std::stod(json_value(summary, "mean_squared_action_gap")), 0.0)
+      << "an agent trained for 100 updates is not the Riccati controller";
+  const double sensitivity = std::stod(json_value(summary, "distractor_sensitivity"));
+  EXPECT_GE(sensitivity, 0.0);
+  EXPECT_LE(sensitivity, 1.0);
+  EXPECT_GE(std::stod(json_value(summary, "mean_action_cost")), 0.0);
+}
+
 TEST_F(SimbaSacCli, ResumeInAFreshProcessIsBitIdentical) {
   ASSERT_EQ(run(kTiny + " --steps 400 --out " + dir("straight")).status, 0);
   ASSERT_EQ(run(kTiny + " --steps 200 --out " + dir("split")).status, 0);

@@ -3,6 +3,7 @@
 // from this list.
 #pragma once
 
+#include "simba/analysis/lqr_policy_report.hpp"
 #include "simba/analysis/plasticity.hpp"
 #include "simba/analysis/simplicity.hpp"
 #include "simba/core/checkpoint.hpp"
