@@ -152,8 +152,12 @@ TEST(EnvPreset, EveryPresetIsAValidConfigurationWithTheHeuristicDiscount) {
       EXPECT_GT(p.eval_every, 0) << name;
       const AnyEnv env = make_env(name);
       EXPECT_EQ(p.sac.gamma, discount_heuristic(env.max_episode_steps())) << name;
-      // Only the task that can terminate uses clipped double Q.
-      EXPECT_EQ(p.sac.num_critics, name == "mountaincar" ? 2 : 1) << name;
+      // Clipped double Q: the task that can terminate (the paper's rule) and LQR-D (measured).
+      const bool lqr = name == "lqr64" || name == "lqr256";
+      EXPECT_EQ(p.sac.num_critics, name == "mountaincar" || lqr ? 2 : 1) << name;
+      // The buffer holds every step, except on LQR-D, whose 20k-step buffer forgets the runaway
+      // transitions of the first policies.
+      EXPECT_EQ(p.sac.buffer_capacity, lqr ? 20'000 : p.steps) << name;
       if (paper) {
         EXPECT_EQ(p.sac.actor.hidden, 128);
         EXPECT_EQ(p.sac.actor.depth, 1);

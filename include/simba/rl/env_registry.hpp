@@ -217,14 +217,19 @@ inline EnvPreset env_preset(const std::string& name, bool paper_sizes = false) {
     p.zero_action_return = 0;
     p.reference_return = 94.7;
   } else if (name == "lqr64" || name == "lqr256") {
+    // Measured on lqr64 (benchmarks/results/learning/README.md). The first policies after the
+    // warm-up saturate and the undamped integrators run away (rewards of -1e4 to -1e5 per step);
+    // a replay buffer of 20k steps forgets those transitions, one of 1e6 keeps the critic's loss
+    // at 1e5 for the whole run. Clipped double Q, although the task never terminates, halved the
+    // steps to a normalised score of 0.9 (about 90k against 140k with one critic, seed 0).
     c.actor = {"simba", 64, 1};
     c.critic = {"simba", 128, 1};
-    c.num_critics = 1;
+    c.num_critics = 2;
     c.actor_lr = c.critic_lr = c.temperature_lr = 3e-4;
     c.warmup_steps = 5000;
     c.replay_ratio = 1.0;
-    p.steps = 50'000;
-    p.eval_every = 5'000;
+    p.steps = 100'000;
+    p.eval_every = 10'000;
     const bool big = name == "lqr256";
     p.zero_action_return = big ? -533.33 : -266.67;
     p.reference_return = big ? -58.6381 : -29.3191;
@@ -244,7 +249,7 @@ inline EnvPreset env_preset(const std::string& name, bool paper_sizes = false) {
   }
   c.batch_size = 256;
   c.gamma = discount_heuristic(max_episode_steps);
-  c.buffer_capacity = static_cast<Index>(p.steps);
+  c.buffer_capacity = name == "lqr64" || name == "lqr256" ? 20'000 : static_cast<Index>(p.steps);
   if (paper_sizes) {
     c.actor = {"simba", 128, 1};
     c.critic = {"simba", 512, 2};
