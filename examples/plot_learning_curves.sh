@@ -1,22 +1,24 @@
 #!/usr/bin/env bash
 # Plots learning curves (evaluation return against environment steps) from simba_sac runs.
 #
-#   examples/plot_learning_curves.sh [--band minmax|std] [--title TEXT] OUT.png RUN_DIR...
+#   examples/plot_learning_curves.sh [--band minmax|std] [--title TEXT] [--ymin Y] OUT.png RUN_DIR...
 #
 # Each RUN_DIR holds a progress.csv written by simba_sac. Runs whose directory names differ only by
 # a trailing _seedN (pendulum_seed0, pendulum_seed1, ...) share a label: the chart shows their mean
 # at every evaluation step with a band from the minimum to the maximum (--band minmax, default) or
-# of one standard deviation (--band std) over the runs that reached that step. Needs gnuplot
-# (Debian: gnuplot-nox) and awk.
+# of one standard deviation (--band std) over the runs that reached that step. --ymin cuts the
+# return axis at Y (for tasks whose first evaluations are orders of magnitude below the rest).
+# Needs gnuplot (Debian: gnuplot-nox) and awk.
 set -euo pipefail
 
 usage() {
-  sed -n '2,10s/^# \{0,1\}//p' "$0" >&2
+  sed -n '2,12s/^# \{0,1\}//p' "$0" >&2
   exit 2
 }
 
 band=minmax
 title="Learning curves"
+ymin="*"
 while (($# > 0)); do
   case $1 in
     --band)
@@ -28,6 +30,13 @@ while (($# > 0)); do
     --title)
       (($# >= 2)) || usage
       title=$2
+      shift 2
+      ;;
+    --ymin)
+      (($# >= 2)) || usage
+      ymin=$2
+      [[ $ymin =~ ^-?[0-9]+([.][0-9]+)?([eE][-+]?[0-9]+)?$ ]] ||
+        { echo "plot_learning_curves.sh: --ymin expects a number, got '$ymin'" >&2; usage; }
       shift 2
       ;;
     -h | --help) usage ;;
@@ -109,6 +118,7 @@ set grid
 set key bottom right
 set style fill transparent solid 0.2 noborder
 set format x "%.0s%c"
+set yrange [$ymin:*]
 plot ${plot%, }
 EOF
 echo "wrote $out"

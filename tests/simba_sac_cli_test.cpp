@@ -295,6 +295,11 @@ TEST_F(SimbaSacCli, PlotScriptDrawsRunsAndAveragesSeedsOfOneLabel) {
   }
   EXPECT_EQ(run("'" + png + "'", kPlotScript).status, 2) << "no run directory";
   EXPECT_EQ(run("--band wide '" + png + "' " + dir("mlp"), kPlotScript).status, 2);
+  EXPECT_EQ(run("--ymin low '" + png + "' " + dir("mlp"), kPlotScript).status, 2);
+  EXPECT_FALSE(fs::exists(png));
+  ASSERT_EQ(run("--ymin -1.5e3 '" + png + "' " + dir("mlp"), kPlotScript).status, 0);
+  EXPECT_EQ(slurp(png).substr(1, 3), "PNG");
+  fs::remove(png);
   EXPECT_EQ(run("'" + png + "' " + dir("missing"), kPlotScript).status, 1);
   EXPECT_FALSE(fs::exists(png));
 }
