@@ -221,14 +221,15 @@ inline EnvPreset env_preset(const std::string& name, bool paper_sizes = false) {
     // warm-up saturate and the undamped integrators run away (rewards of -1e4 to -1e5 per step);
     // a replay buffer of 20k steps forgets those transitions, one of 1e6 keeps the critic's loss
     // at 1e5 for the whole run. Clipped double Q, although the task never terminates, halved the
-    // steps to a normalised score of 0.9 (about 90k against 140k with one critic, seed 0).
+    // steps to a normalised score of 0.9 (about 90k against 140k with one critic, seed 0); at
+    // 100k steps one seed of three was still at 0.899, hence 150k.
     c.actor = {"simba", 64, 1};
     c.critic = {"simba", 128, 1};
     c.num_critics = 2;
     c.actor_lr = c.critic_lr = c.temperature_lr = 3e-4;
     c.warmup_steps = 5000;
     c.replay_ratio = 1.0;
-    p.steps = 100'000;
+    p.steps = 150'000;
     p.eval_every = 10'000;
     const bool big = name == "lqr256";
     p.zero_action_return = big ? -533.33 : -266.67;
