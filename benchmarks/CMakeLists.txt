@@ -7,13 +7,19 @@ foreach(source ${SIMBA_BENCH_SOURCES})
   target_link_libraries(${name} PRIVATE simba_project_options benchmark::benchmark)
 endforeach()
 
-# These measure OpenBLAS's cblas_sgemm next to Eigen's products (gemm_sets.hpp), so they link
-# OpenBLAS directly whatever SIMBA_USE_BLAS says.
+# These time OpenBLAS's cblas_sgemm next to Eigen's products (gemm_sets.hpp), so they link OpenBLAS
+# directly whatever SIMBA_USE_BLAS says. OpenBLAS is optional: without it they time Eigen only.
 set(SIMBA_BENCH_WITH_OPENBLAS bench_gemm bench_scaling)
-find_package(OpenBLAS CONFIG REQUIRED)
-foreach(name ${SIMBA_BENCH_WITH_OPENBLAS})
-  if(TARGET ${name})
-    target_include_directories(${name} PRIVATE ${OpenBLAS_INCLUDE_DIRS})
-    target_link_libraries(${name} PRIVATE ${OpenBLAS_LIBRARIES})
-  endif()
-endforeach()
+find_package(OpenBLAS CONFIG QUIET)
+if(OpenBLAS_FOUND)
+  foreach(name ${SIMBA_BENCH_WITH_OPENBLAS})
+    if(TARGET ${name})
+      target_include_directories(${name} PRIVATE ${OpenBLAS_INCLUDE_DIRS})
+      target_link_libraries(${name} PRIVATE ${OpenBLAS_LIBRARIES})
+      target_compile_definitions(${name} PRIVATE SIMBA_BENCH_OPENBLAS)
+    endif()
+  endforeach()
+else()
+  message(STATUS "simba: OpenBLAS not found: bench_gemm's and bench_scaling's OpenBLAS column "
+                 "and SIMBA_USE_BLAS unavailable (apt-get install libopenblas-dev)")
+endif()

@@ -10,7 +10,9 @@
 // Cooperlake) kernels on this machine, whose environment sets it to Haswell (AVX2).
 #include <benchmark/benchmark.h>
 #include <immintrin.h>
+#ifdef _OPENMP
 #include <omp.h>
+#endif
 
 #include <string>
 #include <vector>
@@ -76,13 +78,22 @@ void fma_peak(benchmark::State& state) {
   float sink = 0;
   for (auto _ : state) {
     float partial = 0;
+#ifdef _OPENMP
 #pragma omp parallel num_threads(threads) reduction(+ : partial)
     partial += fma_chains(kIterations, static_cast<float>(omp_get_thread_num()));
+#else
+    // Without OpenMP the peak is one core's, whatever `threads` says (the label says so).
+    partial += fma_chains(kIterations, 0.0f);
+#endif
     sink += partial;
   }
   benchmark::DoNotOptimize(sink);
   simba_bench::set_flop_counters(state, kFlopsPerFmaIteration * kIterations * threads);
+#ifdef _OPENMP
   state.SetLabel(kIsa);
+#else
+  state.SetLabel(std::string(kIsa) + ", 1 thread (no OpenMP)");
+#endif
 }
 
 void run_gemm(benchmark::State& state, Gemm g, bool openblas) {
@@ -116,7 +127,7 @@ int main(int argc, char** argv) {
       {"fc1_dx_512x256x2048", Op::kTN, h, b, e, false},
       {"fc2_dx_2048x256x512", Op::kTN, e, b, h, false},
   };
-  for (bool openblas : {false, true}) {
+  for (bool openblas : simba_bench::gemm_backends()) {
     const std::string backend = openblas ? "openblas" : "eigen";
     for (const Gemm& g : shapes)
       benchmark::RegisterBenchmark(("sgemm_" + backend + "/" + g.name).c_str(), run_gemm, g,
@@ -130,7 +141,7 @@ int main(int argc, char** argv) {
       {"actor91", network_gemms(simba_layers(91, 128, 1, 2, 6), kBatch)},
       {"tiny4", network_gemms(simba_layers(4, 64, 1, 1, 1), kBatch)},
   };
-  for (bool openblas : {false, true}) {
+  for (bool openblas : simba_bench::gemm_backends()) {
     const std::string backend = openblas ? "openblas" : "eigen";
     for (const auto& [name, gemms] : nets)
       benchmark::RegisterBenchmark(("gemms_" + backend + "/" + name).c_str(), run_network_gemms,

@@ -65,7 +65,8 @@ void shapes(benchmark::internal::Benchmark* b) {
 
 int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("critic_fwd_bwd", critic_fwd_bwd)->Apply(shapes);
-  benchmark::RegisterBenchmark("gemms_openblas", gemms, true)->Apply(shapes);
+  if (simba_bench::kHaveOpenBlas)
+    benchmark::RegisterBenchmark("gemms_openblas", gemms, true)->Apply(shapes);
   benchmark::RegisterBenchmark("gemms_eigen", gemms, false)->Apply(shapes);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;

@@ -1,10 +1,14 @@
 // The GEMMs a network's forward+backward performs, runnable through Eigen or OpenBLAS's
-// cblas_sgemm: the ceiling each network benchmark is compared against. Programs including this
-// header link OpenBLAS directly (benchmarks/CMakeLists.txt).
+// cblas_sgemm: the ceiling each network benchmark is compared against. Where CMake found OpenBLAS
+// it defines SIMBA_BENCH_OPENBLAS and links it directly (benchmarks/CMakeLists.txt); without it
+// only the Eigen column exists (kHaveOpenBlas is false and run(true) throws).
 #pragma once
 
+#ifdef SIMBA_BENCH_OPENBLAS
 #include <cblas.h>
+#endif
 
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -12,6 +16,18 @@
 #include "bench_support.hpp"
 
 namespace simba_bench {
+
+#ifdef SIMBA_BENCH_OPENBLAS
+inline constexpr bool kHaveOpenBlas = true;
+#else
+inline constexpr bool kHaveOpenBlas = false;
+#endif
+
+// The GEMM backends this build can time: Eigen always, OpenBLAS where it was found.
+inline std::vector<bool> gemm_backends() {
+  if (kHaveOpenBlas) return {false, true};
+  return {false};
+}
 
 // C (m x n) = op(A) op(B) (+ C when accumulating), column-major, as the layers call them:
 // forward Y = W X (NN), weight gradient dW += dY X^T (NT), input gradient dX = W^T dY (TN).
@@ -60,12 +76,16 @@ struct Operands {
   }
 
   void run_openblas() {
+#ifndef SIMBA_BENCH_OPENBLAS
+    throw std::logic_error("gemm_sets: this build has no OpenBLAS (SIMBA_BENCH_OPENBLAS unset)");
+#else
     const CBLAS_TRANSPOSE ta = g.op == Op::kTN ? CblasTrans : CblasNoTrans;
     const CBLAS_TRANSPOSE tb = g.op == Op::kNT ? CblasTrans : CblasNoTrans;
     cblas_sgemm(CblasColMajor, ta, tb, static_cast<blasint>(g.m), static_cast<blasint>(g.n),
                 static_cast<blasint>(g.k), 1.0f, a.data(), static_cast<blasint>(a.rows()), b.data(),
                 static_cast<blasint>(b.rows()), g.accumulate ? 1.0f : 0.0f, c.data(),
                 static_cast<blasint>(c.rows()));
+#endif
   }
 
   void run(bool openblas) { openblas ? run_openblas() : run_eigen(); }
@@ -105,7 +125,9 @@ inline std::vector<std::pair<Index, Index>> simba_layers(Index in, Index hidden,
 // Both Eigen's and OpenBLAS's thread counts.
 inline void set_gemm_threads(int threads) {
   set_threads(threads);
+#ifdef SIMBA_BENCH_OPENBLAS
   openblas_set_num_threads(threads);
+#endif
 }
 
 // Times every GEMM of `gemms` in order, per iteration, on `threads` threads; reports their FLOPs.

@@ -16,14 +16,22 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_L
   target_compile_options(simba_project_options INTERFACE -Wno-uninitialized -Wno-maybe-uninitialized)
 endif()
 
+# Optional: Eigen's threads (--threads, Eigen::setNbThreads). Without it every program runs on one
+# thread.
 find_package(OpenMP)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(simba_project_options INTERFACE OpenMP::OpenMP_CXX)
+else()
+  message(STATUS "simba: OpenMP not found: the project's programs run Eigen on one thread only")
 endif()
 
 if(SIMBA_USE_BLAS)
   set(BLA_VENDOR OpenBLAS)
-  find_package(BLAS REQUIRED)
+  # Not REQUIRED: the option is opt-in, and the message says what to install.
+  find_package(BLAS)
+  if(NOT BLAS_FOUND)
+    message(FATAL_ERROR "simba: SIMBA_USE_BLAS=ON needs OpenBLAS (apt-get install libopenblas-dev)")
+  endif()
   target_compile_definitions(simba_project_options INTERFACE EIGEN_USE_BLAS)
   target_link_libraries(simba_project_options INTERFACE BLAS::BLAS)
 endif()
