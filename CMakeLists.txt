@@ -12,6 +12,9 @@ option(SIMBA_BUILD_TESTS "Build the simba unit tests" ${SIMBA_IS_TOP_LEVEL})
 option(SIMBA_BUILD_EXAMPLES "Build the simba examples" ${SIMBA_IS_TOP_LEVEL})
 option(SIMBA_BUILD_BENCHMARKS "Build the simba benchmarks" ${SIMBA_IS_TOP_LEVEL})
 option(SIMBA_USE_BLAS "Build the project's own programs with EIGEN_USE_BLAS against OpenBLAS" OFF)
+option(SIMBA_BUILD_COMPILED
+  "Build simba::compiled, the optional compiled mode (float and double kernels built once)"
+  ${SIMBA_IS_TOP_LEVEL})
 option(SIMBA_SANITIZE "Build the project's own programs with -fsanitize=address,undefined" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -25,6 +28,17 @@ target_include_directories(simba INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(simba INTERFACE cxx_std_17)
 target_link_libraries(simba INTERFACE Eigen3::Eigen)
+
+# The compiled mode, as spdlog and fmt offer it: headers stay the same, and a program that links
+# simba::compiled gets SIMBA_COMPILED_LIBRARY, under which the heavy kernels are declared
+# `extern template` and taken from this library instead of being compiled in every file.
+if(SIMBA_BUILD_COMPILED)
+  add_library(simba_compiled STATIC src/compiled.cpp)
+  add_library(simba::compiled ALIAS simba_compiled)
+  set_target_properties(simba_compiled PROPERTIES EXPORT_NAME compiled POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(simba_compiled PUBLIC simba)
+  target_compile_definitions(simba_compiled PUBLIC SIMBA_COMPILED_LIBRARY)
+endif()
 
 include(cmake/SimbaInstall.cmake)
 

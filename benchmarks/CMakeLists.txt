@@ -4,7 +4,7 @@ file(GLOB SIMBA_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/benc
 foreach(source ${SIMBA_BENCH_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE simba_project_options benchmark::benchmark)
+  target_link_libraries(${name} PRIVATE simba_project_programs benchmark::benchmark)
 endforeach()
 
 # These time OpenBLAS's cblas_sgemm next to Eigen's products (gemm_sets.hpp), so they link OpenBLAS

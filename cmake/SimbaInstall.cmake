@@ -6,6 +6,9 @@ include(CMakePackageConfigHelpers)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/simba
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS simba EXPORT simbaTargets)
+if(TARGET simba_compiled)
+  install(TARGETS simba_compiled EXPORT simbaTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endif()
 install(EXPORT simbaTargets
         NAMESPACE simba::
         DESTINATION ${CMAKE_INSTALL_DATADIR}/cmake/simba)
@@ -14,11 +17,18 @@ configure_package_config_file(
   ${PROJECT_SOURCE_DIR}/cmake/simbaConfig.cmake.in
   ${PROJECT_BINARY_DIR}/simbaConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_DATADIR}/cmake/simba)
-# Header-only: the version file must not pin the consumer's architecture.
-write_basic_package_version_file(
-  ${PROJECT_BINARY_DIR}/simbaConfigVersion.cmake
-  COMPATIBILITY SameMinorVersion
-  ARCH_INDEPENDENT)
+# Header-only, the version file must not pin the consumer's architecture; with the compiled
+# library installed it must (a static library is built for one).
+if(TARGET simba_compiled)
+  write_basic_package_version_file(
+    ${PROJECT_BINARY_DIR}/simbaConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion)
+else()
+  write_basic_package_version_file(
+    ${PROJECT_BINARY_DIR}/simbaConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion
+    ARCH_INDEPENDENT)
+endif()
 install(FILES ${PROJECT_BINARY_DIR}/simbaConfig.cmake
               ${PROJECT_BINARY_DIR}/simbaConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_DATADIR}/cmake/simba)

@@ -3,5 +3,5 @@ file(GLOB SIMBA_EXAMPLE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.
 foreach(source ${SIMBA_EXAMPLE_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE simba_project_options)
+  target_link_libraries(${name} PRIVATE simba_project_programs)
 endforeach()

@@ -5,6 +5,10 @@ include(GoogleTest)
 # built and run alone: cmake --build build --target <name>_test
 set(SIMBA_TEST_PROGRAMS "" CACHE STRING
     "Test programs to build, e.g. linear_test;sac_test (empty: every tests/*_test.cpp)")
+# These stay header-only (they link the options target without the compiled library), so that the
+# header-only mode's kernels are tested too; every other test uses the compiled mode where it is
+# built. Both modes run the same code from the same headers; only where it is instantiated differs.
+set(SIMBA_HEADER_ONLY_TESTS linear_test simba_encoder_test no_allocation_test)
 file(GLOB SIMBA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(source ${SIMBA_TEST_SOURCES})
   get_filename_component(name ${source} NAME_WE)
@@ -17,7 +21,11 @@ foreach(source ${SIMBA_TEST_SOURCES})
   endif()
   add_executable(${name} ${source})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE simba_project_options GTest::gtest GTest::gtest_main)
+  if(name IN_LIST SIMBA_HEADER_ONLY_TESTS)
+    target_link_libraries(${name} PRIVATE simba_project_options GTest::gtest GTest::gtest_main)
+  else()
+    target_link_libraries(${name} PRIVATE simba_project_programs GTest::gtest GTest::gtest_main)
+  endif()
   target_compile_definitions(${name} PRIVATE
     SIMBA_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
     SIMBA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/QR>
 #include <cmath>
 
 namespace simba {
@@ -43,6 +44,30 @@ TEST(Init, OrthogonalIsTheQFactorWithPositiveDiagonalR) {
     EXPECT_LT(r.triangularView<Eigen::StrictlyLower>().toDenseMatrix().cwiseAbs().maxCoeff(),
               1e-10);
     EXPECT_GT(r.diagonal().minCoeff(), 0.0) << shape.first << "x" << shape.second;
+  }
+}
+
+// The previous implementation, kept here as the reference: Eigen's Householder QR of the same
+// Gaussian draw, with the columns' signs fixed by diag(R).
+Eigen::MatrixXd reference_orthogonal(Index rows, Index cols, Rng& rng, double gain) {
+  const Index n = std::max(rows, cols), m = std::min(rows, cols);
+  Eigen::MatrixXd gaussian(n, m);
+  fill_standard_normal(gaussian, rng);
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(gaussian);
+  Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(n, m);
+  for (Index k = 0; k < m; ++k)
+    if (qr.matrixQR()(k, k) < 0) q.col(k) = -q.col(k);
+  return rows >= cols ? Eigen::MatrixXd(gain * q) : Eigen::MatrixXd(gain * q.transpose());
+}
+
+TEST(Init, OrthogonalAgreesWithEigensHouseholderQr) {
+  for (const auto& shape :
+       {std::pair<Index, Index>{300, 80}, {80, 300}, {64, 64}, {1, 1}, {2, 9}}) {
+    Rng rng(5), same(5);
+    Eigen::MatrixXd w(shape.first, shape.second);
+    init_orthogonal(w, rng, 1.5);
+    const Eigen::MatrixXd expected = reference_orthogonal(shape.first, shape.second, same, 1.5);
+    EXPECT_LE((w - expected).cwiseAbs().maxCoeff(), 1e-12) << shape.first << "x" << shape.second;
   }
 }
 

@@ -2,11 +2,12 @@
 // out x in (our Linear layout, the transpose of flax's kernel) and draws only from the Rng given.
 #pragma once
 
-#include <Eigen/QR>
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
@@ -24,6 +25,56 @@ struct Init {
   static Init zeros() { return {Kind::kZeros, 0.0}; }
 };
 
+namespace detail {
+
+// The thin Q factor (n x m, n >= m, column-major in `q`) of the n x m matrix `a` (column-major,
+// overwritten), with the signs chosen so that R's diagonal is non-negative: the unique QR
+// factorisation of a full-rank matrix. Householder reflections in plain loops: this runs once per
+// layer at initialisation, and Eigen's blocked QR would cost every file that includes a layer
+// several seconds of compile time (the double-precision GEMM and triangular kernels it pulls in).
+inline void thin_q_with_positive_r(std::vector<double>& a, Index n, Index m,
+                                   std::vector<double>& q) {
+  const auto at = [n](std::vector<double>& x, Index i, Index j) -> double& {
+    return x[static_cast<std::size_t>(i + j * n)];
+  };
+  std::vector<double> reflectors(static_cast<std::size_t>(n * m), 0.0);
+  std::vector<double> r_diagonal(static_cast<std::size_t>(m), 0.0);
+  for (Index k = 0; k < m; ++k) {
+    double norm2 = 0.0;
+    for (Index i = k; i < n; ++i) norm2 += at(a, i, k) * at(a, i, k);
+    const double norm = std::sqrt(norm2);
+    if (norm == 0.0) continue;                            // a zero column: H_k = I, R_kk = 0
+    const double alpha = at(a, k, k) > 0 ? -norm : norm;  // avoids cancellation in v_k
+    // v = x - alpha e_k, normalised; H_k = I - 2 v v^T maps x to alpha e_k.
+    double v_norm2 = norm2 - at(a, k, k) * at(a, k, k);
+    const double v0 = at(a, k, k) - alpha;
+    v_norm2 += v0 * v0;
+    const double inv_v_norm = 1.0 / std::sqrt(v_norm2);
+    at(reflectors, k, k) = v0 * inv_v_norm;
+    for (Index i = k + 1; i < n; ++i) at(reflectors, i, k) = at(a, i, k) * inv_v_norm;
+    for (Index j = k; j < m; ++j) {
+      double dot = 0.0;
+      for (Index i = k; i < n; ++i) dot += at(reflectors, i, k) * at(a, i, j);
+      for (Index i = k; i < n; ++i) at(a, i, j) -= 2.0 * dot * at(reflectors, i, k);
+    }
+    r_diagonal[static_cast<std::size_t>(k)] = at(a, k, k);
+  }
+  // Q = H_0 H_1 ... H_{m-1} I[:, :m], applied from the last reflection to the first.
+  q.assign(static_cast<std::size_t>(n * m), 0.0);
+  for (Index k = 0; k < m; ++k) at(q, k, k) = 1.0;
+  for (Index k = m; k-- > 0;)
+    for (Index j = 0; j < m; ++j) {
+      double dot = 0.0;
+      for (Index i = k; i < n; ++i) dot += at(reflectors, i, k) * at(q, i, j);
+      for (Index i = k; i < n; ++i) at(q, i, j) -= 2.0 * dot * at(reflectors, i, k);
+    }
+  for (Index k = 0; k < m; ++k)
+    if (r_diagonal[static_cast<std::size_t>(k)] < 0)
+      for (Index i = 0; i < n; ++i) at(q, i, k) = -at(q, i, k);
+}
+
+}  // namespace detail
+
 // Orthogonal initialisation: a Gaussian matrix's QR factor with the signs fixed by diag(R), scaled
 // by `gain`. The rows are orthonormal when out <= in, the columns when out >= in.
 template <typename Derived>
@@ -34,16 +85,16 @@ void init_orthogonal(Eigen::MatrixBase<Derived>& w, Rng& rng, double gain = 1.0)
   const Index n = std::max(rows, cols), m = std::min(rows, cols);
   Eigen::MatrixXd gaussian(n, m);
   fill_standard_normal(gaussian, rng);
-  Eigen::HouseholderQR<Eigen::MatrixXd> qr(gaussian);
-  Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(n, m);
-  const Eigen::MatrixXd r =
-      qr.matrixQR().topLeftCorner(m, m).template triangularView<Eigen::Upper>();
-  for (Index k = 0; k < m; ++k)
-    if (r(k, k) < 0) q.col(k) = -q.col(k);
-  if (rows >= cols)
-    w = (gain * q).template cast<S>();
-  else
-    w = (gain * q.transpose()).template cast<S>();
+  std::vector<double> a(gaussian.data(), gaussian.data() + gaussian.size()), q;
+  detail::thin_q_with_positive_r(a, n, m, q);
+  for (Index j = 0; j < m; ++j)
+    for (Index i = 0; i < n; ++i) {
+      const S value = static_cast<S>(gain * q[static_cast<std::size_t>(i + j * n)]);
+      if (rows >= cols)
+        w(i, j) = value;
+      else
+        w(j, i) = value;
+    }
 }
 
 // The standard deviation of a standard normal truncated to [-2, 2].

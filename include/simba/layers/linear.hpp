@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "simba/core/error.hpp"
+#include "simba/core/gemm.hpp"
 #include "simba/core/init.hpp"
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
@@ -53,7 +54,7 @@ class Linear {
     require_shape(label_, "input", x, in_, kAnyDim);
     input_ = x;
     output_.resize(out_, x.cols());
-    output_.noalias() = weight() * x;
+    gemm::multiply(gemm::view(weight()), gemm::view(x), gemm::mutable_view(output_));
     output_.colwise() += bias().col(0);
     return output_;
   }
@@ -61,7 +62,8 @@ class Linear {
   // Forward without caches; safe to call from several threads.
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const {
     require_shape(label_, "input", x, in_, kAnyDim);
-    Matrix<Scalar> y = weight() * x;
+    Matrix<Scalar> y(out_, x.cols());
+    gemm::multiply(gemm::view(weight()), gemm::view(x), gemm::mutable_view(y));
     y.colwise() += bias().col(0);
     return y;
   }
@@ -70,11 +72,13 @@ class Linear {
                                  GradMode mode = GradMode::kParamsAndInput) {
     require_shape(label_, "output gradient", dy, out_, input_.cols());
     if (mode == GradMode::kParamsAndInput) {
-      store_->grad(weight_).noalias() += dy * input_.transpose();
+      gemm::multiply_add_transposed_rhs(gemm::view(dy), gemm::view(input_),
+                                        gemm::mutable_view(store_->grad(weight_)));
       store_->grad(bias_).col(0) += dy.rowwise().sum();
     }
     input_grad_.resize(in_, dy.cols());
-    input_grad_.noalias() = weight().transpose() * dy;
+    gemm::multiply_transposed_lhs(gemm::view(weight()), gemm::view(dy),
+                                  gemm::mutable_view(input_grad_));
     return input_grad_;
   }
 
