@@ -23,10 +23,10 @@
 #include <string>
 #include <vector>
 
-#include "simba/analysis/lqr_policy_report.hpp"
 #include "simba/rl/agent_checkpoint.hpp"
 #include "simba/rl/critic_plasticity.hpp"
 #include "simba/rl/env_registry.hpp"
+#include "simba/rl/envs/lqr_policy_report.hpp"
 #include "simba/rl/sac.hpp"
 #include "simba/rl/trainer.hpp"
 

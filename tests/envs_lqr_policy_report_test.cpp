@@ -7,7 +7,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include "simba/analysis/lqr_policy_report.hpp"
+#include "simba/rl/envs/lqr_policy_report.hpp"
 
 namespace simba {
 namespace {

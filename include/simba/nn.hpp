@@ -1,0 +1,28 @@
+// Umbrella header for networks: the core (types, parameter store, initialisers, random engines,
+// errors, checkpoints), the layers, the models and the optimisers. Nothing of the RL stack, the toy
+// tasks or the analyses (their FFT and decompositions): include simba/rl.hpp, simba/envs.hpp or
+// simba/analysis.hpp for those, or simba/simba.hpp for everything.
+// A test (simba_umbrella_includes_all_headers) fails when a header of these folders is missing.
+#pragma once
+
+#include "simba/core/checkpoint.hpp"
+#include "simba/core/crc32.hpp"
+#include "simba/core/error.hpp"
+#include "simba/core/gemm.hpp"
+#include "simba/core/init.hpp"
+#include "simba/core/network_checkpoint.hpp"
+#include "simba/core/parameter_store.hpp"
+#include "simba/core/random.hpp"
+#include "simba/core/types.hpp"
+#include "simba/layers/layer_norm.hpp"
+#include "simba/layers/linear.hpp"
+#include "simba/layers/relu.hpp"
+#include "simba/layers/residual_block.hpp"
+#include "simba/layers/running_norm.hpp"
+#include "simba/models/encoder.hpp"
+#include "simba/models/heads.hpp"
+#include "simba/models/mlp_encoder.hpp"
+#include "simba/models/simba_encoder.hpp"
+#include "simba/models/tanh_gaussian_head.hpp"
+#include "simba/models/value_head.hpp"
+#include "simba/optim/adamw.hpp"
