@@ -38,6 +38,15 @@ if(SIMBA_BUILD_COMPILED)
   set_target_properties(simba_compiled PROPERTIES EXPORT_NAME compiled POSITION_INDEPENDENT_CODE ON)
   target_link_libraries(simba_compiled PUBLIC simba)
   target_compile_definitions(simba_compiled PUBLIC SIMBA_COMPILED_LIBRARY)
+  # Eigen's GEMM threads (Eigen::setNbThreads) exist inside the library only if it is built with
+  # OpenMP; then its users link OpenMP too (the package config finds it).
+  find_package(OpenMP)
+  if(OpenMP_CXX_FOUND)
+    target_link_libraries(simba_compiled PUBLIC OpenMP::OpenMP_CXX)
+    set(SIMBA_COMPILED_WITH_OPENMP ON)
+  else()
+    set(SIMBA_COMPILED_WITH_OPENMP OFF)
+  endif()
 endif()
 
 include(cmake/SimbaInstall.cmake)

@@ -53,17 +53,16 @@ if(SIMBA_NATIVE)
   target_compile_options(simba_project_options INTERFACE -march=native)
 endif()
 
-# What the project's own programs link: the options above and, where it is built, the compiled
-# mode's library (tests build in a fraction of the time; a few stay header-only so that both modes
-# are tested, see tests/CMakeLists.txt). The library is compiled with the programs' flags
-# (-march=native, EIGEN_USE_BLAS, sanitizers) so that its kernels are the ones being tested; it
-# takes them as PRIVATE properties, not by linking the options target, which is not exported.
+# What the project's own programs link: the options above and, where the compiled mode is built,
+# a compiled-mode library of their own (tests build in a fraction of the time; a few stay
+# header-only so that both modes are tested, see tests/CMakeLists.txt). It is compiled with the
+# programs' flags (-march=native, EIGEN_USE_BLAS, sanitizers) so that its kernels are the ones
+# being tested; the installed simba::compiled is built with the user's flags only.
 add_library(simba_project_programs INTERFACE)
 target_link_libraries(simba_project_programs INTERFACE simba_project_options)
-if(TARGET simba_compiled)
-  target_compile_options(simba_compiled PRIVATE
-    $<TARGET_PROPERTY:simba_project_options,INTERFACE_COMPILE_OPTIONS>)
-  target_compile_definitions(simba_compiled PRIVATE
-    $<TARGET_PROPERTY:simba_project_options,INTERFACE_COMPILE_DEFINITIONS>)
-  target_link_libraries(simba_project_programs INTERFACE simba_compiled)
+if(SIMBA_BUILD_COMPILED)
+  add_library(simba_project_compiled STATIC ${PROJECT_SOURCE_DIR}/src/compiled.cpp)
+  target_link_libraries(simba_project_compiled PRIVATE simba_project_options PUBLIC simba)
+  target_compile_definitions(simba_project_compiled PUBLIC SIMBA_COMPILED_LIBRARY)
+  target_link_libraries(simba_project_programs INTERFACE simba_project_compiled)
 endif()

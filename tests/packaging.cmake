@@ -26,7 +26,8 @@ add_test(NAME simba_packaging_find_package
           --build-options ${SIMBA_CONSUMER_OPTIONS}
                           -DCMAKE_PREFIX_PATH=${SIMBA_PACKAGING_PREFIX}
                           -DSIMBA_EXPECTED_PREFIX=${SIMBA_PACKAGING_PREFIX}
-          --test-command find_package_consumer)
+                          -DSIMBA_GOLDEN_CSV=${CMAKE_CURRENT_SOURCE_DIR}/data/pendulum_golden_public.csv
+          --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
 set_tests_properties(simba_packaging_find_package PROPERTIES
   FIXTURES_REQUIRED simba_installed
   LABELS packaging)

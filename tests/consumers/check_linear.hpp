@@ -4,7 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
-#include <simba/simba.hpp>
+#include <simba/nn.hpp>
 
 inline int check_linear_forward() {
   simba::ParameterStore<double> store;

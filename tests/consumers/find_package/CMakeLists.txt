@@ -27,6 +27,30 @@ if(DEFINED SIMBA_EXPECTED_PREFIX)
   endforeach()
 endif()
 
-add_executable(find_package_consumer main.cpp)
-target_include_directories(find_package_consumer PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(find_package_consumer PRIVATE simba::simba)
+set(SIMBA_GOLDEN_CSV "" CACHE FILEPATH "tests/data/pendulum_golden_public.csv of the simba tree")
+if(NOT EXISTS "${SIMBA_GOLDEN_CSV}")
+  message(FATAL_ERROR "Set SIMBA_GOLDEN_CSV to tests/data/pendulum_golden_public.csv")
+endif()
+# As a user builds: no -ffp-contract=off, and -march=native where the compiler takes it, so that
+# FMA contraction happens (the library's bit-exact contract needs -ffp-contract=off; the checks
+# here hold without it, see check_pendulum.hpp).
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag(-march=native SIMBA_CONSUMER_HAS_MARCH_NATIVE)
+
+if(NOT TARGET simba::compiled)
+  message(FATAL_ERROR "find_package(simba) did not provide simba::compiled")
+endif()
+# The same program twice: header-only (simba::simba) and in the compiled mode (simba::compiled).
+foreach(mode simba compiled)
+  set(program find_package_consumer_${mode})
+  add_executable(${program} main.cpp)
+  target_include_directories(${program} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+  target_link_libraries(${program} PRIVATE simba::${mode})
+  target_compile_definitions(${program} PRIVATE SIMBA_GOLDEN_CSV="${SIMBA_GOLDEN_CSV}")
+  if(SIMBA_CONSUMER_HAS_MARCH_NATIVE)
+    target_compile_options(${program} PRIVATE -march=native)
+  endif()
+endforeach()
+enable_testing()
+add_test(NAME header_only COMMAND find_package_consumer_simba)
+add_test(NAME compiled COMMAND find_package_consumer_compiled)
