@@ -8,7 +8,10 @@ set(SIMBA_TEST_PROGRAMS "" CACHE STRING
 # These stay header-only (they link the options target without the compiled library), so that the
 # header-only mode's kernels are tested too; every other test uses the compiled mode where it is
 # built. Both modes run the same code from the same headers; only where it is instantiated differs.
-set(SIMBA_HEADER_ONLY_TESTS linear_test simba_encoder_test no_allocation_test)
+# Tests that redefine eigen_assert to count allocations (support/allocation_counter.hpp,
+# support/eigen_allocation_check.hpp) are header-only too: Eigen's inline functions must be the same
+# in every file of a program, and the library's are compiled with Eigen's own eigen_assert.
+set(SIMBA_HEADER_ONLY_TESTS linear_test simba_encoder_test)
 file(GLOB SIMBA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(source ${SIMBA_TEST_SOURCES})
   get_filename_component(name ${source} NAME_WE)
@@ -21,7 +24,9 @@ foreach(source ${SIMBA_TEST_SOURCES})
   endif()
   add_executable(${name} ${source})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  if(name IN_LIST SIMBA_HEADER_ONLY_TESTS)
+  file(STRINGS ${source} redefines_eigen_assert
+       REGEX "support/(allocation_counter|eigen_allocation_check)\\.hpp|define EIGEN_RUNTIME_NO_MALLOC")
+  if(name IN_LIST SIMBA_HEADER_ONLY_TESTS OR redefines_eigen_assert)
     target_link_libraries(${name} PRIVATE simba_project_options GTest::gtest GTest::gtest_main)
   else()
     target_link_libraries(${name} PRIVATE simba_project_programs GTest::gtest GTest::gtest_main)

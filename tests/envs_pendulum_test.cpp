@@ -1,16 +1,7 @@
 // Pendulum-v1 against the golden transitions (tests/data, copied from ../shared/golden/).
 
-// Eigen heap allocations are detected at run time: with EIGEN_RUNTIME_NO_MALLOC and allocation
-// switched off, Eigen's allocation check fails its assertion, which throws here in every build type
-// (see count_eigen_allocations below). Must precede every other include.
-#include <stdexcept>
-#define EIGEN_RUNTIME_NO_MALLOC
-#define eigen_assert(x)                                                \
-  do {                                                                 \
-    if (!(x)) throw std::runtime_error("Eigen assertion failed: " #x); \
-  } while (false)
-#include <Eigen/Core>
-// (the comment keeps clang-format from sorting the lines above below the others)
+#include "support/eigen_allocation_check.hpp"  // first: it configures Eigen
+// (the comment keeps clang-format from sorting the line above below the others)
 
 #include <gtest/gtest.h>
 
@@ -24,62 +15,17 @@
 #include <vector>
 
 #include "simba/rl/envs/pendulum.hpp"
+#include "support/golden_csv.hpp"
 
 namespace simba::envs {
 namespace {
 
-// Runs f() with Eigen's heap allocation forbidden; returns 1 if f allocated (the first allocation
-// throws out of f), 0 otherwise.
-template <typename F>
-int count_eigen_allocations(F&& f) {
-  Eigen::internal::set_is_malloc_allowed(false);
-  int allocations = 0;
-  try {
-    f();
-  } catch (const std::runtime_error&) {
-    allocations = 1;
-  }
-  Eigen::internal::set_is_malloc_allowed(true);
-  return allocations;
-}
+using simba_test::count_eigen_allocations;
 
 static_assert(is_environment_v<Pendulum>);
 
-// A golden CSV: the first column is the variant ("spec" or "gym"), the others are numbers printed
-// as shortest round-trip decimals, so strtod gives back the exact doubles.
-struct GoldenTable {
-  std::map<std::string, int> column;
-  std::vector<std::string> variant;
-  std::vector<std::vector<double>> values;
-
-  double at(std::size_t row, const std::string& name) const {
-    return values[row][static_cast<std::size_t>(column.at(name)) - 1];
-  }
-};
-
-GoldenTable read_golden(const std::string& file) {
-  const std::string path = std::string(SIMBA_TEST_DATA_DIR) + "/" + file;
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open " + path);
-  GoldenTable table;
-  std::string line;
-  std::getline(in, line);
-  {
-    std::istringstream header(line);
-    std::string name;
-    for (int i = 0; std::getline(header, name, ','); ++i) table.column[name] = i;
-  }
-  while (std::getline(in, line)) {
-    std::istringstream fields(line);
-    std::string field;
-    std::getline(fields, field, ',');
-    table.variant.push_back(field);
-    std::vector<double> row;
-    while (std::getline(fields, field, ',')) row.push_back(std::strtod(field.c_str(), nullptr));
-    table.values.push_back(std::move(row));
-  }
-  return table;
-}
+using simba_test::GoldenTable;
+using simba_test::read_golden;
 
 const GoldenTable& golden() {
   static const GoldenTable table = read_golden("pendulum_golden_public.csv");
