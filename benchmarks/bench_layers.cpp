@@ -104,7 +104,7 @@ void register_layer(const std::string& name, Make make, double forward_flops) {
 void run_rsnorm(benchmark::State& state, Item item) {
   simba_bench::set_threads(static_cast<int>(state.range(0)));
   const Index dim = 91;
-  simba::RunningNorm<float> norm(dim);
+  simba::RunningNorm<float> norm("rsnorm", dim);
   norm.update(simba_bench::random_matrix(dim, 1000, 14) * 3.0f);
   const Mat x = simba_bench::random_matrix(dim, kBatch, 15);
   const Mat dy = simba_bench::random_matrix(dim, kBatch, 16);

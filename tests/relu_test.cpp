@@ -22,7 +22,7 @@ Eigen::MatrixXd away_from_zero(Index rows, Index cols, Rng& rng) {
 }
 
 TEST(ReLU, ForwardAndBackwardValues) {
-  ReLU<double> relu(3, "r");
+  ReLU<double> relu("r", 3);
   Eigen::MatrixXd x(3, 2);
   x << -1, 2, 0.5, -0.25, 0, 3;
   Eigen::MatrixXd expected(3, 2);
@@ -37,7 +37,7 @@ TEST(ReLU, ForwardAndBackwardValues) {
 }
 
 TEST(ReLU, GradientsMatchFiniteDifferences) {
-  ReLU<double> relu(6);
+  ReLU<double> relu("relu", 6);
   Rng rng(1);
   const auto report = testing::check_layer_gradients(relu, nullptr, away_from_zero(6, 4, rng), rng);
   EXPECT_LE(report.max_error(), 1e-6) << report.describe();
@@ -45,17 +45,17 @@ TEST(ReLU, GradientsMatchFiniteDifferences) {
 }
 
 TEST(ReLU, ShapeErrorsNameLayerAndShapes) {
-  ReLU<double> relu(4, "act");
+  ReLU<double> relu("act", 4);
   testing::expect_invalid_argument([&] { relu.forward(Eigen::MatrixXd::Zero(3, 2)); },
                                    {"ReLU 'act'", "3x2", "4xB"});
   relu.forward(Eigen::MatrixXd::Zero(4, 5));
   testing::expect_invalid_argument([&] { relu.backward(Eigen::MatrixXd::Zero(4, 2)); },
                                    {"ReLU 'act'", "4x2", "4x5"});
-  EXPECT_THROW(ReLU<double>(0), std::invalid_argument);
+  EXPECT_THROW(ReLU<double>("relu", 0), std::invalid_argument);
 }
 
 TEST(ReLU, FloatRuns) {
-  ReLU<float> relu(3);
+  ReLU<float> relu("relu", 3);
   Rng rng(2);
   const Eigen::MatrixXf x = away_from_zero(3, 4, rng).cast<float>();
   EXPECT_EQ(relu.forward(x), x.cwiseMax(0.0f));

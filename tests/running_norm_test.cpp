@@ -37,7 +37,7 @@ double max_relative_difference(const Eigen::VectorXd& a, const Eigen::VectorXd& 
 }
 
 TEST(RunningNorm, InitialStatistics) {
-  RunningNorm<double> norm(4);
+  RunningNorm<double> norm("rsnorm", 4);
   EXPECT_EQ(norm.mean(), Eigen::VectorXd::Zero(4));
   EXPECT_EQ(norm.var(), Eigen::VectorXd::Ones(4));
   EXPECT_EQ(norm.count(), 1e-4);
@@ -50,7 +50,8 @@ TEST(RunningNorm, MatchesTwoPassStatisticsInAnyChunking) {
   const Eigen::VectorXd mean = x.rowwise().mean();
   const Eigen::VectorXd var = (x.colwise() - mean).array().square().rowwise().mean();  // biased
 
-  RunningNorm<double> one_at_a_time(kFeatures), chunked(kFeatures), whole(kFeatures);
+  RunningNorm<double> one_at_a_time("rsnorm", kFeatures), chunked("rsnorm", kFeatures),
+      whole("rsnorm", kFeatures);
   for (Index j = 0; j < n; ++j) one_at_a_time.update(x.col(j));
   const std::vector<Index> chunks = {1, 7, 250, 3, 1000, 2, 4096, 641};
   Index start = 0;
@@ -85,7 +86,7 @@ TEST(RunningNorm, OneAtATimeIsThePapersRecurrence) {
   // Paper eq. 3-4: mu_t = mu + delta / t, var_t = (t - 1) / t * (var + delta^2 / t).
   const Eigen::MatrixXd x = samples(2000).topRows(kPriorNegligible);
   Eigen::VectorXd mu = Eigen::VectorXd::Zero(x.rows()), var = Eigen::VectorXd::Ones(x.rows());
-  RunningNorm<double> norm(x.rows());
+  RunningNorm<double> norm("rsnorm", x.rows());
   for (Index t = 1; t <= x.cols(); ++t) {
     const Eigen::VectorXd delta = x.col(t - 1) - mu;
     mu += delta / static_cast<double>(t);
@@ -97,7 +98,7 @@ TEST(RunningNorm, OneAtATimeIsThePapersRecurrence) {
 }
 
 TEST(RunningNorm, RejectsNonFiniteValuesAndLeavesStatisticsUnchanged) {
-  RunningNorm<double> norm(4);
+  RunningNorm<double> norm("rsnorm", 4);
   norm.update(samples(10));
   const Eigen::VectorXd mean = norm.mean(), var = norm.var();
   const double count = norm.count();
@@ -128,7 +129,7 @@ TEST(RunningNorm, RejectsNonFiniteValuesAndLeavesStatisticsUnchanged) {
 }
 
 struct FittedNorm {
-  FittedNorm() : norm(kFeatures) { norm.update(samples(500)); }
+  FittedNorm() : norm("rsnorm", kFeatures) { norm.update(samples(500)); }
   RunningNorm<double> norm;
 };
 
@@ -162,7 +163,7 @@ TEST(RunningNorm, BackwardDividesByStdAndMatchesFiniteDifferences) {
 }
 
 TEST(RunningNorm, SetStatisticsValidatesAndResetRestores) {
-  RunningNorm<double> norm(2);
+  RunningNorm<double> norm("rsnorm", 2);
   const Eigen::Vector2d mean(1.0, -2.0), var(4.0, 0.25);
   norm.set_statistics(mean, var, 10.0);
   EXPECT_EQ(norm.mean(), mean);
@@ -188,7 +189,7 @@ TEST(RunningNorm, SetStatisticsValidatesAndResetRestores) {
 }
 
 TEST(RunningNorm, ShapeErrorsNameLayerAndShapes) {
-  RunningNorm<double> norm(3, 1e-8, "obs");
+  RunningNorm<double> norm("obs", 3, 1e-8);
   testing::expect_invalid_argument([&] { norm.forward(Eigen::MatrixXd::Zero(2, 5)); },
                                    {"RunningNorm 'obs'", "2x5", "3xB"});
   testing::expect_invalid_argument([&] { norm.predict(Eigen::MatrixXd::Zero(4, 1)); },
@@ -197,13 +198,13 @@ TEST(RunningNorm, ShapeErrorsNameLayerAndShapes) {
                                    {"RunningNorm 'obs'", "4x1", "3xB"});
   testing::expect_invalid_argument([&] { norm.backward(Eigen::MatrixXd::Zero(1, 1)); },
                                    {"RunningNorm 'obs'", "1x1", "3xB"});
-  EXPECT_THROW(RunningNorm<double>(0), std::invalid_argument);
+  EXPECT_THROW(RunningNorm<double>("rsnorm", 0), std::invalid_argument);
 }
 
 TEST(RunningNorm, FloatKeepsDoubleStatistics) {
   const Eigen::MatrixXd x = samples(1000);
-  RunningNorm<float> f(kFeatures);
-  RunningNorm<double> d(kFeatures);
+  RunningNorm<float> f("rsnorm", kFeatures);
+  RunningNorm<double> d("rsnorm", kFeatures);
   f.update(x.cast<float>());
   d.update(x.cast<float>().cast<double>());
   EXPECT_LT(max_relative_difference(f.mean(), d.mean()), 1e-12);

@@ -75,7 +75,7 @@ TEST(Trainer, RsnormSeesEachActedObservationOnceIncludingWarmupAndNeverEvaluatio
   tc.eval_at_start = true;
   Trainer<Pendulum> t(agent, Pendulum(40), Pendulum(40), tc);
 
-  RunningNorm<float> expected(3);
+  RunningNorm<float> expected("rsnorm", 3);
   const int steps = 100;  // 2.5 episodes: resets included
   for (int i = 0; i < steps; ++i) {
     expected.update(t.observation().cast<float>());

@@ -9,6 +9,7 @@
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
+#include "simba/layers/layer.hpp"
 
 namespace simba {
 
@@ -19,20 +20,26 @@ namespace simba {
 //   backward(dY: dim x B) -> dX: dim x B (exact, through the statistics); adds dL/dscale and
 //   dL/dbias unless mode is kInputOnly. Requires a forward() on a batch of the same size first.
 // Each column is processed while it is in cache: statistics, normalisation and output together.
+// Meets the layer shape (layers/layer.hpp).
 template <typename Scalar>
 class LayerNorm {
  public:
+  using scalar_type = Scalar;
+
   LayerNorm(ParameterStore<Scalar>& store, std::string name, Index dim, double eps = 1e-6)
-      : store_(&store),
-        name_(std::move(name)),
+      : name_(std::move(name)),
         label_("LayerNorm '" + name_ + "'"),
         dim_(dim),
         eps_(static_cast<Scalar>(eps)) {
     require(dim > 0, label_, "dimension must be positive");
     require(eps > 0 && std::isfinite(eps), label_, "eps must be positive and finite");
-    scale_ = store.declare(name_ + ".scale", dim, 1);
-    bias_ = store.declare(name_ + ".bias", dim, 1);
+    scale_ = store.parameter(name_ + ".scale", dim, 1);
+    bias_ = store.parameter(name_ + ".bias", dim, 1);
   }
+  LayerNorm(const LayerNorm&) = delete;
+  LayerNorm& operator=(const LayerNorm&) = delete;
+  LayerNorm(LayerNorm&&) noexcept = default;
+  LayerNorm& operator=(LayerNorm&&) noexcept = default;
 
   Index input_dim() const { return dim_; }
   Index output_dim() const { return dim_; }
@@ -44,36 +51,24 @@ class LayerNorm {
     bias().setZero();
   }
 
-  MatrixMap<Scalar> scale() { return store_->value(scale_); }
-  ConstMatrixMap<Scalar> scale() const { return std::as_const(*store_).value(scale_); }
-  MatrixMap<Scalar> bias() { return store_->value(bias_); }
-  ConstMatrixMap<Scalar> bias() const { return std::as_const(*store_).value(bias_); }
+  MatrixMap<Scalar> scale() { return scale_.value(); }
+  ConstMatrixMap<Scalar> scale() const { return scale_.value(); }
+  MatrixMap<Scalar> bias() { return bias_.value(); }
+  ConstMatrixMap<Scalar> bias() const { return bias_.value(); }
 
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) {
     require_shape(label_, "input", x, dim_, kAnyDim);
-    const Index batch = x.cols();
-    normalized_.resize(dim_, batch);
-    inv_std_.resize(batch);
-    output_.resize(dim_, batch);
-    const auto gamma = scale().col(0);
-    const auto beta = bias().col(0);
-    for (Index j = 0; j < batch; ++j) {
-      inv_std_(j) = normalize_column(x.col(j), normalized_.col(j));
-      output_.col(j) = gamma.cwiseProduct(normalized_.col(j)) + beta;
-    }
+    normalized_.resize(dim_, x.cols());
+    inv_std_.resize(x.cols());
+    apply(x, output_, &normalized_, &inv_std_);
     return output_;
   }
 
   // Forward without caches; safe to call from several threads.
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const {
     require_shape(label_, "input", x, dim_, kAnyDim);
-    Matrix<Scalar> y(dim_, x.cols());
-    const auto gamma = scale().col(0);
-    const auto beta = bias().col(0);
-    for (Index j = 0; j < x.cols(); ++j) {
-      normalize_column(x.col(j), y.col(j));
-      y.col(j) = gamma.cwiseProduct(y.col(j)) + beta;
-    }
+    Matrix<Scalar> y;
+    apply(x, y, nullptr, nullptr);
     return y;
   }
 
@@ -94,8 +89,8 @@ class LayerNorm {
       input_grad_.col(j) = inv_std_(j) * (g.array() - mean_g - mean_gx * xhat.array()).matrix();
     }
     if (mode == GradMode::kParamsAndInput) {
-      auto d_scale = store_->grad(scale_).col(0);
-      auto d_bias = store_->grad(bias_).col(0);
+      auto d_scale = scale_.grad().col(0);
+      auto d_bias = bias_.grad().col(0);
       for (Index j = 0; j < batch; ++j) {
         d_scale += dy.col(j).cwiseProduct(normalized_.col(j));
         d_bias += dy.col(j);
@@ -105,6 +100,22 @@ class LayerNorm {
   }
 
  private:
+  // The layer's maths, shared by forward and predict: y = scale .* x^ + bias per column, with the
+  // normalised x^ kept in `xhat` and 1/std in `inv_std` when given (both sized by the caller), and
+  // written into y itself otherwise.
+  void apply(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y, Matrix<Scalar>* xhat,
+             Vector<Scalar>* inv_std) const {
+    y.resize(dim_, x.cols());
+    Matrix<Scalar>& normalized = xhat ? *xhat : y;
+    const auto gamma = scale().col(0);
+    const auto beta = bias().col(0);
+    for (Index j = 0; j < x.cols(); ++j) {
+      const Scalar s = normalize_column(x.col(j), normalized.col(j));
+      if (inv_std) (*inv_std)(j) = s;
+      y.col(j) = gamma.cwiseProduct(normalized.col(j)) + beta;
+    }
+  }
+
   // Writes (x - mean) / sqrt(var + eps) into `out` and returns 1 / sqrt(var + eps). The variance is
   // taken about the mean (two sweeps of a column already in cache), not as E[x^2] - mean^2, which
   // cancels catastrophically in float when |mean| >> std.
@@ -117,14 +128,15 @@ class LayerNorm {
     return inv_std;
   }
 
-  ParameterStore<Scalar>* store_;
   std::string name_;
   std::string label_;
   Index dim_;
   Scalar eps_;
-  typename ParameterStore<Scalar>::Id scale_{}, bias_{};
+  Parameter<Scalar> scale_, bias_;
   Matrix<Scalar> normalized_, output_, input_grad_;
   Vector<Scalar> inv_std_;
 };
+
+static_assert(is_layer_v<LayerNorm<float>> && is_layer_v<LayerNorm<double>>);
 
 }  // namespace simba

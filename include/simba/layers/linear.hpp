@@ -9,10 +9,11 @@
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
+#include "simba/layers/layer.hpp"
 
 namespace simba {
 
-// Affine map from `in` to `out` features.
+// Affine map from `in` to `out` features. Meets the layer shape (layers/layer.hpp).
 //   Parameters: `<name>.weight` (out x in), `<name>.bias` (out x 1), in the store given.
 //   forward(X: in x B) -> Y: out x B, keeping a copy of X for backward.
 //   backward(dY: out x B) -> dX: in x B; adds dL/dW and dL/db into the store's gradients unless
@@ -20,18 +21,23 @@ namespace simba {
 template <typename Scalar>
 class Linear {
  public:
+  using scalar_type = Scalar;
+
   Linear(ParameterStore<Scalar>& store, std::string name, Index in, Index out,
          Init init = Init::orthogonal(1.0))
-      : store_(&store),
-        name_(std::move(name)),
+      : name_(std::move(name)),
         label_("Linear '" + name_ + "'"),
         in_(in),
         out_(out),
         init_(init) {
     require(in > 0 && out > 0, label_, "dimensions must be positive");
-    weight_ = store.declare(name_ + ".weight", out, in);
-    bias_ = store.declare(name_ + ".bias", out, 1);
+    weight_ = store.parameter(name_ + ".weight", out, in);
+    bias_ = store.parameter(name_ + ".bias", out, 1);
   }
+  Linear(const Linear&) = delete;
+  Linear& operator=(const Linear&) = delete;
+  Linear(Linear&&) noexcept = default;
+  Linear& operator=(Linear&&) noexcept = default;
 
   Index input_dim() const { return in_; }
   Index output_dim() const { return out_; }
@@ -44,25 +50,23 @@ class Linear {
     bias().setZero();
   }
 
-  MatrixMap<Scalar> weight() { return store_->value(weight_); }
-  ConstMatrixMap<Scalar> weight() const { return std::as_const(*store_).value(weight_); }
-  MatrixMap<Scalar> bias() { return store_->value(bias_); }
-  ConstMatrixMap<Scalar> bias() const { return std::as_const(*store_).value(bias_); }
+  MatrixMap<Scalar> weight() { return weight_.value(); }
+  ConstMatrixMap<Scalar> weight() const { return weight_.value(); }
+  MatrixMap<Scalar> bias() { return bias_.value(); }
+  ConstMatrixMap<Scalar> bias() const { return bias_.value(); }
 
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) {
     require_shape(label_, "input", x, in_, kAnyDim);
     input_ = x;
-    output_.resize(out_, x.cols());
-    output_.noalias() = weight() * x;
-    output_.colwise() += bias().col(0);
+    affine(x, output_);
     return output_;
   }
 
   // Forward without caches; safe to call from several threads.
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const {
     require_shape(label_, "input", x, in_, kAnyDim);
-    Matrix<Scalar> y = weight() * x;
-    y.colwise() += bias().col(0);
+    Matrix<Scalar> y;
+    affine(x, y);
     return y;
   }
 
@@ -70,8 +74,8 @@ class Linear {
                                  GradMode mode = GradMode::kParamsAndInput) {
     require_shape(label_, "output gradient", dy, out_, input_.cols());
     if (mode == GradMode::kParamsAndInput) {
-      store_->grad(weight_).noalias() += dy * input_.transpose();
-      store_->grad(bias_).col(0) += dy.rowwise().sum();
+      weight_.grad().noalias() += dy * input_.transpose();
+      bias_.grad().col(0) += dy.rowwise().sum();
     }
     input_grad_.resize(in_, dy.cols());
     input_grad_.noalias() = weight().transpose() * dy;
@@ -79,13 +83,21 @@ class Linear {
   }
 
  private:
-  ParameterStore<Scalar>* store_;
+  // The layer's maths, shared by forward and predict: y = W x + b.
+  void affine(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) const {
+    y.resize(out_, x.cols());
+    y.noalias() = weight() * x;
+    y.colwise() += bias().col(0);
+  }
+
   std::string name_;
   std::string label_;  // built once: forward/backward must not allocate
   Index in_, out_;
   Init init_;
-  typename ParameterStore<Scalar>::Id weight_{}, bias_{};
+  Parameter<Scalar> weight_, bias_;
   Matrix<Scalar> input_, output_, input_grad_;
 };
+
+static_assert(is_layer_v<Linear<float>> && is_layer_v<Linear<double>>);
 
 }  // namespace simba

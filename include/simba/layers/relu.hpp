@@ -5,32 +5,46 @@
 #include <utility>
 
 #include "simba/core/error.hpp"
+#include "simba/core/parameter_store.hpp"
 #include "simba/core/types.hpp"
+#include "simba/layers/layer.hpp"
 
 namespace simba {
 
-// No parameters. forward(X: d x B) -> max(X, 0), keeping the output for backward.
-// backward(dY: d x B) -> dY where the output was positive, 0 elsewhere (the subgradient 0 at 0).
+// No parameters; meets the layer shape (layers/layer.hpp). forward(X: d x B) -> max(X, 0),
+// keeping the output for backward. backward(dY: d x B) -> dY where the output was positive, 0
+// elsewhere (the subgradient 0 at 0). Holds no view of a store, so copying it cannot alias.
 template <typename Scalar>
 class ReLU {
  public:
-  explicit ReLU(Index dim, std::string name = "relu")
+  using scalar_type = Scalar;
+
+  ReLU(std::string name, Index dim)
       : dim_(dim), name_(std::move(name)), label_("ReLU '" + name_ + "'") {
     require(dim > 0, label_, "dimension must be positive");
   }
+  // The layer shape's constructor; declares nothing.
+  ReLU(ParameterStore<Scalar>& /*store*/, std::string name, Index dim)
+      : ReLU(std::move(name), dim) {}
 
   Index input_dim() const { return dim_; }
   Index output_dim() const { return dim_; }
+  const std::string& name() const { return name_; }
+
+  // No parameters: draws nothing.
+  void reset_parameters(Rng& /*rng*/) {}
 
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) {
     require_shape(label_, "input", x, dim_, kAnyDim);
-    output_ = x.cwiseMax(Scalar(0));
+    rectify(x, output_);
     return output_;
   }
 
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const {
     require_shape(label_, "input", x, dim_, kAnyDim);
-    return x.cwiseMax(Scalar(0));
+    Matrix<Scalar> y;
+    rectify(x, y);
+    return y;
   }
 
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
@@ -41,10 +55,14 @@ class ReLU {
   }
 
  private:
+  static void rectify(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) { y = x.cwiseMax(Scalar(0)); }
+
   Index dim_;
   std::string name_;
   std::string label_;  // built once: forward/backward must not allocate
   Matrix<Scalar> output_, input_grad_;
 };
+
+static_assert(is_layer_v<ReLU<float>> && is_layer_v<ReLU<double>>);
 
 }  // namespace simba

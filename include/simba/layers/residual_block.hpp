@@ -1,7 +1,6 @@
 // SimBa's residual feed-forward block (REFERENCE.md section 1).
 #pragma once
 
-#include <optional>
 #include <string>
 #include <utility>
 
@@ -12,7 +11,9 @@
 #include "simba/core/types.hpp"
 #include "simba/layers/layer_norm.hpp"
 #include "simba/layers/linear.hpp"
+#include "simba/layers/layer.hpp"
 #include "simba/layers/relu.hpp"
+#include "simba/layers/sequential.hpp"
 
 namespace simba {
 
@@ -24,41 +25,42 @@ namespace simba {
 //   `<name>.fc2.weight/bias`; fc1 and fc2 start truncated He-normal, biases 0.
 //   forward(X: dim x B) -> Y: dim x B; backward(dY: dim x B) -> dX: dim x B, adding parameter
 //   gradients unless kInputOnly. Requires a forward() on a batch of the same size first.
+// The branch is a Sequential listed once in the constructor; the block adds the skip path. Meets
+// the layer shape (layers/layer.hpp). expansion * dim must be at most kMaxParameters (checked
+// before the product is formed).
 template <typename Scalar>
 class ResidualBlock {
  public:
-  ResidualBlock(ParameterStore<Scalar>& store, const std::string& name, Index dim,
-                Index expansion = 4, bool pre_layer_norm = true, bool residual = true)
-      : name_(name),
-        label_("ResidualBlock '" + name + "'"),
+  using scalar_type = Scalar;
+
+  ResidualBlock(ParameterStore<Scalar>& store, std::string name, Index dim, Index expansion = 4,
+                bool pre_layer_norm = true, bool residual = true)
+      : name_(std::move(name)),
+        label_("ResidualBlock '" + name_ + "'"),
         dim_(checked_dim(label_, dim, expansion)),
-        hidden_(dim * expansion),
+        hidden_(checked_size_product(dim, expansion, label_, "hidden width dim * expansion")),
+        pre_layer_norm_(pre_layer_norm),
         residual_(residual),
-        ln_(pre_layer_norm
-                ? std::optional<LayerNorm<Scalar>>(std::in_place, store, name + ".ln", dim)
-                : std::nullopt),
-        fc1_(store, name + ".fc1", dim, hidden_, Init::truncated_he_normal()),
-        relu_(hidden_, name + ".relu"),
-        fc2_(store, name + ".fc2", hidden_, dim, Init::truncated_he_normal()) {}
+        branch_(store, name_) {
+    if (pre_layer_norm) branch_.template add<LayerNorm<Scalar>>("ln", dim_);
+    branch_.template add<Linear<Scalar>>("fc1", dim_, hidden_, Init::truncated_he_normal());
+    branch_.template add<ReLU<Scalar>>("relu", hidden_);
+    branch_.template add<Linear<Scalar>>("fc2", hidden_, dim_, Init::truncated_he_normal());
+  }
 
   Index input_dim() const { return dim_; }
   Index output_dim() const { return dim_; }
   Index hidden_dim() const { return hidden_; }
-  bool pre_layer_norm() const { return ln_.has_value(); }
+  bool pre_layer_norm() const { return pre_layer_norm_; }
   bool residual() const { return residual_; }
   const std::string& name() const { return name_; }
 
-  void reset_parameters(Rng& rng) {
-    if (ln_) ln_->reset_parameters(rng);
-    fc1_.reset_parameters(rng);
-    fc2_.reset_parameters(rng);
-  }
+  void reset_parameters(Rng& rng) { branch_.reset_parameters(rng); }
 
   // Returns a buffer owned by the block (or, without the skip path, by fc2).
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) {
     require_shape(label_, "input", x, dim_, kAnyDim);
-    const Matrix<Scalar>& pre = ln_ ? fc1_.forward(ln_->forward(x)) : fc1_.forward(x);
-    const Matrix<Scalar>& branch = fc2_.forward(relu_.forward(pre));
+    const Matrix<Scalar>& branch = branch_.forward(x);
     batch_ = x.cols();
     if (!residual_) return branch;
     output_ = x + branch;
@@ -68,8 +70,7 @@ class ResidualBlock {
   // Forward without caches; safe to call from several threads.
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const {
     require_shape(label_, "input", x, dim_, kAnyDim);
-    const Matrix<Scalar> pre = ln_ ? fc1_.predict(ln_->predict(x)) : fc1_.predict(x);
-    Matrix<Scalar> y = fc2_.predict(pre.cwiseMax(Scalar(0)));
+    Matrix<Scalar> y = branch_.predict(x);
     if (residual_) y += x;
     return y;
   }
@@ -77,9 +78,7 @@ class ResidualBlock {
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
                                  GradMode mode = GradMode::kParamsAndInput) {
     require_shape(label_, "output gradient", dy, dim_, batch_);
-    const Matrix<Scalar>& d_pre = relu_.backward(fc2_.backward(dy, mode));
-    const Matrix<Scalar>& d_normed = fc1_.backward(d_pre, mode);
-    const Matrix<Scalar>& d_branch = ln_ ? ln_->backward(d_normed, mode) : d_normed;
+    const Matrix<Scalar>& d_branch = branch_.backward(dy, mode);
     if (!residual_) return d_branch;
     input_grad_ = dy + d_branch;
     return input_grad_;
@@ -96,13 +95,13 @@ class ResidualBlock {
   std::string label_;
   Index dim_;
   Index hidden_;
+  bool pre_layer_norm_;
   bool residual_;
   Index batch_ = 0;  // batch size of the last forward
-  std::optional<LayerNorm<Scalar>> ln_;
-  Linear<Scalar> fc1_;
-  ReLU<Scalar> relu_;
-  Linear<Scalar> fc2_;
+  Sequential<Scalar> branch_;  // [ln], fc1, relu, fc2
   Matrix<Scalar> output_, input_grad_;
 };
+
+static_assert(is_layer_v<ResidualBlock<float>> && is_layer_v<ResidualBlock<double>>);
 
 }  // namespace simba

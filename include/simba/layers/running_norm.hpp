@@ -7,7 +7,10 @@
 #include <utility>
 
 #include "simba/core/error.hpp"
+#include "simba/core/parameter_store.hpp"
+#include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
+#include "simba/layers/layer.hpp"
 
 namespace simba {
 
@@ -21,12 +24,15 @@ namespace simba {
 //   forward(X: dim x B) -> normalised X (training path, kept in a buffer); predict(X) const -> a
 //   new matrix; denormalize(Y) const is the inverse map. backward(dY) -> dY / sqrt(var + eps) per
 //   row: the statistics are constants of the network, so there are no parameter gradients.
+// Meets the layer shape (layers/layer.hpp); reset_parameters() leaves the statistics alone (they
+// are not parameters; reset() restarts them). Holds no view of a store: a copy is a deep copy.
 template <typename Scalar>
 class RunningNorm {
  public:
+  using scalar_type = Scalar;
   static constexpr double kInitialCount = 1e-4;
 
-  explicit RunningNorm(Index dim, double eps = 1e-8, std::string name = "rsnorm")
+  RunningNorm(std::string name, Index dim, double eps = 1e-8)
       : name_(std::move(name)), label_("RunningNorm '" + name_ + "'"), dim_(dim), eps_(eps) {
     require(dim > 0, label_, "dimension must be positive");
     require(eps >= 0 && std::isfinite(eps), label_, "eps must be non-negative and finite");
@@ -34,6 +40,9 @@ class RunningNorm {
     batch_m2_.resize(dim);
     reset();
   }
+  // The layer shape's constructor; declares nothing.
+  RunningNorm(ParameterStore<Scalar>& /*store*/, std::string name, Index dim, double eps = 1e-8)
+      : RunningNorm(std::move(name), dim, eps) {}
 
   Index input_dim() const { return dim_; }
   Index output_dim() const { return dim_; }
@@ -43,6 +52,9 @@ class RunningNorm {
   const Eigen::VectorXd& mean() const { return mean_; }
   const Eigen::VectorXd& var() const { return var_; }
   double count() const { return count_; }
+
+  // No trainable parameters: draws nothing and keeps the statistics.
+  void reset_parameters(Rng& /*rng*/) {}
 
   // Back to mean 0, var 1, count 1e-4.
   void reset() {
@@ -103,15 +115,16 @@ class RunningNorm {
 
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) {
     require_shape(label_, "input", x, dim_, kAnyDim);
-    output_.resize(dim_, x.cols());
-    output_.array() = (x.array().colwise() - shift_.array()).colwise() * inv_std_.array();
+    normalize(x, output_);
     return output_;
   }
 
   // Forward without caches; safe to call from several threads.
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const {
     require_shape(label_, "input", x, dim_, kAnyDim);
-    return ((x.array().colwise() - shift_.array()).colwise() * inv_std_.array()).matrix();
+    Matrix<Scalar> y;
+    normalize(x, y);
+    return y;
   }
 
   // The inverse map: y * sqrt(var + eps) + mean.
@@ -133,6 +146,12 @@ class RunningNorm {
   }
 
  private:
+  // The layer's maths, shared by forward and predict: y = (x - mean) / sqrt(var + eps).
+  void normalize(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) const {
+    y.resize(dim_, x.cols());
+    y.array() = (x.array().colwise() - shift_.array()).colwise() * inv_std_.array();
+  }
+
   // The normalisation's shift and 1/std in Scalar, recomputed whenever the statistics change.
   void refresh() {
     shift_ = mean_.cast<Scalar>();
@@ -149,5 +168,7 @@ class RunningNorm {
   Vector<Scalar> shift_, inv_std_;
   Matrix<Scalar> output_, input_grad_;
 };
+
+static_assert(is_layer_v<RunningNorm<float>> && is_layer_v<RunningNorm<double>>);
 
 }  // namespace simba

@@ -1,6 +1,8 @@
 // The interface SAC uses to hold a SimBa or an MLP encoder chosen at run time.
 #pragma once
 
+#include <string>
+
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
 
@@ -9,12 +11,16 @@ namespace simba {
 // A trainable map from input_dim() x B to output_dim() x B with the layer contract: forward()
 // caches what backward() needs and returns a buffer owned by the encoder (valid until the next
 // forward); predict() const keeps no cache; backward(dY) returns dX and adds parameter gradients
-// into the encoder's ParameterStore unless mode is kInputOnly.
+// into the encoder's ParameterStore unless mode is kInputOnly. Every encoder meets the layer shape
+// (layers/layer.hpp); this base lets a network hold one chosen at run time.
 template <typename Scalar>
 class Encoder {
  public:
+  using scalar_type = Scalar;
+
   virtual ~Encoder() = default;
 
+  virtual const std::string& name() const = 0;
   virtual Index input_dim() const = 0;
   virtual Index output_dim() const = 0;
   virtual void reset_parameters(Rng& rng) = 0;
@@ -29,9 +35,9 @@ class Encoder {
 
  protected:
   Encoder() = default;
-  // Copying through a base reference would slice; derived classes may still be copied or moved.
-  Encoder(const Encoder&) = default;
-  Encoder& operator=(const Encoder&) = default;
+  // Encoders view a store: never copied (that would alias the weights); derived classes move.
+  Encoder(const Encoder&) = delete;
+  Encoder& operator=(const Encoder&) = delete;
   Encoder(Encoder&&) noexcept = default;
   Encoder& operator=(Encoder&&) noexcept = default;
 

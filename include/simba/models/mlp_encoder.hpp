@@ -3,7 +3,6 @@
 
 #include <cmath>
 #include <string>
-#include <vector>
 
 #include "simba/core/error.hpp"
 #include "simba/core/init.hpp"
@@ -11,7 +10,9 @@
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
 #include "simba/layers/linear.hpp"
+#include "simba/layers/layer.hpp"
 #include "simba/layers/relu.hpp"
+#include "simba/layers/sequential.hpp"
 #include "simba/models/encoder.hpp"
 
 namespace simba {
@@ -19,61 +20,59 @@ namespace simba {
 // layers x (Linear -> ReLU): input_dim -> hidden -> ... -> hidden, no LayerNorm, no skip path.
 //   Parameters: `<name>.fc0.*`, `<name>.fc1.*`, ... (orthogonal, gain sqrt(2); biases 0).
 //   forward(X: input_dim x B) -> Z: hidden x B; backward(dZ: hidden x B) -> dX: input_dim x B.
+// The layers are listed once, in the constructor; meets the layer shape (layers/layer.hpp).
 template <typename Scalar>
 class MlpEncoder final : public Encoder<Scalar> {
  public:
-  MlpEncoder(ParameterStore<Scalar>& store, const std::string& name, Index input_dim, Index hidden,
+  MlpEncoder(ParameterStore<Scalar>& store, std::string name, Index input_dim, Index hidden,
              Index layers)
-      : name_(name), label_("MlpEncoder '" + name + "'") {
+      : label_("MlpEncoder '" + name + "'"), layers_(store, std::move(name)) {
     require(layers > 0, label_, "the number of layers must be positive");
-    linears_.reserve(static_cast<std::size_t>(layers));
-    relus_.reserve(static_cast<std::size_t>(layers));
+    require(hidden > 0, label_, "hidden width must be positive");
+    // Every layer after the first holds a hidden x hidden weight: refuse a count that cannot fit
+    // before building any of them.
+    const Index per_layer = checked_size_product(hidden, hidden, label_, "hidden * hidden");
+    if (layers - 1 > kMaxParameters / per_layer)
+      throw std::invalid_argument(label_ + ": " + std::to_string(layers) + " layers of " +
+                                  std::to_string(per_layer) + " weights exceed the limit of " +
+                                  std::to_string(kMaxParameters) + " parameters");
     for (Index l = 0; l < layers; ++l) {
-      linears_.emplace_back(store, name + ".fc" + std::to_string(l), l == 0 ? input_dim : hidden,
-                            hidden, Init::orthogonal(std::sqrt(2.0)));
-      relus_.emplace_back(hidden, name + ".relu" + std::to_string(l));
+      const std::string i = std::to_string(l);
+      layers_.template add<Linear<Scalar>>("fc" + i, l == 0 ? input_dim : hidden, hidden,
+                                           Init::orthogonal(std::sqrt(2.0)));
+      layers_.template add<ReLU<Scalar>>("relu" + i, hidden);
     }
   }
 
-  Index input_dim() const override { return linears_.front().input_dim(); }
-  Index output_dim() const override { return linears_.back().output_dim(); }
-  Index num_layers() const { return static_cast<Index>(linears_.size()); }
-  const std::string& name() const { return name_; }
+  const std::string& name() const override { return layers_.name(); }
+  Index input_dim() const override { return layers_.input_dim(); }
+  Index output_dim() const override { return layers_.output_dim(); }
+  Index num_layers() const { return static_cast<Index>(layers_.size() / 2); }
 
-  void reset_parameters(Rng& rng) override {
-    for (auto& linear : linears_) linear.reset_parameters(rng);
-  }
+  void reset_parameters(Rng& rng) override { layers_.reset_parameters(rng); }
 
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) override {
     require_shape(label_, "input", x, input_dim(), kAnyDim);
-    const Matrix<Scalar>* h = &relus_[0].forward(linears_[0].forward(x));
-    for (std::size_t l = 1; l < linears_.size(); ++l)
-      h = &relus_[l].forward(linears_[l].forward(*h));
     batch_ = x.cols();
-    return *h;
+    return layers_.forward(x);
   }
 
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const override {
     require_shape(label_, "input", x, input_dim(), kAnyDim);
-    Matrix<Scalar> h = relus_[0].predict(linears_[0].predict(x));
-    for (std::size_t l = 1; l < linears_.size(); ++l) h = relus_[l].predict(linears_[l].predict(h));
-    return h;
+    return layers_.predict(x);
   }
 
  private:
   const Matrix<Scalar>& backward_impl(const ConstMatrixRef<Scalar>& dy, GradMode mode) override {
     require_shape(label_, "output gradient", dy, output_dim(), batch_);
-    const std::size_t last = linears_.size() - 1;
-    const Matrix<Scalar>* g = &linears_[last].backward(relus_[last].backward(dy), mode);
-    for (std::size_t l = last; l-- > 0;) g = &linears_[l].backward(relus_[l].backward(*g), mode);
-    return *g;
+    return layers_.backward(dy, mode);
   }
 
-  std::string name_;
   std::string label_;
-  std::vector<Linear<Scalar>> linears_;
-  std::vector<ReLU<Scalar>> relus_;
-  Index batch_ = 0;
+  Sequential<Scalar> layers_;  // fc0, relu0, fc1, relu1, ...
+  Index batch_ = 0;  // batch size of the last forward
 };
+
+static_assert(is_layer_v<MlpEncoder<float>> && is_layer_v<MlpEncoder<double>>);
 
 }  // namespace simba

@@ -1,7 +1,6 @@
 // The SimBa encoder (REFERENCE.md section 1).
 #pragma once
 
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,7 +11,9 @@
 #include "simba/core/types.hpp"
 #include "simba/layers/layer_norm.hpp"
 #include "simba/layers/linear.hpp"
+#include "simba/layers/layer.hpp"
 #include "simba/layers/residual_block.hpp"
+#include "simba/layers/sequential.hpp"
 #include "simba/models/encoder.hpp"
 
 namespace simba {
@@ -29,67 +30,64 @@ struct SimbaEncoderOptions {
 //   Parameters: `<name>.embed.*` (orthogonal, gain 1), `<name>.block0.*`, `<name>.block1.*`, ...,
 //   `<name>.ln.*` (only with post_layer_norm).
 //   forward(X: input_dim x B) -> Z: hidden x B; backward(dZ: hidden x B) -> dX: input_dim x B.
+// The layers are listed once, in the constructor; meets the layer shape (layers/layer.hpp).
 template <typename Scalar>
 class SimbaEncoder final : public Encoder<Scalar> {
  public:
-  SimbaEncoder(ParameterStore<Scalar>& store, const std::string& name, Index input_dim,
-               Index hidden, Index blocks, SimbaEncoderOptions options = {})
-      : name_(name),
-        label_("SimbaEncoder '" + name + "'"),
-        embed_(store, name + ".embed", input_dim, hidden, Init::orthogonal(1.0)) {
+  SimbaEncoder(ParameterStore<Scalar>& store, std::string name, Index input_dim, Index hidden,
+               Index blocks, SimbaEncoderOptions options = {})
+      : label_("SimbaEncoder '" + name + "'"), layers_(store, std::move(name)) {
     require(blocks >= 0, label_, "the number of blocks must be non-negative");
-    blocks_.reserve(static_cast<std::size_t>(blocks));
+    require(hidden > 0 && options.expansion > 0, label_,
+            "hidden width and expansion must be positive");
+    // Each block holds hidden x (expansion * hidden) weights (twice): refuse a count that cannot
+    // fit before building any of them.
+    const Index per_block = checked_size_product(
+        checked_size_product(hidden, hidden, label_, "hidden * hidden"), options.expansion, label_,
+        "one block's fc1 weight");
+    if (blocks > kMaxParameters / per_block)
+      throw std::invalid_argument(label_ + ": " + std::to_string(blocks) + " blocks of " +
+                                  std::to_string(per_block) + " weights exceed the limit of " +
+                                  std::to_string(kMaxParameters) + " parameters");
+    layers_.template add<Linear<Scalar>>("embed", input_dim, hidden, Init::orthogonal(1.0));
     for (Index b = 0; b < blocks; ++b)
-      blocks_.emplace_back(store, name + ".block" + std::to_string(b), hidden, options.expansion,
-                           options.pre_layer_norm, options.residual);
-    if (options.post_layer_norm) ln_.emplace(store, name + ".ln", hidden);
+      layers_.template add<ResidualBlock<Scalar>>("block" + std::to_string(b), hidden,
+                                                  options.expansion, options.pre_layer_norm,
+                                                  options.residual);
+    if (options.post_layer_norm) layers_.template add<LayerNorm<Scalar>>("ln", hidden);
+    num_blocks_ = blocks;
   }
 
-  Index input_dim() const override { return embed_.input_dim(); }
-  Index output_dim() const override { return embed_.output_dim(); }
-  Index num_blocks() const { return static_cast<Index>(blocks_.size()); }
-  const std::string& name() const { return name_; }
+  const std::string& name() const override { return layers_.name(); }
+  Index input_dim() const override { return layers_.input_dim(); }
+  Index output_dim() const override { return layers_.output_dim(); }
+  Index num_blocks() const { return num_blocks_; }
 
-  void reset_parameters(Rng& rng) override {
-    embed_.reset_parameters(rng);
-    for (auto& block : blocks_) block.reset_parameters(rng);
-    if (ln_) ln_->reset_parameters(rng);
-  }
+  void reset_parameters(Rng& rng) override { layers_.reset_parameters(rng); }
 
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) override {
     require_shape(label_, "input", x, input_dim(), kAnyDim);
-    const Matrix<Scalar>* h = &embed_.forward(x);
-    for (auto& block : blocks_) h = &block.forward(*h);
-    if (ln_) h = &ln_->forward(*h);
     batch_ = x.cols();
-    return *h;
+    return layers_.forward(x);
   }
 
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const override {
     require_shape(label_, "input", x, input_dim(), kAnyDim);
-    Matrix<Scalar> h = embed_.predict(x);
-    for (const auto& block : blocks_) h = block.predict(h);
-    if (ln_) h = ln_->predict(h);
-    return h;
+    return layers_.predict(x);
   }
 
  private:
   const Matrix<Scalar>& backward_impl(const ConstMatrixRef<Scalar>& dy, GradMode mode) override {
     require_shape(label_, "output gradient", dy, output_dim(), batch_);
-    if (blocks_.empty() && !ln_) return embed_.backward(dy, mode);
-    const Matrix<Scalar>* g = nullptr;
-    if (ln_) g = &ln_->backward(dy, mode);
-    for (auto it = blocks_.rbegin(); it != blocks_.rend(); ++it)
-      g = g ? &it->backward(*g, mode) : &it->backward(dy, mode);
-    return embed_.backward(*g, mode);
+    return layers_.backward(dy, mode);
   }
 
-  std::string name_;
   std::string label_;
-  Linear<Scalar> embed_;
-  std::vector<ResidualBlock<Scalar>> blocks_;
-  std::optional<LayerNorm<Scalar>> ln_;
-  Index batch_ = 0;
+  Sequential<Scalar> layers_;  // embed, block0, ..., [ln]
+  Index num_blocks_ = 0;
+  Index batch_ = 0;  // batch size of the last forward
 };
+
+static_assert(is_layer_v<SimbaEncoder<float>> && is_layer_v<SimbaEncoder<double>>);
 
 }  // namespace simba

@@ -30,9 +30,13 @@ struct TanhGaussianSample {
 //   backward(dAction: A x B, dLogProb: 1 x B) -> dZ: input_dim x B for the loss whose gradients
 //   with respect to the action and the log-density are given (either may be zero), adding
 //   parameter gradients unless kInputOnly.
+// Constructed like a layer (store, name, sizes); not a layer itself, since forward takes the noise
+// and backward two upstream gradients. Movable, not copyable (its Linear layers view the store).
 template <typename Scalar>
 class TanhGaussianHead {
  public:
+  using scalar_type = Scalar;
+
   static constexpr double kLogStdMin = -10.0;
   static constexpr double kLogStdMax = 2.0;
 

@@ -2,12 +2,14 @@
 #pragma once
 
 #include <string>
+#include <utility>
 
 #include "simba/core/error.hpp"
 #include "simba/core/init.hpp"
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
+#include "simba/layers/layer.hpp"
 #include "simba/layers/linear.hpp"
 
 namespace simba {
@@ -16,12 +18,15 @@ namespace simba {
 //   Parameters: `<name>.weight` (1 x input_dim), `<name>.bias` (1 x 1).
 //   forward(Z: input_dim x B) -> Q: 1 x B; backward(dQ: 1 x B) -> dZ: input_dim x B, adding
 //   parameter gradients unless kInputOnly. Requires a forward() on a batch of the same size first.
+// Meets the layer shape (layers/layer.hpp).
 template <typename Scalar>
 class ValueHead {
  public:
-  ValueHead(ParameterStore<Scalar>& store, const std::string& name, Index input_dim)
+  using scalar_type = Scalar;
+
+  ValueHead(ParameterStore<Scalar>& store, std::string name, Index input_dim)
       : label_("ValueHead '" + name + "'"),
-        linear_(store, name, input_dim, 1, Init::orthogonal(1.0)) {}
+        linear_(store, std::move(name), input_dim, 1, Init::orthogonal(1.0)) {}
 
   Index input_dim() const { return linear_.input_dim(); }
   Index output_dim() const { return 1; }
@@ -51,5 +56,7 @@ class ValueHead {
   Linear<Scalar> linear_;
   Index batch_ = 0;
 };
+
+static_assert(is_layer_v<ValueHead<float>> && is_layer_v<ValueHead<double>>);
 
 }  // namespace simba

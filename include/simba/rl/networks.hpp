@@ -6,6 +6,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "simba/core/error.hpp"
 #include "simba/core/parameter_store.hpp"
@@ -47,24 +48,34 @@ std::unique_ptr<Encoder<Scalar>> make_encoder(ParameterStore<Scalar>& store,
 }
 
 // Policy network: normalised observation (obs_dim x B) -> tanh-Gaussian action (act_dim x B).
-// Neither copyable nor movable (its layers point into its own store).
+// A value: movable (noexcept; its layers view the store's heap-held table, so they stay valid),
+// not copyable; clone() is the deep copy with independent parameters.
 template <typename Scalar>
 class Actor {
  public:
   Actor(Index obs_dim, Index act_dim, const NetworkConfig& config, Rng& rng)
-      : encoder_(make_encoder(store_, "actor.encoder", obs_dim, config)),
-        head_(store_, "actor.head", encoder_->output_dim(), act_dim) {
-    store_.allocate();
+      : Actor(obs_dim, act_dim, config) {
     reset_parameters(rng);
   }
   Actor(const Actor&) = delete;
   Actor& operator=(const Actor&) = delete;
+  Actor(Actor&&) noexcept = default;
+  Actor& operator=(Actor&&) noexcept = default;
+
+  // Same configuration, values and gradients; independent storage; no training caches.
+  Actor clone() const {
+    Actor copy(observation_dim(), action_dim(), config_);
+    copy.store_.values() = store_.values();
+    copy.store_.grads() = store_.grads();
+    return copy;
+  }
 
   void reset_parameters(Rng& rng) {
     encoder_->reset_parameters(rng);
     head_.reset_parameters(rng);
   }
 
+  const NetworkConfig& config() const { return config_; }
   Index observation_dim() const { return encoder_->input_dim(); }
   Index action_dim() const { return head_.action_dim(); }
   ParameterStore<Scalar>& params() { return store_; }
@@ -94,31 +105,48 @@ class Actor {
   }
 
  private:
-  ParameterStore<Scalar> store_;  // declared first: the layers below register into it
+  // Built and allocated, parameters zero.
+  Actor(Index obs_dim, Index act_dim, const NetworkConfig& config)
+      : config_(config),
+        encoder_(make_encoder(store_, "actor.encoder", obs_dim, config)),
+        head_(store_, "actor.head", encoder_->output_dim(), act_dim) {
+    store_.allocate();
+  }
+
+  NetworkConfig config_;
+  ParameterStore<Scalar> store_;  // declared before the layers: they register into it
   std::unique_ptr<Encoder<Scalar>> encoder_;
   TanhGaussianHead<Scalar> head_;
 };
 
 // Q network: concat(normalised observation, action) ((obs_dim + act_dim) x B) -> Q (1 x B).
-// Neither copyable nor movable.
+// A value like Actor: movable, not copyable, clone() for a target network.
 template <typename Scalar>
 class Critic {
  public:
   Critic(Index obs_dim, Index act_dim, const NetworkConfig& config, Rng& rng)
-      : obs_dim_(obs_dim),
-        encoder_(make_encoder(store_, "critic.encoder", obs_dim + act_dim, config)),
-        head_(store_, "critic.head", encoder_->output_dim()) {
-    store_.allocate();
+      : Critic(obs_dim, act_dim, config) {
     reset_parameters(rng);
   }
   Critic(const Critic&) = delete;
   Critic& operator=(const Critic&) = delete;
+  Critic(Critic&&) noexcept = default;
+  Critic& operator=(Critic&&) noexcept = default;
+
+  // Same configuration, values and gradients; independent storage; no training caches.
+  Critic clone() const {
+    Critic copy(obs_dim_, input_dim() - obs_dim_, config_);
+    copy.store_.values() = store_.values();
+    copy.store_.grads() = store_.grads();
+    return copy;
+  }
 
   void reset_parameters(Rng& rng) {
     encoder_->reset_parameters(rng);
     head_.reset_parameters(rng);
   }
 
+  const NetworkConfig& config() const { return config_; }
   Index input_dim() const { return encoder_->input_dim(); }
   Index observation_dim() const { return obs_dim_; }
   ParameterStore<Scalar>& params() { return store_; }
@@ -145,10 +173,31 @@ class Critic {
   }
 
  private:
+  // Built and allocated, parameters zero.
+  Critic(Index obs_dim, Index act_dim, const NetworkConfig& config)
+      : config_(config),
+        obs_dim_(obs_dim),
+        encoder_(make_encoder(store_, "critic.encoder", checked_input_dim(obs_dim, act_dim),
+                              config)),
+        head_(store_, "critic.head", encoder_->output_dim()) {
+    store_.allocate();
+  }
+
+  // obs_dim + act_dim, refused before the sum can overflow.
+  static Index checked_input_dim(Index obs_dim, Index act_dim) {
+    require(obs_dim >= 0 && obs_dim <= kMaxParameters && act_dim >= 0 &&
+                act_dim <= kMaxParameters,
+            "Critic", "observation and action dimensions must be in [0, " +
+                          std::to_string(kMaxParameters) + "]");
+    return obs_dim + act_dim;
+  }
+
+  NetworkConfig config_;
   ParameterStore<Scalar> store_;
   Index obs_dim_;
   std::unique_ptr<Encoder<Scalar>> encoder_;
   ValueHead<Scalar> head_;
+  // Into the encoder's heap-held output buffer: still valid after a move of the Critic.
   const Matrix<Scalar>* features_ = nullptr;
 };
 

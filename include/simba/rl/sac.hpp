@@ -40,13 +40,12 @@ class Sac {
         obs_dim_(obs_dim),
         act_dim_(act_dim),
         rng_(config.seed),
-        rsnorm_(obs_dim),
+        rsnorm_("rsnorm", obs_dim),
         actor_(obs_dim, act_dim, config.actor, rng_),
         actor_opt_(actor_.params(), adamw(config.actor_lr, config.actor_weight_decay)) {
     for (int i = 0; i < config.num_critics; ++i) {
       critics_.push_back(std::make_unique<Critic<Scalar>>(obs_dim, act_dim, config.critic, rng_));
-      targets_.push_back(std::make_unique<Critic<Scalar>>(obs_dim, act_dim, config.critic, rng_));
-      targets_.back()->params().copy_values_from(critics_.back()->params());
+      targets_.push_back(std::make_unique<Critic<Scalar>>(critics_.back()->clone()));
       critic_opts_.push_back(std::make_unique<AdamW<Scalar>>(
           critics_.back()->params(), adamw(config.critic_lr, config.critic_weight_decay)));
     }
