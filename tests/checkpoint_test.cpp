@@ -328,7 +328,10 @@ TEST_F(CheckpointTest, SaveIsAtomicAndLeavesNoTemporaryFile) {
 template <typename S>
 struct Agent {
   Agent(std::uint64_t seed, Index hidden = 5, const std::string& first = "fc1")
-      : fc1(store, first, 3, hidden), fc2(store, "fc2", hidden, 2), norm("rsnorm", 3), opt(make_opt()) {
+      : fc1(store, first, 3, hidden),
+        fc2(store, "fc2", hidden, 2),
+        norm("rsnorm", 3),
+        opt(make_opt()) {
     Rng rng(seed);
     fc1.reset_parameters(rng);
     fc2.reset_parameters(rng);

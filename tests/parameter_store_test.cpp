@@ -2,7 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
+#include <limits>
 #include <stdexcept>
+#include <type_traits>
+#include <utility>
+
+#include "support/shape_error.hpp"
 
 // Every member compiles for both scalar types.
 template class simba::ParameterStore<float>;
@@ -10,6 +16,18 @@ template class simba::ParameterStore<double>;
 
 namespace simba {
 namespace {
+
+using testing::expect_invalid_argument;
+
+// A store is a movable owner, never copied by accident; a Parameter view is move-only.
+static_assert(!std::is_copy_constructible_v<ParameterStore<float>>);
+static_assert(!std::is_copy_assignable_v<ParameterStore<float>>);
+static_assert(std::is_nothrow_move_constructible_v<ParameterStore<float>>);
+static_assert(std::is_nothrow_move_assignable_v<ParameterStore<float>>);
+static_assert(!std::is_copy_constructible_v<Parameter<double>>);
+static_assert(std::is_nothrow_move_constructible_v<Parameter<double>>);
+
+constexpr Index kInt64Max = std::numeric_limits<std::int64_t>::max();
 
 void declare_net(ParameterStore<double>& store, Index hidden = 3) {
   store.declare("fc.weight", hidden, 2);
@@ -105,6 +123,76 @@ TEST(ParameterStore, LayoutMismatchThrows) {
   ParameterStore<double> unallocated;
   declare_net(unallocated);
   EXPECT_THROW(a.copy_values_from(unallocated), std::logic_error);
+}
+
+// Before the table moved to the heap, a store could not move at all (layers kept its address).
+TEST(ParameterStore, MovingKeepsParameterViewsValid) {
+  ParameterStore<double> store;
+  declare_net(store);
+  Parameter<double> out = store.parameter("out.bias", 1, 1);
+  store.allocate();
+  out.value()(0, 0) = 4.0;
+  const double* data = store.values().data();
+
+  ParameterStore<double> moved(std::move(store));
+  EXPECT_EQ(moved.values().data(), data);  // the same storage, not a copy
+  EXPECT_EQ(out.value().data(), moved.value(3).data());
+  out.grad()(0, 0) = 2.0;
+  EXPECT_EQ(moved.grads()(moved.size() - 1), 2.0);
+  EXPECT_THROW(store.size(), std::logic_error);  // NOLINT(bugprone-use-after-move): moved-from
+
+  ParameterStore<double> assigned;
+  assigned = std::move(moved);
+  EXPECT_EQ(out.value()(0, 0), 4.0);
+  EXPECT_EQ(assigned.values().data(), data);
+}
+
+TEST(ParameterStore, CloneIsDeepAndIndependent) {
+  ParameterStore<double> store;
+  declare_net(store);
+  store.allocate();
+  for (Index i = 0; i < store.size(); ++i) store.values()(i) = static_cast<double>(i);
+  store.grads().setConstant(0.5);
+  ParameterStore<double> copy = store.clone();
+  EXPECT_TRUE(copy.same_layout(store));
+  EXPECT_EQ(copy.values(), store.values());
+  EXPECT_EQ(copy.grads(), store.grads());
+  EXPECT_NE(copy.values().data(), store.values().data());
+  store.values()(0) = 100.0;
+  store.grads()(1) = -1.0;
+  EXPECT_EQ(copy.values()(0), 0.0);
+  EXPECT_EQ(copy.grads()(1), 0.5);
+}
+
+// Issue 9: sizes near INT64_MAX overflowed `size_ += rows * cols` (signed overflow; UBSan) and
+// 2^31-sized groups ended in std::bad_alloc. Both are refused by name before any arithmetic.
+TEST(ParameterStore, RefusesSizesOverTheLimitNamingTheGroup) {
+  const std::string limit = std::to_string(kMaxParameters);
+  ParameterStore<double> store;
+  expect_invalid_argument([&] { store.declare("huge", kInt64Max, kInt64Max); }, {"'huge'", limit});
+  expect_invalid_argument([&] { store.declare("tall", kInt64Max, 1); }, {"'tall'", limit});
+  expect_invalid_argument([&] { store.declare("wide", 1, kInt64Max); }, {"'wide'", limit});
+  expect_invalid_argument([&] { store.declare("w", Index{1} << 31, 4); }, {"'w'", limit});
+  expect_invalid_argument([&] { store.declare("sq", Index{1} << 32, Index{1} << 32); },
+                          {"'sq'", limit});
+  // The total counts: two groups that fit alone do not fit together.
+  store.declare("half", Index{1} << 30, 1);
+  store.declare("rest", (Index{1} << 30) - 1, 1);
+  EXPECT_EQ(store.size(), kMaxParameters);
+  expect_invalid_argument([&] { store.declare("one_more", 1, 1); }, {"'one_more'", limit});
+  store.declare("empty", 0, kMaxParameters);  // zero elements still fit
+  EXPECT_EQ(store.groups().size(), 3u);
+  EXPECT_EQ(store.size(), kMaxParameters);
+}
+
+TEST(ParameterStore, CheckedSizeProductRefusesOverflow) {
+  EXPECT_EQ(checked_size_product(46340, 46340, "t", "x"), 46340 * 46340);
+  EXPECT_EQ(checked_size_product(0, kMaxParameters, "t", "x"), 0);
+  expect_invalid_argument([] { checked_size_product(kInt64Max, 4, "Block 'b'", "width"); },
+                          {"Block 'b'", "width", std::to_string(kMaxParameters)});
+  expect_invalid_argument([] { checked_size_product(Index{1} << 31, 4, "b", "w"); }, {"limit"});
+  expect_invalid_argument([] { checked_size_product(65536, 65536, "b", "w"); }, {"limit"});
+  expect_invalid_argument([] { checked_size_product(-1, 4, "b", "w"); }, {"negative"});
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+#include <string>
 #include <vector>
 
 #include "support/gradient_check.hpp"
@@ -161,6 +163,25 @@ TEST(ResidualBlock, FloatMatchesDouble) {
                 .maxCoeff(),
             1e-4);
   EXPECT_LT((store.grads().cast<double>() - f.store.grads()).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+// Issue 9: `dim * expansion` overflowed (signed overflow) for dim near INT64_MAX, and 2^31-wide
+// blocks ended in std::bad_alloc; both are refused naming the block and the limit, and nothing is
+// declared.
+TEST(ResidualBlock, RefusesWidthsPastTheParameterLimit) {
+  const std::string limit = std::to_string(kMaxParameters);
+  ParameterStore<double> store;
+  testing::expect_invalid_argument(
+      [&] { ResidualBlock<double>(store, "b", std::numeric_limits<Index>::max(), 4); },
+      {"ResidualBlock 'b'", "expansion", limit});
+  testing::expect_invalid_argument([&] { ResidualBlock<double>(store, "c", Index{1} << 31); },
+                                   {"ResidualBlock 'c'", limit});
+  testing::expect_invalid_argument([&] { ResidualBlock<double>(store, "d", Index{1} << 30, 4); },
+                                   {"ResidualBlock 'd'", limit});
+  // Within the hidden-width bound but past the store's: fc1's weight is refused by name.
+  testing::expect_invalid_argument([&] { ResidualBlock<double>(store, "e", Index{1} << 16, 4); },
+                                   {"'e.fc1.weight'", limit});
+  EXPECT_TRUE(store.groups().size() <= 2u);  // at most e.ln's two groups
 }
 
 }  // namespace

@@ -26,8 +26,8 @@ struct ParameterGroup {
 // Upper bound on a group's rows, its cols and a store's total number of parameters: 2^31 - 1.
 // Eigen hands dimensions to BLAS (SIMBA_USE_BLAS) as 32-bit ints, and the bound keeps every
 // size product in declare() far from signed overflow; at this bound a double store's values and
-// gradients take 32 GiB. Exceeding it is refused with std::invalid_argument naming the group, before
-// any arithmetic on the sizes and before anything is allocated.
+// gradients take 32 GiB. Exceeding it is refused with std::invalid_argument naming the group,
+// before any arithmetic on the sizes and before anything is allocated.
 inline constexpr Index kMaxParameters = Index{std::numeric_limits<std::int32_t>::max()};
 
 // Throws std::invalid_argument("<where>: <what> = a x b exceeds the limit ...") unless
@@ -39,8 +39,8 @@ inline Index checked_size_product(Index a, Index b, const std::string& where, co
                                 std::to_string(a) + " x " + std::to_string(b) + ")");
   if (a > kMaxParameters || b > kMaxParameters || (a != 0 && b > kMaxParameters / a))
     throw std::invalid_argument(where + ": " + what + " = " + std::to_string(a) + " x " +
-                            std::to_string(b) + " exceeds the limit of " +
-                            std::to_string(kMaxParameters) + " parameters");
+                                std::to_string(b) + " exceeds the limit of " +
+                                std::to_string(kMaxParameters) + " parameters");
   return a * b;
 }
 
@@ -63,9 +63,9 @@ class ParameterTable {
     if (rows > kMaxParameters || cols > kMaxParameters ||
         (rows != 0 && cols > kMaxParameters / rows) || rows * cols > kMaxParameters - size_)
       throw std::invalid_argument("ParameterStore: group '" + name + "' (" + std::to_string(rows) +
-                              " x " + std::to_string(cols) + ") would take the network past " +
-                              std::to_string(size_) + " + that, over the limit of " +
-                              std::to_string(kMaxParameters) + " parameters");
+                                  " x " + std::to_string(cols) + ") would take the network past " +
+                                  std::to_string(size_) + " + that, over the limit of " +
+                                  std::to_string(kMaxParameters) + " parameters");
     for (const auto& g : groups_)
       if (g.name == name)
         throw std::invalid_argument("ParameterStore: group '" + name + "' declared twice");
@@ -197,7 +197,8 @@ class ParameterStore {
   }
 
   // Declares a rows x cols group; returns its id. Names must be unique, the store not allocated
-  // and the sizes within kMaxParameters (std::invalid_argument otherwise, naming the group and the limit).
+  // and the sizes within kMaxParameters (std::invalid_argument otherwise, naming the group and the
+  // limit).
   Id declare(std::string name, Index rows, Index cols) {
     return table().declare(std::move(name), rows, cols);
   }

@@ -59,17 +59,16 @@ struct is_layer_impl : std::false_type {};
 
 template <typename T>
 struct is_layer_impl<
-    T,
-    std::void_t<layer_scalar_t<T>, decltype(std::declval<const T&>().name()),
-                decltype(std::declval<const T&>().input_dim()),
-                decltype(std::declval<const T&>().output_dim()),
-                decltype(std::declval<T&>().reset_parameters(std::declval<Rng&>())),
-                decltype(std::declval<T&>().forward(
-                    std::declval<const ConstMatrixRef<layer_scalar_t<T>>&>())),
-                decltype(std::declval<const T&>().predict(
-                    std::declval<const ConstMatrixRef<layer_scalar_t<T>>&>())),
-                decltype(std::declval<T&>().backward(
-                    std::declval<const ConstMatrixRef<layer_scalar_t<T>>&>(), GradMode{}))>> {
+    T, std::void_t<layer_scalar_t<T>, decltype(std::declval<const T&>().name()),
+                   decltype(std::declval<const T&>().input_dim()),
+                   decltype(std::declval<const T&>().output_dim()),
+                   decltype(std::declval<T&>().reset_parameters(std::declval<Rng&>())),
+                   decltype(std::declval<T&>().forward(
+                       std::declval<const ConstMatrixRef<layer_scalar_t<T>>&>())),
+                   decltype(std::declval<const T&>().predict(
+                       std::declval<const ConstMatrixRef<layer_scalar_t<T>>&>())),
+                   decltype(std::declval<T&>().backward(
+                       std::declval<const ConstMatrixRef<layer_scalar_t<T>>&>(), GradMode{}))>> {
   using S = layer_scalar_t<T>;
   using In = const ConstMatrixRef<S>&;
   static constexpr bool value =

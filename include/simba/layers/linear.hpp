@@ -25,11 +25,7 @@ class Linear {
 
   Linear(ParameterStore<Scalar>& store, std::string name, Index in, Index out,
          Init init = Init::orthogonal(1.0))
-      : name_(std::move(name)),
-        label_("Linear '" + name_ + "'"),
-        in_(in),
-        out_(out),
-        init_(init) {
+      : name_(std::move(name)), label_("Linear '" + name_ + "'"), in_(in), out_(out), init_(init) {
     require(in > 0 && out > 0, label_, "dimensions must be positive");
     weight_ = store.parameter(name_ + ".weight", out, in);
     bias_ = store.parameter(name_ + ".bias", out, 1);

@@ -55,7 +55,9 @@ class ReLU {
   }
 
  private:
-  static void rectify(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) { y = x.cwiseMax(Scalar(0)); }
+  static void rectify(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) {
+    y = x.cwiseMax(Scalar(0));
+  }
 
   Index dim_;
   std::string name_;

@@ -9,9 +9,9 @@
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
+#include "simba/layers/layer.hpp"
 #include "simba/layers/layer_norm.hpp"
 #include "simba/layers/linear.hpp"
-#include "simba/layers/layer.hpp"
 #include "simba/layers/relu.hpp"
 #include "simba/layers/sequential.hpp"
 
@@ -97,7 +97,7 @@ class ResidualBlock {
   Index hidden_;
   bool pre_layer_norm_;
   bool residual_;
-  Index batch_ = 0;  // batch size of the last forward
+  Index batch_ = 0;            // batch size of the last forward
   Sequential<Scalar> branch_;  // [ln], fc1, relu, fc2
   Matrix<Scalar> output_, input_grad_;
 };

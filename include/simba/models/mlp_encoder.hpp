@@ -9,8 +9,8 @@
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
-#include "simba/layers/linear.hpp"
 #include "simba/layers/layer.hpp"
+#include "simba/layers/linear.hpp"
 #include "simba/layers/relu.hpp"
 #include "simba/layers/sequential.hpp"
 #include "simba/models/encoder.hpp"
@@ -70,7 +70,7 @@ class MlpEncoder final : public Encoder<Scalar> {
 
   std::string label_;
   Sequential<Scalar> layers_;  // fc0, relu0, fc1, relu1, ...
-  Index batch_ = 0;  // batch size of the last forward
+  Index batch_ = 0;            // batch size of the last forward
 };
 
 static_assert(is_layer_v<MlpEncoder<float>> && is_layer_v<MlpEncoder<double>>);

@@ -9,9 +9,9 @@
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
+#include "simba/layers/layer.hpp"
 #include "simba/layers/layer_norm.hpp"
 #include "simba/layers/linear.hpp"
-#include "simba/layers/layer.hpp"
 #include "simba/layers/residual_block.hpp"
 #include "simba/layers/sequential.hpp"
 #include "simba/models/encoder.hpp"
@@ -42,9 +42,9 @@ class SimbaEncoder final : public Encoder<Scalar> {
             "hidden width and expansion must be positive");
     // Each block holds hidden x (expansion * hidden) weights (twice): refuse a count that cannot
     // fit before building any of them.
-    const Index per_block = checked_size_product(
-        checked_size_product(hidden, hidden, label_, "hidden * hidden"), options.expansion, label_,
-        "one block's fc1 weight");
+    const Index per_block =
+        checked_size_product(checked_size_product(hidden, hidden, label_, "hidden * hidden"),
+                             options.expansion, label_, "one block's fc1 weight");
     if (blocks > kMaxParameters / per_block)
       throw std::invalid_argument(label_ + ": " + std::to_string(blocks) + " blocks of " +
                                   std::to_string(per_block) + " weights exceed the limit of " +

@@ -177,18 +177,18 @@ class Critic {
   Critic(Index obs_dim, Index act_dim, const NetworkConfig& config)
       : config_(config),
         obs_dim_(obs_dim),
-        encoder_(make_encoder(store_, "critic.encoder", checked_input_dim(obs_dim, act_dim),
-                              config)),
+        encoder_(
+            make_encoder(store_, "critic.encoder", checked_input_dim(obs_dim, act_dim), config)),
         head_(store_, "critic.head", encoder_->output_dim()) {
     store_.allocate();
   }
 
   // obs_dim + act_dim, refused before the sum can overflow.
   static Index checked_input_dim(Index obs_dim, Index act_dim) {
-    require(obs_dim >= 0 && obs_dim <= kMaxParameters && act_dim >= 0 &&
-                act_dim <= kMaxParameters,
-            "Critic", "observation and action dimensions must be in [0, " +
-                          std::to_string(kMaxParameters) + "]");
+    require(
+        obs_dim >= 0 && obs_dim <= kMaxParameters && act_dim >= 0 && act_dim <= kMaxParameters,
+        "Critic",
+        "observation and action dimensions must be in [0, " + std::to_string(kMaxParameters) + "]");
     return obs_dim + act_dim;
   }
 
