@@ -34,3 +34,10 @@ add_test(NAME simba_umbrella_includes_all_headers
   COMMAND ${CMAKE_COMMAND} -DINCLUDE_DIR=${PROJECT_SOURCE_DIR}/include
           -P ${CMAKE_CURRENT_SOURCE_DIR}/support/check_umbrella.cmake)
 set_tests_properties(simba_umbrella_includes_all_headers PROPERTIES LABELS unit)
+
+# The layering (cmake/check_include_graph.cmake): no folder includes one above it, and the
+# training loop pulls in no toy task.
+add_test(NAME simba_include_graph_has_no_upward_edge
+  COMMAND ${CMAKE_COMMAND} -DINCLUDE_DIR=${PROJECT_SOURCE_DIR}/include -DPRINT_GRAPH=ON
+          -P ${PROJECT_SOURCE_DIR}/cmake/check_include_graph.cmake)
+set_tests_properties(simba_include_graph_has_no_upward_edge PROPERTIES LABELS unit)

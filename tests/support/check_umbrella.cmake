@@ -1,12 +1,12 @@
 # cmake -DINCLUDE_DIR=<include root> -P check_umbrella.cmake
 # The umbrella headers, one per purpose, must each include exactly the headers of their folders:
-#   simba/nn.hpp        core/, layers/, models/, optim/
+#   simba/nn.hpp        core/, layers/, models/, optim/, nn/
 #   simba/analysis.hpp  analysis/
 #   simba/envs.hpp      rl/envs/ (the toy tasks)
 #   simba/rl.hpp        rl/ but rl/envs/
 #   simba/simba.hpp     the four above, and nothing else
 set(umbrellas nn analysis envs rl)
-set(folders_nn "core|layers|models|optim")
+set(folders_nn "core|layers|models|optim|nn")
 set(folders_analysis "analysis")
 set(folders_envs "rl/envs")
 set(folders_rl "rl")

@@ -46,75 +46,29 @@ class LayerNorm {
   const std::string& name() const { return name_; }
 
   // Scale 1, bias 0; draws nothing (the engine is taken for the common layer interface).
-  void reset_parameters(Rng& /*rng*/) {
-    scale().setOnes();
-    bias().setZero();
-  }
+  void reset_parameters(Rng& /*rng*/);
 
   MatrixMap<Scalar> scale() { return scale_.value(); }
   ConstMatrixMap<Scalar> scale() const { return scale_.value(); }
   MatrixMap<Scalar> bias() { return bias_.value(); }
   ConstMatrixMap<Scalar> bias() const { return bias_.value(); }
 
-  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) {
-    require_shape(label_, "input", x, dim_, kAnyDim);
-    normalized_.resize(dim_, x.cols());
-    inv_std_.resize(x.cols());
-    apply(x, output_, &normalized_, &inv_std_);
-    return output_;
-  }
+  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x);
 
   // Forward without caches; safe to call from several threads.
-  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const {
-    require_shape(label_, "input", x, dim_, kAnyDim);
-    Matrix<Scalar> y;
-    apply(x, y, nullptr, nullptr);
-    return y;
-  }
+  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const;
 
   // With g = dY .* scale and x^ the normalised input, per column:
   //   dX = (g - mean(g) - x^ * mean(g .* x^)) / std.
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
-                                 GradMode mode = GradMode::kParamsAndInput) {
-    require_shape(label_, "output gradient", dy, dim_, normalized_.cols());
-    const Index batch = dy.cols();
-    input_grad_.resize(dim_, batch);
-    const auto gamma = scale().col(0);
-    const Scalar inv_dim = Scalar(1) / static_cast<Scalar>(dim_);
-    for (Index j = 0; j < batch; ++j) {
-      const auto g = dy.col(j).cwiseProduct(gamma);
-      const auto xhat = normalized_.col(j);
-      const Scalar mean_g = g.sum() * inv_dim;
-      const Scalar mean_gx = g.dot(xhat) * inv_dim;
-      input_grad_.col(j) = inv_std_(j) * (g.array() - mean_g - mean_gx * xhat.array()).matrix();
-    }
-    if (mode == GradMode::kParamsAndInput) {
-      auto d_scale = scale_.grad().col(0);
-      auto d_bias = bias_.grad().col(0);
-      for (Index j = 0; j < batch; ++j) {
-        d_scale += dy.col(j).cwiseProduct(normalized_.col(j));
-        d_bias += dy.col(j);
-      }
-    }
-    return input_grad_;
-  }
+                                 GradMode mode = GradMode::kParamsAndInput);
 
  private:
   // The layer's maths, shared by forward and predict: y = scale .* x^ + bias per column, with the
   // normalised x^ kept in `xhat` and 1/std in `inv_std` when given (both sized by the caller), and
   // written into y itself otherwise.
   void apply(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y, Matrix<Scalar>* xhat,
-             Vector<Scalar>* inv_std) const {
-    y.resize(dim_, x.cols());
-    Matrix<Scalar>& normalized = xhat ? *xhat : y;
-    const auto gamma = scale().col(0);
-    const auto beta = bias().col(0);
-    for (Index j = 0; j < x.cols(); ++j) {
-      const Scalar s = normalize_column(x.col(j), normalized.col(j));
-      if (inv_std) (*inv_std)(j) = s;
-      y.col(j) = gamma.cwiseProduct(normalized.col(j)) + beta;
-    }
-  }
+             Vector<Scalar>* inv_std) const;
 
   // Writes (x - mean) / sqrt(var + eps) into `out` and returns 1 / sqrt(var + eps). The variance is
   // taken about the mean (two sweeps of a column already in cache), not as E[x^2] - mean^2, which
@@ -136,6 +90,74 @@ class LayerNorm {
   Matrix<Scalar> normalized_, output_, input_grad_;
   Vector<Scalar> inv_std_;
 };
+
+template <typename Scalar>
+void LayerNorm<Scalar>::reset_parameters(Rng& /*rng*/) {
+  scale().setOnes();
+  bias().setZero();
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& LayerNorm<Scalar>::forward(const ConstMatrixRef<Scalar>& x) {
+  require_shape(label_, "input", x, dim_, kAnyDim);
+  normalized_.resize(dim_, x.cols());
+  inv_std_.resize(x.cols());
+  apply(x, output_, &normalized_, &inv_std_);
+  return output_;
+}
+
+template <typename Scalar>
+Matrix<Scalar> LayerNorm<Scalar>::predict(const ConstMatrixRef<Scalar>& x) const {
+  require_shape(label_, "input", x, dim_, kAnyDim);
+  Matrix<Scalar> y;
+  apply(x, y, nullptr, nullptr);
+  return y;
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& LayerNorm<Scalar>::backward(const ConstMatrixRef<Scalar>& dy, GradMode mode) {
+  require_shape(label_, "output gradient", dy, dim_, normalized_.cols());
+  const Index batch = dy.cols();
+  input_grad_.resize(dim_, batch);
+  const auto gamma = scale().col(0);
+  const Scalar inv_dim = Scalar(1) / static_cast<Scalar>(dim_);
+  for (Index j = 0; j < batch; ++j) {
+    const auto g = dy.col(j).cwiseProduct(gamma);
+    const auto xhat = normalized_.col(j);
+    const Scalar mean_g = g.sum() * inv_dim;
+    const Scalar mean_gx = g.dot(xhat) * inv_dim;
+    input_grad_.col(j) = inv_std_(j) * (g.array() - mean_g - mean_gx * xhat.array()).matrix();
+  }
+  if (mode == GradMode::kParamsAndInput) {
+    auto d_scale = scale_.grad().col(0);
+    auto d_bias = bias_.grad().col(0);
+    for (Index j = 0; j < batch; ++j) {
+      d_scale += dy.col(j).cwiseProduct(normalized_.col(j));
+      d_bias += dy.col(j);
+    }
+  }
+  return input_grad_;
+}
+
+template <typename Scalar>
+void LayerNorm<Scalar>::apply(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y,
+                              Matrix<Scalar>* xhat, Vector<Scalar>* inv_std) const {
+  y.resize(dim_, x.cols());
+  Matrix<Scalar>& normalized = xhat ? *xhat : y;
+  const auto gamma = scale().col(0);
+  const auto beta = bias().col(0);
+  for (Index j = 0; j < x.cols(); ++j) {
+    const Scalar s = normalize_column(x.col(j), normalized.col(j));
+    if (inv_std) (*inv_std)(j) = s;
+    y.col(j) = gamma.cwiseProduct(normalized.col(j)) + beta;
+  }
+}
+
+#ifdef SIMBA_COMPILED_LIBRARY
+// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+extern template class LayerNorm<float>;
+extern template class LayerNorm<double>;
+#endif
 
 static_assert(is_layer_v<LayerNorm<float>> && is_layer_v<LayerNorm<double>>);
 

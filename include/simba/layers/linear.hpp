@@ -41,53 +41,24 @@ class Linear {
   const std::string& name() const { return name_; }
 
   // Weight from the layer's Init, bias zero.
-  void reset_parameters(Rng& rng) {
-    auto w = weight();
-    apply_init(init_, w, rng);
-    bias().setZero();
-  }
+  void reset_parameters(Rng& rng);
 
   MatrixMap<Scalar> weight() { return weight_.value(); }
   ConstMatrixMap<Scalar> weight() const { return weight_.value(); }
   MatrixMap<Scalar> bias() { return bias_.value(); }
   ConstMatrixMap<Scalar> bias() const { return bias_.value(); }
 
-  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) {
-    require_shape(label_, "input", x, in_, kAnyDim);
-    input_ = x;
-    affine(x, output_);
-    return output_;
-  }
+  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x);
 
   // Forward without caches; safe to call from several threads.
-  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const {
-    require_shape(label_, "input", x, in_, kAnyDim);
-    Matrix<Scalar> y;
-    affine(x, y);
-    return y;
-  }
+  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const;
 
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
-                                 GradMode mode = GradMode::kParamsAndInput) {
-    require_shape(label_, "output gradient", dy, out_, input_.cols());
-    if (mode == GradMode::kParamsAndInput) {
-      gemm::multiply_add_transposed_rhs(gemm::view(dy), gemm::view(input_),
-                                        gemm::mutable_view(weight_.grad()));
-      bias_.grad().col(0) += dy.rowwise().sum();
-    }
-    input_grad_.resize(in_, dy.cols());
-    gemm::multiply_transposed_lhs(gemm::view(weight()), gemm::view(dy),
-                                  gemm::mutable_view(input_grad_));
-    return input_grad_;
-  }
+                                 GradMode mode = GradMode::kParamsAndInput);
 
  private:
   // The layer's maths, shared by forward and predict: y = W x + b.
-  void affine(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) const {
-    y.resize(out_, x.cols());
-    gemm::multiply(gemm::view(weight()), gemm::view(x), gemm::mutable_view(y));
-    y.colwise() += bias().col(0);
-  }
+  void affine(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) const;
 
   std::string name_;
   std::string label_;  // built once: forward/backward must not allocate
@@ -96,6 +67,56 @@ class Linear {
   Parameter<Scalar> weight_, bias_;
   Matrix<Scalar> input_, output_, input_grad_;
 };
+
+template <typename Scalar>
+void Linear<Scalar>::reset_parameters(Rng& rng) {
+  auto w = weight();
+  apply_init(init_, w, rng);
+  bias().setZero();
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& Linear<Scalar>::forward(const ConstMatrixRef<Scalar>& x) {
+  require_shape(label_, "input", x, in_, kAnyDim);
+  input_ = x;
+  affine(x, output_);
+  return output_;
+}
+
+template <typename Scalar>
+Matrix<Scalar> Linear<Scalar>::predict(const ConstMatrixRef<Scalar>& x) const {
+  require_shape(label_, "input", x, in_, kAnyDim);
+  Matrix<Scalar> y;
+  affine(x, y);
+  return y;
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& Linear<Scalar>::backward(const ConstMatrixRef<Scalar>& dy, GradMode mode) {
+  require_shape(label_, "output gradient", dy, out_, input_.cols());
+  if (mode == GradMode::kParamsAndInput) {
+    gemm::multiply_add_transposed_rhs(gemm::view(dy), gemm::view(input_),
+                                      gemm::mutable_view(weight_.grad()));
+    bias_.grad().col(0) += dy.rowwise().sum();
+  }
+  input_grad_.resize(in_, dy.cols());
+  gemm::multiply_transposed_lhs(gemm::view(weight()), gemm::view(dy),
+                                gemm::mutable_view(input_grad_));
+  return input_grad_;
+}
+
+template <typename Scalar>
+void Linear<Scalar>::affine(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) const {
+  y.resize(out_, x.cols());
+  gemm::multiply(gemm::view(weight()), gemm::view(x), gemm::mutable_view(y));
+  y.colwise() += bias().col(0);
+}
+
+#ifdef SIMBA_COMPILED_LIBRARY
+// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+extern template class Linear<float>;
+extern template class Linear<double>;
+#endif
 
 static_assert(is_layer_v<Linear<float>> && is_layer_v<Linear<double>>);
 

@@ -34,36 +34,54 @@ class ReLU {
   // No parameters: draws nothing.
   void reset_parameters(Rng& /*rng*/) {}
 
-  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) {
-    require_shape(label_, "input", x, dim_, kAnyDim);
-    rectify(x, output_);
-    return output_;
-  }
+  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x);
 
-  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const {
-    require_shape(label_, "input", x, dim_, kAnyDim);
-    Matrix<Scalar> y;
-    rectify(x, y);
-    return y;
-  }
+  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const;
 
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
-                                 GradMode /*mode*/ = GradMode::kParamsAndInput) {
-    require_shape(label_, "output gradient", dy, dim_, output_.cols());
-    input_grad_ = (output_.array() > Scalar(0)).select(dy, Scalar(0));
-    return input_grad_;
-  }
+                                 GradMode /*mode*/ = GradMode::kParamsAndInput);
 
  private:
-  static void rectify(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) {
-    y = x.cwiseMax(Scalar(0));
-  }
+  static void rectify(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y);
 
   Index dim_;
   std::string name_;
   std::string label_;  // built once: forward/backward must not allocate
   Matrix<Scalar> output_, input_grad_;
 };
+
+template <typename Scalar>
+const Matrix<Scalar>& ReLU<Scalar>::forward(const ConstMatrixRef<Scalar>& x) {
+  require_shape(label_, "input", x, dim_, kAnyDim);
+  rectify(x, output_);
+  return output_;
+}
+
+template <typename Scalar>
+Matrix<Scalar> ReLU<Scalar>::predict(const ConstMatrixRef<Scalar>& x) const {
+  require_shape(label_, "input", x, dim_, kAnyDim);
+  Matrix<Scalar> y;
+  rectify(x, y);
+  return y;
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& ReLU<Scalar>::backward(const ConstMatrixRef<Scalar>& dy, GradMode /*mode*/) {
+  require_shape(label_, "output gradient", dy, dim_, output_.cols());
+  input_grad_ = (output_.array() > Scalar(0)).select(dy, Scalar(0));
+  return input_grad_;
+}
+
+template <typename Scalar>
+void ReLU<Scalar>::rectify(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) {
+  y = x.cwiseMax(Scalar(0));
+}
+
+#ifdef SIMBA_COMPILED_LIBRARY
+// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+extern template class ReLU<float>;
+extern template class ReLU<double>;
+#endif
 
 static_assert(is_layer_v<ReLU<float>> && is_layer_v<ReLU<double>>);
 

@@ -58,31 +58,13 @@ class ResidualBlock {
   void reset_parameters(Rng& rng) { branch_.reset_parameters(rng); }
 
   // Returns a buffer owned by the block (or, without the skip path, by fc2).
-  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) {
-    require_shape(label_, "input", x, dim_, kAnyDim);
-    const Matrix<Scalar>& branch = branch_.forward(x);
-    batch_ = x.cols();
-    if (!residual_) return branch;
-    output_ = x + branch;
-    return output_;
-  }
+  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x);
 
   // Forward without caches; safe to call from several threads.
-  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const {
-    require_shape(label_, "input", x, dim_, kAnyDim);
-    Matrix<Scalar> y = branch_.predict(x);
-    if (residual_) y += x;
-    return y;
-  }
+  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const;
 
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
-                                 GradMode mode = GradMode::kParamsAndInput) {
-    require_shape(label_, "output gradient", dy, dim_, batch_);
-    const Matrix<Scalar>& d_branch = branch_.backward(dy, mode);
-    if (!residual_) return d_branch;
-    input_grad_ = dy + d_branch;
-    return input_grad_;
-  }
+                                 GradMode mode = GradMode::kParamsAndInput);
 
  private:
   static Index checked_dim(const std::string& label, Index dim, Index expansion) {
@@ -101,6 +83,40 @@ class ResidualBlock {
   Sequential<Scalar> branch_;  // [ln], fc1, relu, fc2
   Matrix<Scalar> output_, input_grad_;
 };
+
+template <typename Scalar>
+const Matrix<Scalar>& ResidualBlock<Scalar>::forward(const ConstMatrixRef<Scalar>& x) {
+  require_shape(label_, "input", x, dim_, kAnyDim);
+  const Matrix<Scalar>& branch = branch_.forward(x);
+  batch_ = x.cols();
+  if (!residual_) return branch;
+  output_ = x + branch;
+  return output_;
+}
+
+template <typename Scalar>
+Matrix<Scalar> ResidualBlock<Scalar>::predict(const ConstMatrixRef<Scalar>& x) const {
+  require_shape(label_, "input", x, dim_, kAnyDim);
+  Matrix<Scalar> y = branch_.predict(x);
+  if (residual_) y += x;
+  return y;
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& ResidualBlock<Scalar>::backward(const ConstMatrixRef<Scalar>& dy,
+                                                      GradMode mode) {
+  require_shape(label_, "output gradient", dy, dim_, batch_);
+  const Matrix<Scalar>& d_branch = branch_.backward(dy, mode);
+  if (!residual_) return d_branch;
+  input_grad_ = dy + d_branch;
+  return input_grad_;
+}
+
+#ifdef SIMBA_COMPILED_LIBRARY
+// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+extern template class ResidualBlock<float>;
+extern template class ResidualBlock<double>;
+#endif
 
 static_assert(is_layer_v<ResidualBlock<float>> && is_layer_v<ResidualBlock<double>>);
 

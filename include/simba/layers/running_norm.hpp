@@ -57,27 +57,11 @@ class RunningNorm {
   void reset_parameters(Rng& /*rng*/) {}
 
   // Back to mean 0, var 1, count 1e-4.
-  void reset() {
-    mean_ = Eigen::VectorXd::Zero(dim_);
-    var_ = Eigen::VectorXd::Ones(dim_);
-    count_ = kInitialCount;
-    refresh();
-  }
+  void reset();
 
   // Replaces the statistics (checkpoint loading). Throws std::invalid_argument unless both vectors
   // have dim entries, all finite, var >= 0 and count is finite and positive; nothing changes then.
-  void set_statistics(const Eigen::VectorXd& mean, const Eigen::VectorXd& var, double count) {
-    require_shape(label_, "mean", mean, dim_, 1);
-    require_shape(label_, "var", var, dim_, 1);
-    require(mean.allFinite(), label_, "mean must be finite");
-    require(var.allFinite() && (var.array() >= 0.0).all(), label_,
-            "var must be finite and non-negative");
-    require(std::isfinite(count) && count > 0.0, label_, "count must be finite and positive");
-    mean_ = mean;
-    var_ = var;
-    count_ = count;
-    refresh();
-  }
+  void set_statistics(const Eigen::VectorXd& mean, const Eigen::VectorXd& var, double count);
 
   // Folds the columns of `batch` into the statistics:
   //   delta = mean_b - mean; tot = count + B; mean += delta * B / tot;
@@ -86,77 +70,26 @@ class RunningNorm {
   // std::invalid_argument for a wrong row count and std::domain_error for a NaN or infinite value
   // (naming the row and column of the first one, in column order); the statistics are then left
   // unchanged.
-  void update(const ConstMatrixRef<Scalar>& batch) {
-    require_shape(label_, "batch", batch, dim_, kAnyDim);
-    const Index b = batch.cols();
-    for (Index j = 0; j < b; ++j)
-      for (Index i = 0; i < dim_; ++i)
-        if (!std::isfinite(batch(i, j)))
-          throw std::domain_error(label_ + ": non-finite value " + std::to_string(batch(i, j)) +
-                                  " at row " + std::to_string(i) + ", column " + std::to_string(j) +
-                                  " of the batch; statistics unchanged");
-    if (b == 0) return;
+  void update(const ConstMatrixRef<Scalar>& batch);
 
-    batch_mean_.setZero();
-    for (Index j = 0; j < b; ++j) batch_mean_ += batch.col(j).template cast<double>();
-    batch_mean_ /= static_cast<double>(b);
-    batch_m2_.setZero();
-    for (Index j = 0; j < b; ++j)
-      batch_m2_ += (batch.col(j).template cast<double>() - batch_mean_).cwiseAbs2();
-
-    const double nb = static_cast<double>(b);
-    const double total = count_ + nb;
-    batch_mean_ -= mean_;  // now delta
-    mean_ += batch_mean_ * (nb / total);
-    var_ = (var_ * count_ + batch_m2_ + batch_mean_.cwiseAbs2() * (count_ * nb / total)) / total;
-    count_ = total;
-    refresh();
-  }
-
-  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) {
-    require_shape(label_, "input", x, dim_, kAnyDim);
-    normalize(x, output_);
-    return output_;
-  }
+  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x);
 
   // Forward without caches; safe to call from several threads.
-  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const {
-    require_shape(label_, "input", x, dim_, kAnyDim);
-    Matrix<Scalar> y;
-    normalize(x, y);
-    return y;
-  }
+  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const;
 
   // The inverse map: y * sqrt(var + eps) + mean.
-  Matrix<Scalar> denormalize(const ConstMatrixRef<Scalar>& y) const {
-    require_shape(label_, "normalised input", y, dim_, kAnyDim);
-    const Eigen::ArrayXd std_dev = (var_.array() + eps_).sqrt();
-    return ((y.template cast<double>().array().colwise() * std_dev).colwise() + mean_.array())
-        .matrix()
-        .template cast<Scalar>();
-  }
+  Matrix<Scalar> denormalize(const ConstMatrixRef<Scalar>& y) const;
 
   // dX = dY / sqrt(var + eps); accepts any batch size (nothing from forward is needed).
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
-                                 GradMode /*mode*/ = GradMode::kParamsAndInput) {
-    require_shape(label_, "output gradient", dy, dim_, kAnyDim);
-    input_grad_.resize(dim_, dy.cols());
-    input_grad_.array() = dy.array().colwise() * inv_std_.array();
-    return input_grad_;
-  }
+                                 GradMode /*mode*/ = GradMode::kParamsAndInput);
 
  private:
   // The layer's maths, shared by forward and predict: y = (x - mean) / sqrt(var + eps).
-  void normalize(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) const {
-    y.resize(dim_, x.cols());
-    y.array() = (x.array().colwise() - shift_.array()).colwise() * inv_std_.array();
-  }
+  void normalize(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) const;
 
   // The normalisation's shift and 1/std in Scalar, recomputed whenever the statistics change.
-  void refresh() {
-    shift_ = mean_.cast<Scalar>();
-    inv_std_ = (var_.array() + eps_).rsqrt().matrix().template cast<Scalar>();
-  }
+  void refresh();
 
   std::string name_;
   std::string label_;
@@ -168,6 +101,108 @@ class RunningNorm {
   Vector<Scalar> shift_, inv_std_;
   Matrix<Scalar> output_, input_grad_;
 };
+
+template <typename Scalar>
+void RunningNorm<Scalar>::reset() {
+  mean_ = Eigen::VectorXd::Zero(dim_);
+  var_ = Eigen::VectorXd::Ones(dim_);
+  count_ = kInitialCount;
+  refresh();
+}
+
+template <typename Scalar>
+void RunningNorm<Scalar>::set_statistics(const Eigen::VectorXd& mean, const Eigen::VectorXd& var,
+                                         double count) {
+  require_shape(label_, "mean", mean, dim_, 1);
+  require_shape(label_, "var", var, dim_, 1);
+  require(mean.allFinite(), label_, "mean must be finite");
+  require(var.allFinite() && (var.array() >= 0.0).all(), label_,
+          "var must be finite and non-negative");
+  require(std::isfinite(count) && count > 0.0, label_, "count must be finite and positive");
+  mean_ = mean;
+  var_ = var;
+  count_ = count;
+  refresh();
+}
+
+template <typename Scalar>
+void RunningNorm<Scalar>::update(const ConstMatrixRef<Scalar>& batch) {
+  require_shape(label_, "batch", batch, dim_, kAnyDim);
+  const Index b = batch.cols();
+  for (Index j = 0; j < b; ++j)
+    for (Index i = 0; i < dim_; ++i)
+      if (!std::isfinite(batch(i, j)))
+        throw std::domain_error(label_ + ": non-finite value " + std::to_string(batch(i, j)) +
+                                " at row " + std::to_string(i) + ", column " + std::to_string(j) +
+                                " of the batch; statistics unchanged");
+  if (b == 0) return;
+
+  batch_mean_.setZero();
+  for (Index j = 0; j < b; ++j) batch_mean_ += batch.col(j).template cast<double>();
+  batch_mean_ /= static_cast<double>(b);
+  batch_m2_.setZero();
+  for (Index j = 0; j < b; ++j)
+    batch_m2_ += (batch.col(j).template cast<double>() - batch_mean_).cwiseAbs2();
+
+  const double nb = static_cast<double>(b);
+  const double total = count_ + nb;
+  batch_mean_ -= mean_;  // now delta
+  mean_ += batch_mean_ * (nb / total);
+  var_ = (var_ * count_ + batch_m2_ + batch_mean_.cwiseAbs2() * (count_ * nb / total)) / total;
+  count_ = total;
+  refresh();
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& RunningNorm<Scalar>::forward(const ConstMatrixRef<Scalar>& x) {
+  require_shape(label_, "input", x, dim_, kAnyDim);
+  normalize(x, output_);
+  return output_;
+}
+
+template <typename Scalar>
+Matrix<Scalar> RunningNorm<Scalar>::predict(const ConstMatrixRef<Scalar>& x) const {
+  require_shape(label_, "input", x, dim_, kAnyDim);
+  Matrix<Scalar> y;
+  normalize(x, y);
+  return y;
+}
+
+template <typename Scalar>
+Matrix<Scalar> RunningNorm<Scalar>::denormalize(const ConstMatrixRef<Scalar>& y) const {
+  require_shape(label_, "normalised input", y, dim_, kAnyDim);
+  const Eigen::ArrayXd std_dev = (var_.array() + eps_).sqrt();
+  return ((y.template cast<double>().array().colwise() * std_dev).colwise() + mean_.array())
+      .matrix()
+      .template cast<Scalar>();
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& RunningNorm<Scalar>::backward(const ConstMatrixRef<Scalar>& dy,
+                                                    GradMode /*mode*/) {
+  require_shape(label_, "output gradient", dy, dim_, kAnyDim);
+  input_grad_.resize(dim_, dy.cols());
+  input_grad_.array() = dy.array().colwise() * inv_std_.array();
+  return input_grad_;
+}
+
+template <typename Scalar>
+void RunningNorm<Scalar>::normalize(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) const {
+  y.resize(dim_, x.cols());
+  y.array() = (x.array().colwise() - shift_.array()).colwise() * inv_std_.array();
+}
+
+template <typename Scalar>
+void RunningNorm<Scalar>::refresh() {
+  shift_ = mean_.cast<Scalar>();
+  inv_std_ = (var_.array() + eps_).rsqrt().matrix().template cast<Scalar>();
+}
+
+#ifdef SIMBA_COMPILED_LIBRARY
+// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+extern template class RunningNorm<float>;
+extern template class RunningNorm<double>;
+#endif
 
 static_assert(is_layer_v<RunningNorm<float>> && is_layer_v<RunningNorm<double>>);
 

@@ -65,28 +65,44 @@ class SimbaEncoder final : public Encoder<Scalar> {
 
   void reset_parameters(Rng& rng) override { layers_.reset_parameters(rng); }
 
-  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) override {
-    require_shape(label_, "input", x, input_dim(), kAnyDim);
-    batch_ = x.cols();
-    return layers_.forward(x);
-  }
+  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) override;
 
-  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const override {
-    require_shape(label_, "input", x, input_dim(), kAnyDim);
-    return layers_.predict(x);
-  }
+  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const override;
 
  private:
-  const Matrix<Scalar>& backward_impl(const ConstMatrixRef<Scalar>& dy, GradMode mode) override {
-    require_shape(label_, "output gradient", dy, output_dim(), batch_);
-    return layers_.backward(dy, mode);
-  }
+  const Matrix<Scalar>& backward_impl(const ConstMatrixRef<Scalar>& dy, GradMode mode) override;
 
   std::string label_;
   Sequential<Scalar> layers_;  // embed, block0, ..., [ln]
   Index num_blocks_ = 0;
   Index batch_ = 0;  // batch size of the last forward
 };
+
+template <typename Scalar>
+const Matrix<Scalar>& SimbaEncoder<Scalar>::forward(const ConstMatrixRef<Scalar>& x) {
+  require_shape(label_, "input", x, input_dim(), kAnyDim);
+  batch_ = x.cols();
+  return layers_.forward(x);
+}
+
+template <typename Scalar>
+Matrix<Scalar> SimbaEncoder<Scalar>::predict(const ConstMatrixRef<Scalar>& x) const {
+  require_shape(label_, "input", x, input_dim(), kAnyDim);
+  return layers_.predict(x);
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& SimbaEncoder<Scalar>::backward_impl(const ConstMatrixRef<Scalar>& dy,
+                                                          GradMode mode) {
+  require_shape(label_, "output gradient", dy, output_dim(), batch_);
+  return layers_.backward(dy, mode);
+}
+
+#ifdef SIMBA_COMPILED_LIBRARY
+// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+extern template class SimbaEncoder<float>;
+extern template class SimbaEncoder<double>;
+#endif
 
 static_assert(is_layer_v<SimbaEncoder<float>> && is_layer_v<SimbaEncoder<double>>);
 

@@ -51,19 +51,10 @@ class TanhGaussianHead {
   Index action_dim() const { return mean_layer_.output_dim(); }
   const std::string& name() const { return name_; }
 
-  void reset_parameters(Rng& rng) {
-    mean_layer_.reset_parameters(rng);
-    log_std_layer_.reset_parameters(rng);
-  }
+  void reset_parameters(Rng& rng);
 
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& z,
-                                const ConstMatrixRef<Scalar>& noise) {
-    require_inputs(z, noise);
-    mean_ = mean_layer_.forward(z);
-    noise_ = noise;
-    squash(mean_, log_std_layer_.forward(z), noise_, cache_);
-    return cache_.action;
-  }
+                                const ConstMatrixRef<Scalar>& noise);
 
   const Matrix<Scalar>& action() const { return cache_.action; }
   const Matrix<Scalar>& log_prob() const { return cache_.log_prob; }
@@ -71,76 +62,28 @@ class TanhGaussianHead {
   const Matrix<Scalar>& log_std() const { return cache_.log_std; }
 
   // tanh(mean): the evaluation action. No cache.
-  Matrix<Scalar> deterministic(const ConstMatrixRef<Scalar>& z) const {
-    require_shape(label_, "input", z, input_dim(), kAnyDim);
-    return mean_layer_.predict(z).array().tanh().matrix();
-  }
+  Matrix<Scalar> deterministic(const ConstMatrixRef<Scalar>& z) const;
 
   // A sample and its log-density, as forward() computes them, without caches.
   TanhGaussianSample<Scalar> sample(const ConstMatrixRef<Scalar>& z,
-                                    const ConstMatrixRef<Scalar>& noise) const {
-    require_inputs(z, noise);
-    Cache c;
-    squash(mean_layer_.predict(z), log_std_layer_.predict(z), noise, c);
-    return {std::move(c.action), std::move(c.log_prob)};
-  }
+                                    const ConstMatrixRef<Scalar>& noise) const;
 
   // With a = tanh(x): d log_prob / dx_i = 2 a_i (the derivative of -log(1 - a_i^2)), dx/dmean = 1,
   // dx/dlog_std = std .* noise, and d log_prob / dlog_std_i has the extra -1 of -log std_i (the
   // Gaussian term's (x - mean) / std is the noise, a constant).
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& d_action,
                                  const ConstMatrixRef<Scalar>& d_log_prob,
-                                 GradMode mode = GradMode::kParamsAndInput) {
-    const Index batch = cache_.action.cols();
-    require_shape(label_, "action gradient", d_action, action_dim(), batch);
-    require_shape(label_, "log-prob gradient", d_log_prob, 1, batch);
-    d_mean_.resize(action_dim(), batch);
-    d_raw_.resize(action_dim(), batch);
-    const Scalar half_range = Scalar(0.5 * (kLogStdMax - kLogStdMin));
-    for (Index j = 0; j < batch; ++j) {
-      const auto a = cache_.action.col(j).array();
-      const Scalar dl = d_log_prob(0, j);
-      d_mean_.col(j).array() =
-          d_action.col(j).array() * (Scalar(1) - a.square()) + Scalar(2) * dl * a;
-      d_raw_.col(j).array() =
-          (d_mean_.col(j).array() * cache_.std.col(j).array() * noise_.col(j).array() - dl) *
-          half_range * (Scalar(1) - cache_.tanh_raw.col(j).array().square());
-    }
-    input_grad_ = mean_layer_.backward(d_mean_, mode);
-    input_grad_ += log_std_layer_.backward(d_raw_, mode);
-    return input_grad_;
-  }
+                                 GradMode mode = GradMode::kParamsAndInput);
 
  private:
   struct Cache {
     Matrix<Scalar> tanh_raw, log_std, std, pre_tanh, action, log_prob;
   };
 
-  void require_inputs(const ConstMatrixRef<Scalar>& z, const ConstMatrixRef<Scalar>& noise) const {
-    require_shape(label_, "input", z, input_dim(), kAnyDim);
-    require_shape(label_, "noise", noise, action_dim(), z.cols());
-  }
+  void require_inputs(const ConstMatrixRef<Scalar>& z, const ConstMatrixRef<Scalar>& noise) const;
 
   static void squash(const ConstMatrixRef<Scalar>& mean, const ConstMatrixRef<Scalar>& raw,
-                     const ConstMatrixRef<Scalar>& noise, Cache& c) {
-    const Scalar log_std_min = Scalar(kLogStdMin);
-    const Scalar half_range = Scalar(0.5 * (kLogStdMax - kLogStdMin));
-    const Scalar log_2 = Scalar(std::log(2.0));
-    const Scalar half_log_2pi = Scalar(0.5 * std::log(2.0 * 3.14159265358979323846));
-    c.tanh_raw = raw.array().tanh().matrix();
-    c.log_std = (log_std_min + half_range * (Scalar(1) + c.tanh_raw.array())).matrix();
-    c.std = c.log_std.array().exp().matrix();
-    c.pre_tanh = (mean.array() + c.std.array() * noise.array()).matrix();
-    c.action = c.pre_tanh.array().tanh().matrix();
-    const auto x = c.pre_tanh.array();
-    const auto softplus_m2x =
-        (Scalar(-2) * x).max(Scalar(0)) + (Scalar(-2) * x.abs()).exp().log1p();
-    c.log_prob = (Scalar(-0.5) * noise.array().square() - c.log_std.array() - half_log_2pi -
-                  Scalar(2) * (log_2 - x - softplus_m2x))
-                     .matrix()
-                     .colwise()
-                     .sum();
-  }
+                     const ConstMatrixRef<Scalar>& noise, Cache& c);
 
   std::string name_;
   std::string label_;
@@ -148,5 +91,95 @@ class TanhGaussianHead {
   Cache cache_;
   Matrix<Scalar> mean_, noise_, d_mean_, d_raw_, input_grad_;
 };
+
+template <typename Scalar>
+void TanhGaussianHead<Scalar>::reset_parameters(Rng& rng) {
+  mean_layer_.reset_parameters(rng);
+  log_std_layer_.reset_parameters(rng);
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& TanhGaussianHead<Scalar>::forward(const ConstMatrixRef<Scalar>& z,
+                                                        const ConstMatrixRef<Scalar>& noise) {
+  require_inputs(z, noise);
+  mean_ = mean_layer_.forward(z);
+  noise_ = noise;
+  squash(mean_, log_std_layer_.forward(z), noise_, cache_);
+  return cache_.action;
+}
+
+template <typename Scalar>
+Matrix<Scalar> TanhGaussianHead<Scalar>::deterministic(const ConstMatrixRef<Scalar>& z) const {
+  require_shape(label_, "input", z, input_dim(), kAnyDim);
+  return mean_layer_.predict(z).array().tanh().matrix();
+}
+
+template <typename Scalar>
+TanhGaussianSample<Scalar> TanhGaussianHead<Scalar>::sample(
+    const ConstMatrixRef<Scalar>& z, const ConstMatrixRef<Scalar>& noise) const {
+  require_inputs(z, noise);
+  Cache c;
+  squash(mean_layer_.predict(z), log_std_layer_.predict(z), noise, c);
+  return {std::move(c.action), std::move(c.log_prob)};
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& TanhGaussianHead<Scalar>::backward(const ConstMatrixRef<Scalar>& d_action,
+                                                         const ConstMatrixRef<Scalar>& d_log_prob,
+                                                         GradMode mode) {
+  const Index batch = cache_.action.cols();
+  require_shape(label_, "action gradient", d_action, action_dim(), batch);
+  require_shape(label_, "log-prob gradient", d_log_prob, 1, batch);
+  d_mean_.resize(action_dim(), batch);
+  d_raw_.resize(action_dim(), batch);
+  const Scalar half_range = Scalar(0.5 * (kLogStdMax - kLogStdMin));
+  for (Index j = 0; j < batch; ++j) {
+    const auto a = cache_.action.col(j).array();
+    const Scalar dl = d_log_prob(0, j);
+    d_mean_.col(j).array() =
+        d_action.col(j).array() * (Scalar(1) - a.square()) + Scalar(2) * dl * a;
+    d_raw_.col(j).array() =
+        (d_mean_.col(j).array() * cache_.std.col(j).array() * noise_.col(j).array() - dl) *
+        half_range * (Scalar(1) - cache_.tanh_raw.col(j).array().square());
+  }
+  input_grad_ = mean_layer_.backward(d_mean_, mode);
+  input_grad_ += log_std_layer_.backward(d_raw_, mode);
+  return input_grad_;
+}
+
+template <typename Scalar>
+void TanhGaussianHead<Scalar>::require_inputs(const ConstMatrixRef<Scalar>& z,
+                                              const ConstMatrixRef<Scalar>& noise) const {
+  require_shape(label_, "input", z, input_dim(), kAnyDim);
+  require_shape(label_, "noise", noise, action_dim(), z.cols());
+}
+
+template <typename Scalar>
+void TanhGaussianHead<Scalar>::squash(const ConstMatrixRef<Scalar>& mean,
+                                      const ConstMatrixRef<Scalar>& raw,
+                                      const ConstMatrixRef<Scalar>& noise, Cache& c) {
+  const Scalar log_std_min = Scalar(kLogStdMin);
+  const Scalar half_range = Scalar(0.5 * (kLogStdMax - kLogStdMin));
+  const Scalar log_2 = Scalar(std::log(2.0));
+  const Scalar half_log_2pi = Scalar(0.5 * std::log(2.0 * 3.14159265358979323846));
+  c.tanh_raw = raw.array().tanh().matrix();
+  c.log_std = (log_std_min + half_range * (Scalar(1) + c.tanh_raw.array())).matrix();
+  c.std = c.log_std.array().exp().matrix();
+  c.pre_tanh = (mean.array() + c.std.array() * noise.array()).matrix();
+  c.action = c.pre_tanh.array().tanh().matrix();
+  const auto x = c.pre_tanh.array();
+  const auto softplus_m2x = (Scalar(-2) * x).max(Scalar(0)) + (Scalar(-2) * x.abs()).exp().log1p();
+  c.log_prob = (Scalar(-0.5) * noise.array().square() - c.log_std.array() - half_log_2pi -
+                Scalar(2) * (log_2 - x - softplus_m2x))
+                   .matrix()
+                   .colwise()
+                   .sum();
+}
+
+#ifdef SIMBA_COMPILED_LIBRARY
+// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+extern template class TanhGaussianHead<float>;
+extern template class TanhGaussianHead<double>;
+#endif
 
 }  // namespace simba

@@ -34,28 +34,43 @@ class ValueHead {
 
   void reset_parameters(Rng& rng) { linear_.reset_parameters(rng); }
 
-  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& z) {
-    require_shape(label_, "input", z, input_dim(), kAnyDim);
-    batch_ = z.cols();
-    return linear_.forward(z);
-  }
+  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& z);
 
-  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& z) const {
-    require_shape(label_, "input", z, input_dim(), kAnyDim);
-    return linear_.predict(z);
-  }
+  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& z) const;
 
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dq,
-                                 GradMode mode = GradMode::kParamsAndInput) {
-    require_shape(label_, "output gradient", dq, 1, batch_);
-    return linear_.backward(dq, mode);
-  }
+                                 GradMode mode = GradMode::kParamsAndInput);
 
  private:
   std::string label_;
   Linear<Scalar> linear_;
   Index batch_ = 0;
 };
+
+template <typename Scalar>
+const Matrix<Scalar>& ValueHead<Scalar>::forward(const ConstMatrixRef<Scalar>& z) {
+  require_shape(label_, "input", z, input_dim(), kAnyDim);
+  batch_ = z.cols();
+  return linear_.forward(z);
+}
+
+template <typename Scalar>
+Matrix<Scalar> ValueHead<Scalar>::predict(const ConstMatrixRef<Scalar>& z) const {
+  require_shape(label_, "input", z, input_dim(), kAnyDim);
+  return linear_.predict(z);
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& ValueHead<Scalar>::backward(const ConstMatrixRef<Scalar>& dq, GradMode mode) {
+  require_shape(label_, "output gradient", dq, 1, batch_);
+  return linear_.backward(dq, mode);
+}
+
+#ifdef SIMBA_COMPILED_LIBRARY
+// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+extern template class ValueHead<float>;
+extern template class ValueHead<double>;
+#endif
 
 static_assert(is_layer_v<ValueHead<float>> && is_layer_v<ValueHead<double>>);
 

@@ -99,62 +99,7 @@ class AdamW {
     decay_.assign(store.groups().size(), 1);
   }
 
-  void step() {
-    ++step_;
-    const auto t = static_cast<double>(step_);
-    const double bc1 = 1.0 - std::pow(config_.beta1, t);
-    const double bc2 = 1.0 - std::pow(config_.beta2, t);
-    const auto decay = static_cast<Scalar>(1.0 - config_.lr * config_.weight_decay);
-    const auto w = static_cast<Scalar>(1.0 - config_.beta1);
-    const Scalar one_minus_w = Scalar(1) - w;
-    const bool small_weight = std::abs(w) < Scalar(0.5);
-    const auto beta2 = static_cast<Scalar>(config_.beta2);
-    const auto one_minus_beta2 = static_cast<Scalar>(1.0 - config_.beta2);
-    // torch 2.x computes bias_correction2 ** 0.5, which CPython evaluates with pow().
-    const auto bc2_sqrt = static_cast<Scalar>(std::pow(bc2, 0.5));
-    const auto eps = static_cast<Scalar>(config_.eps);
-    const auto step_size = static_cast<Scalar>(config_.lr / bc1);
-    const bool any_decay = config_.weight_decay != 0;
-
-    Scalar* p = store_->values().data();
-    const Scalar* g = store_->grads().data();
-    Scalar* m = exp_avg_.data();
-    Scalar* v = exp_avg_sq_.data();
-    const auto& groups = store_->groups();
-    // Each group is walked in chunks small enough to stay in L1: one pass updates p, m and v,
-    // one takes the square roots, one finishes p. Memory is traversed once and every pass
-    // vectorises.
-    constexpr Index kChunk = 256;
-    Scalar root[kChunk];
-    for (std::size_t k = 0; k < groups.size(); ++k) {
-      // p * 1 == p exactly, so exempt groups multiply by 1 rather than branch inside the loop.
-      const Scalar f = any_decay && decay_[k] ? decay : Scalar(1);
-      const Index group_end = groups[k].offset + groups[k].size();
-      for (Index begin = groups[k].offset; begin < group_end; begin += kChunk) {
-        const Index n = std::min(kChunk, group_end - begin);
-        Scalar* pc = p + begin;
-        const Scalar* gc = g + begin;
-        Scalar* mc = m + begin;
-        Scalar* vc = v + begin;
-        if (small_weight) {
-          for (Index i = 0; i < n; ++i) {
-            pc[i] = pc[i] * f;
-            mc[i] = mc[i] + w * (gc[i] - mc[i]);
-            vc[i] = vc[i] * beta2 + one_minus_beta2 * gc[i] * gc[i];
-          }
-        } else {
-          for (Index i = 0; i < n; ++i) {
-            pc[i] = pc[i] * f;
-            mc[i] = gc[i] - (gc[i] - mc[i]) * one_minus_w;
-            vc[i] = vc[i] * beta2 + one_minus_beta2 * gc[i] * gc[i];
-          }
-        }
-        detail::exact_sqrt(vc, root, n);
-        for (Index i = 0; i < n; ++i)
-          pc[i] = pc[i] - step_size * mc[i] / (root[i] / bc2_sqrt + eps);
-      }
-    }
-  }
+  void step();
 
   // Steps taken: the t of the bias corrections. Counts step() calls since construction or reset(),
   // from the value set_state() restored.
@@ -187,34 +132,17 @@ class AdamW {
   }
 
   // Zero moments and step count, as freshly constructed.
-  void reset() {
-    exp_avg_.setZero();
-    exp_avg_sq_.setZero();
-    step_ = 0;
-  }
+  void reset();
 
   // Throws std::invalid_argument unless (exp_avg, exp_avg_sq, step) is a state set_state accepts:
   // both of the store's size, exp_avg finite, exp_avg_sq finite and >= 0, step >= 0.
   void validate_state(const Vector<Scalar>& exp_avg, const Vector<Scalar>& exp_avg_sq,
-                      std::int64_t step) const {
-    const std::string where = "AdamW::set_state";
-    require_shape(where, "exp_avg", exp_avg, store_->size(), 1);
-    require_shape(where, "exp_avg_sq", exp_avg_sq, store_->size(), 1);
-    require(step >= 0, where, "step count must be >= 0");
-    require(exp_avg.allFinite(), where, "exp_avg has non-finite elements");
-    require(exp_avg_sq.allFinite() && (exp_avg_sq.array() >= Scalar(0)).all(), where,
-            "exp_avg_sq must be finite and >= 0");
-  }
+                      std::int64_t step) const;
 
   // Restores moments and step count (e.g. from a checkpoint) after validate_state; on error the
   // optimiser is unchanged.
   void set_state(const Vector<Scalar>& exp_avg, const Vector<Scalar>& exp_avg_sq,
-                 std::int64_t step) {
-    validate_state(exp_avg, exp_avg_sq, step);
-    exp_avg_ = exp_avg;
-    exp_avg_sq_ = exp_avg_sq;
-    step_ = step;
-  }
+                 std::int64_t step);
 
  private:
   std::size_t index_of(const std::string& group_name) const {
@@ -230,5 +158,96 @@ class AdamW {
   std::vector<unsigned char> decay_;  // per group, in store order
   std::int64_t step_ = 0;
 };
+
+template <typename Scalar>
+void AdamW<Scalar>::step() {
+  ++step_;
+  const auto t = static_cast<double>(step_);
+  const double bc1 = 1.0 - std::pow(config_.beta1, t);
+  const double bc2 = 1.0 - std::pow(config_.beta2, t);
+  const auto decay = static_cast<Scalar>(1.0 - config_.lr * config_.weight_decay);
+  const auto w = static_cast<Scalar>(1.0 - config_.beta1);
+  const Scalar one_minus_w = Scalar(1) - w;
+  const bool small_weight = std::abs(w) < Scalar(0.5);
+  const auto beta2 = static_cast<Scalar>(config_.beta2);
+  const auto one_minus_beta2 = static_cast<Scalar>(1.0 - config_.beta2);
+  // torch 2.x computes bias_correction2 ** 0.5, which CPython evaluates with pow().
+  const auto bc2_sqrt = static_cast<Scalar>(std::pow(bc2, 0.5));
+  const auto eps = static_cast<Scalar>(config_.eps);
+  const auto step_size = static_cast<Scalar>(config_.lr / bc1);
+  const bool any_decay = config_.weight_decay != 0;
+
+  Scalar* p = store_->values().data();
+  const Scalar* g = store_->grads().data();
+  Scalar* m = exp_avg_.data();
+  Scalar* v = exp_avg_sq_.data();
+  const auto& groups = store_->groups();
+  // Each group is walked in chunks small enough to stay in L1: one pass updates p, m and v,
+  // one takes the square roots, one finishes p. Memory is traversed once and every pass
+  // vectorises.
+  constexpr Index kChunk = 256;
+  Scalar root[kChunk];
+  for (std::size_t k = 0; k < groups.size(); ++k) {
+    // p * 1 == p exactly, so exempt groups multiply by 1 rather than branch inside the loop.
+    const Scalar f = any_decay && decay_[k] ? decay : Scalar(1);
+    const Index group_end = groups[k].offset + groups[k].size();
+    for (Index begin = groups[k].offset; begin < group_end; begin += kChunk) {
+      const Index n = std::min(kChunk, group_end - begin);
+      Scalar* pc = p + begin;
+      const Scalar* gc = g + begin;
+      Scalar* mc = m + begin;
+      Scalar* vc = v + begin;
+      if (small_weight) {
+        for (Index i = 0; i < n; ++i) {
+          pc[i] = pc[i] * f;
+          mc[i] = mc[i] + w * (gc[i] - mc[i]);
+          vc[i] = vc[i] * beta2 + one_minus_beta2 * gc[i] * gc[i];
+        }
+      } else {
+        for (Index i = 0; i < n; ++i) {
+          pc[i] = pc[i] * f;
+          mc[i] = gc[i] - (gc[i] - mc[i]) * one_minus_w;
+          vc[i] = vc[i] * beta2 + one_minus_beta2 * gc[i] * gc[i];
+        }
+      }
+      detail::exact_sqrt(vc, root, n);
+      for (Index i = 0; i < n; ++i) pc[i] = pc[i] - step_size * mc[i] / (root[i] / bc2_sqrt + eps);
+    }
+  }
+}
+
+template <typename Scalar>
+void AdamW<Scalar>::reset() {
+  exp_avg_.setZero();
+  exp_avg_sq_.setZero();
+  step_ = 0;
+}
+
+template <typename Scalar>
+void AdamW<Scalar>::validate_state(const Vector<Scalar>& exp_avg, const Vector<Scalar>& exp_avg_sq,
+                                   std::int64_t step) const {
+  const std::string where = "AdamW::set_state";
+  require_shape(where, "exp_avg", exp_avg, store_->size(), 1);
+  require_shape(where, "exp_avg_sq", exp_avg_sq, store_->size(), 1);
+  require(step >= 0, where, "step count must be >= 0");
+  require(exp_avg.allFinite(), where, "exp_avg has non-finite elements");
+  require(exp_avg_sq.allFinite() && (exp_avg_sq.array() >= Scalar(0)).all(), where,
+          "exp_avg_sq must be finite and >= 0");
+}
+
+template <typename Scalar>
+void AdamW<Scalar>::set_state(const Vector<Scalar>& exp_avg, const Vector<Scalar>& exp_avg_sq,
+                              std::int64_t step) {
+  validate_state(exp_avg, exp_avg_sq, step);
+  exp_avg_ = exp_avg;
+  exp_avg_sq_ = exp_avg_sq;
+  step_ = step;
+}
+
+#ifdef SIMBA_COMPILED_LIBRARY
+// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+extern template class AdamW<float>;
+extern template class AdamW<double>;
+#endif
 
 }  // namespace simba
