@@ -117,12 +117,14 @@ TEST(Network, AVectorGrownPastItsCapacityStillWorks) {
   std::vector<Net> nets;
   std::vector<Eigen::MatrixXd> outputs;
   nets.reserve(1);
+  int reallocations = 0;
   for (std::uint64_t i = 0; i < 9; ++i) {
-    const auto capacity = nets.capacity();
+    const auto* data = nets.data();
     nets.push_back(make_net(10 + i));
     outputs.push_back(nets.back().predict(x));
-    if (i > 0 && capacity == i) EXPECT_GT(nets.capacity(), capacity);  // it reallocated
+    if (i > 0 && nets.data() != data) ++reallocations;  // every element was moved
   }
+  EXPECT_GE(reallocations, 3);
   for (std::size_t i = 0; i < nets.size(); ++i) {
     EXPECT_EQ(nets[i].predict(x), outputs[i]) << i;
     EXPECT_EQ(nets[i].forward(x), outputs[i]) << i;
