@@ -5,3 +5,10 @@ foreach(source ${SIMBA_EXAMPLE_SOURCES})
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE simba_project_options)
 endforeach()
+
+# simba_sac parses its flags with CLI11 and writes summary.json with nlohmann/json (both
+# header-only: apt-get install libcli11-dev nlohmann-json3-dev). Only this program uses them; the
+# simba library itself depends on Eigen alone.
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(simba_sac PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)

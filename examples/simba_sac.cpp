@@ -2,21 +2,31 @@
 //
 //   simba_sac --env pendulum --out runs/pendulum_seed0
 //   simba_sac --resume runs/pendulum_seed0 --steps 40000      (continue the same run)
+//   simba_sac --config run.toml                                (flags from a file)
 //
 // Writes OUT/progress.csv (one row per evaluation), OUT/summary.json and OUT/checkpoint.simba (the
-// whole training state, saved atomically); with --log-plasticity also OUT/plasticity.csv. Usage
-// errors exit with status 2, training errors with 1.
+// whole training state); with --log-plasticity also OUT/plasticity.csv. Every file is replaced
+// atomically (simba::write_file_atomically), so a crash leaves either its previous or its new
+// content. A directory that already holds a run is only written by --resume or --overwrite.
+// Usage errors (malformed or out-of-range flags, a run in the way, --steps below the resumed
+// checkpoint) exit with status 2, training errors with 1. Flags are parsed by CLI11, summary.json
+// is written by nlohmann/json; the library itself needs neither.
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <Eigen/Core>
+#include <cerrno>
+#include <cmath>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <new>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -24,6 +34,7 @@
 #include <vector>
 
 #include "simba/analysis/lqr_policy_report.hpp"
+#include "simba/core/atomic_file.hpp"
 #include "simba/rl/agent_checkpoint.hpp"
 #include "simba/rl/critic_plasticity.hpp"
 #include "simba/rl/env_registry.hpp"
@@ -32,11 +43,31 @@
 
 namespace {
 
+namespace fs = std::filesystem;
+
 constexpr const char* kCheckpointFile = "checkpoint.simba";
+constexpr const char* kProgressFile = "progress.csv";
+constexpr const char* kSummaryFile = "summary.json";
+constexpr const char* kPlasticityFile = "plasticity.csv";
 constexpr const char* kProgressHeader =
     "env_step,wall_s,eval_return_mean,eval_return_std,critic_loss,actor_loss,alpha,entropy,q_mean,"
     "updates_per_s";
 constexpr const char* kPlasticityHeader = "env_step,dormant_ratio,srank,feature_norm";
+
+// Upper bounds of the flags, checked before any arithmetic uses them (and listed by --help).
+// Step counts: 10^12 steps is beyond any run (years at 10^4 steps/s), and with the largest replay
+// ratio the update count stays below 2^53, so the replay-ratio accumulator keeps every fraction.
+constexpr std::int64_t kMaxSteps = 1'000'000'000'000;
+constexpr double kMaxReplayRatio = 1024;
+// Network widths up to 32 times the paper's largest (512) and depths far past its 4 blocks; a
+// SimBa block of width 16384 has 2^31 parameters, so the parameter count stays far from overflow.
+constexpr std::int64_t kMaxHidden = 16384;
+constexpr std::int64_t kMaxBlocks = 64;
+constexpr std::int64_t kMaxBatch = std::int64_t{1} << 16;
+constexpr std::int64_t kMaxBuffer = std::int64_t{1} << 28;  // transitions
+constexpr std::int64_t kMaxEvalEpisodes = 10'000;
+constexpr std::int64_t kMaxThreads = 1024;
+constexpr double kMaxLearningRate = 1;
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -51,174 +82,230 @@ struct Options {
       buffer_size;
   std::optional<std::string> actor_arch, critic_arch;
   std::optional<double> replay_ratio, lr, actor_lr, critic_lr, gamma;
-  int threads = 1;
+  std::int64_t threads = 1;
   std::string out, resume;
+  bool overwrite = false;
   bool quiet = false;
   bool log_plasticity = false;
 };
 
-const char* kUsage = R"(usage: simba_sac [options]
+// --- Flags --------------------------------------------------------------------------------------
 
-Trains Soft Actor-Critic with SimBa networks on a toy task. Every --env has a preset (network sizes,
-steps, warm-up, replay ratio, discount from the horizon heuristic, critics); flags override it.
-
-  --env NAME             pendulum | mountaincar | lqr64 | lqr256 | pendulum16 | reacher16
-                         (default pendulum)
-  --steps N              total environment steps (a total: with --resume, where to stop)
-  --seed N               seed of every random engine (default 0)
-  --paper-sizes          the paper's networks (actor SimBa h=128 1 block, critic SimBa h=512
-                         2 blocks) and learning rate 1e-4
-  --actor-arch A         simba | mlp          --critic-arch A      simba | mlp
-  --actor-hidden N       actor width          --critic-hidden N    critic width
-  --actor-blocks N       actor residual blocks (MLP: hidden layers)
-  --critic-blocks N      critic residual blocks (MLP: hidden layers)
-  --critics 1|2          number of critics (2 = clipped double Q)
-  --lr X                 learning rate of actor, critic and temperature
-  --actor-lr X, --critic-lr X   override one of them
-  --gamma X              discount (default: the horizon heuristic)
-  --replay-ratio X       updates per environment step (fractions accumulate)
-  --batch N              batch size
-  --warmup N             uniform random steps before the first update
-  --warmup-repeat N      hold each uniform warm-up action for N steps (default 1; the
-                         mountaincar preset uses 20)
-  --buffer-size N        replay capacity
-  --eval-every N         evaluate every N steps (0: only at the end)
-  --eval-episodes N      deterministic episodes per evaluation
-  --checkpoint-every N   also checkpoint every N steps (always at the end and on Ctrl-C)
-  --threads N            Eigen threads (default 1)
-  --out DIR              output directory (default runs/<env>_seed<seed>; with --resume, the
-                         resumed directory)
-  --resume DIR           continue the run saved in DIR/checkpoint.simba; give the same
-                         configuration flags as the first run (a different one is refused)
-  --log-plasticity       at every evaluation, also write the critic's plasticity metrics
-                         (dormant ratio at tau 0.1, srank at delta 0.01, mean feature norm of
-                         its final features on a batch drawn from the replay buffer) to
-                         OUT/plasticity.csv; training is unchanged by it
-  --quiet                no progress output
-  --help                 this text
-)";
-
-std::int64_t parse_int(const std::string& flag, const std::string& text, std::int64_t min) {
-  errno = 0;
-  char* end = nullptr;
-  const long long v = std::strtoll(text.c_str(), &end, 10);
-  if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE)
-    throw UsageError(flag + " expects an integer, got '" + text + "'");
-  if (v < min) throw UsageError(flag + " must be >= " + std::to_string(min) + ", got " + text);
-  return v;
-}
-
-double parse_double(const std::string& flag, const std::string& text, double min) {
-  errno = 0;
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE || !std::isfinite(v))
-    throw UsageError(flag + " expects a number, got '" + text + "'");
-  if (v < min) throw UsageError(flag + " must be >= " + std::to_string(min) + ", got " + text);
-  return v;
-}
-
-std::string parse_arch(const std::string& flag, const std::string& text) {
-  if (text != "simba" && text != "mlp")
-    throw UsageError(flag + " expects simba or mlp, got '" + text + "'");
-  return text;
-}
-
-Options parse_options(int argc, char** argv, bool& help) {
-  Options o;
-  help = false;
-  for (int i = 1; i < argc; ++i) {
-    std::string flag = argv[i];
-    std::optional<std::string> inline_value;
-    if (const auto eq = flag.find('='); flag.rfind("--", 0) == 0 && eq != std::string::npos) {
-      inline_value = flag.substr(eq + 1);
-      flag = flag.substr(0, eq);
-    }
-    const auto no_value = [&] {
-      if (inline_value) throw UsageError(flag + " takes no value");
-    };
-    const auto value = [&]() -> std::string {
-      if (inline_value) return *inline_value;
-      if (i + 1 >= argc) throw UsageError(flag + " needs a value");
-      return argv[++i];
-    };
-    if (flag == "--help" || flag == "-h") {
-      no_value();
-      help = true;
-    } else if (flag == "--paper-sizes") {
-      no_value();
-      o.paper_sizes = true;
-    } else if (flag == "--quiet") {
-      no_value();
-      o.quiet = true;
-    } else if (flag == "--log-plasticity") {
-      no_value();
-      o.log_plasticity = true;
-    } else if (flag == "--env") {
-      o.env = value();
-      if (!simba::is_env_name(o.env)) {
-        std::string valid;
-        for (const auto& n : simba::env_names()) valid += (valid.empty() ? "" : ", ") + n;
-        throw UsageError("unknown environment '" + o.env + "' (valid: " + valid + ")");
-      }
-    } else if (flag == "--steps") {
-      o.steps = parse_int(flag, value(), 1);
-    } else if (flag == "--seed") {
-      o.seed = parse_int(flag, value(), 0);
-    } else if (flag == "--warmup") {
-      o.warmup = parse_int(flag, value(), 0);
-    } else if (flag == "--warmup-repeat") {
-      o.warmup_repeat = parse_int(flag, value(), 1);
-    } else if (flag == "--eval-every") {
-      o.eval_every = parse_int(flag, value(), 0);
-    } else if (flag == "--eval-episodes") {
-      o.eval_episodes = parse_int(flag, value(), 1);
-    } else if (flag == "--checkpoint-every") {
-      o.checkpoint_every = parse_int(flag, value(), 0);
-    } else if (flag == "--batch") {
-      o.batch = parse_int(flag, value(), 1);
-    } else if (flag == "--buffer-size") {
-      o.buffer_size = parse_int(flag, value(), 1);
-    } else if (flag == "--critics") {
-      o.critics = parse_int(flag, value(), 1);
-      if (*o.critics > 2) throw UsageError("--critics expects 1 or 2");
-    } else if (flag == "--actor-hidden") {
-      o.actor_hidden = parse_int(flag, value(), 1);
-    } else if (flag == "--critic-hidden") {
-      o.critic_hidden = parse_int(flag, value(), 1);
-    } else if (flag == "--actor-blocks") {
-      o.actor_blocks = parse_int(flag, value(), 0);
-    } else if (flag == "--critic-blocks") {
-      o.critic_blocks = parse_int(flag, value(), 0);
-    } else if (flag == "--actor-arch") {
-      o.actor_arch = parse_arch(flag, value());
-    } else if (flag == "--critic-arch") {
-      o.critic_arch = parse_arch(flag, value());
-    } else if (flag == "--replay-ratio") {
-      o.replay_ratio = parse_double(flag, value(), 0);
-    } else if (flag == "--lr") {
-      o.lr = parse_double(flag, value(), 0);
-    } else if (flag == "--actor-lr") {
-      o.actor_lr = parse_double(flag, value(), 0);
-    } else if (flag == "--critic-lr") {
-      o.critic_lr = parse_double(flag, value(), 0);
-    } else if (flag == "--gamma") {
-      o.gamma = parse_double(flag, value(), 0);
-      if (*o.gamma > 1) throw UsageError("--gamma must be in [0, 1]");
-    } else if (flag == "--threads") {
-      o.threads = static_cast<int>(parse_int(flag, value(), 1));
-    } else if (flag == "--out") {
-      o.out = value();
-      if (o.out.empty()) throw UsageError("--out needs a directory");
-    } else if (flag == "--resume") {
-      o.resume = value();
-      if (o.resume.empty()) throw UsageError("--resume needs a directory");
-    } else {
-      throw UsageError("unknown option '" + std::string(argv[i]) + "'");
+// 10^k and 2^k (and 2^63-1) by name, so that the ranges in --help and in messages are readable.
+std::string bound_text(std::int64_t v) {
+  if (v == std::numeric_limits<std::int64_t>::max()) return "2^63-1";
+  if (v >= 1'000'000) {
+    int k = 0;
+    std::int64_t p = 1;
+    while (p < v) p *= 10, ++k;
+    if (p == v) return "10^" + std::to_string(k);
+    if ((v & (v - 1)) == 0) {
+      k = 0;
+      while ((std::int64_t{1} << k) != v) ++k;
+      return "2^" + std::to_string(k);
     }
   }
-  return o;
+  return std::to_string(v);
 }
+
+std::string number_text(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+// The check of an integer flag in its own type: strtoll's base-10 syntax with nothing after it,
+// within int64 and within [min, max]. A transform (CLI11's check() would hand it a copy), it
+// rewrites the text in canonical decimal form, because CLI11's own conversion, which runs after the
+// checks, uses strtoll with base 0: it would read "010" as octal 8 and saturate an out-of-range
+// 2^64 to INT64_MAX instead of refusing it.
+CLI::Validator integer_in(std::int64_t min, std::int64_t max) {
+  const std::string range = "[" + bound_text(min) + ", " + bound_text(max) + "]";
+  return CLI::Validator(
+      [min, max, range](std::string& text) -> std::string {
+        errno = 0;
+        char* end = nullptr;
+        const long long v = std::strtoll(text.c_str(), &end, 10);
+        if (text.empty() || end != text.c_str() + text.size())
+          return "expects an integer in " + range + ", got '" + text + "'";
+        if (errno == ERANGE || v < min || v > max) return "must be in " + range + ", got " + text;
+        text = std::to_string(v);
+        return {};
+      },
+      "", "integer in " + range);
+}
+
+// The same for a real-valued flag: strtod's syntax, finite, within [min, max]. The text is
+// rewritten as a hexadecimal float, which CLI11's conversion (strtold, then a cast) reads back
+// exactly; a decimal text could round twice.
+CLI::Validator number_in(double min, double max) {
+  const std::string range = "[" + number_text(min) + ", " + number_text(max) + "]";
+  return CLI::Validator(
+      [min, max, range](std::string& text) -> std::string {
+        errno = 0;
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE ||
+            !std::isfinite(v))
+          return "expects a finite number in " + range + ", got '" + text + "'";
+        if (v < min || v > max) return "must be in " + range + ", got " + text;
+        char exact[40];
+        std::snprintf(exact, sizeof exact, "%a", v);
+        text = exact;
+        return {};
+      },
+      "", "number in " + range);
+}
+
+std::string env_list(const char* separator) {
+  std::string names;
+  for (const auto& n : simba::env_names()) names += (names.empty() ? "" : separator) + n;
+  return names;
+}
+
+CLI::Validator env_name() {
+  return CLI::Validator(
+      [](std::string& name) -> std::string {
+        if (simba::is_env_name(name)) return {};
+        return "unknown environment '" + name + "' (valid: " + env_list(", ") + ")";
+      },
+      "", "environment name");
+}
+
+// The value of an on/off flag: a bare flag is "true"; a --config file or --flag=VALUE may say
+// true or false, nothing else (CLI11 alone would also read 1, -5, "yes", "off", ...).
+CLI::Validator true_or_false() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        if (text == "true" || text == "false") return {};
+        return "takes no value or true | false, got '" + text + "'";
+      },
+      "", "true or false");
+}
+
+// A directory flag's value: not empty, and not a flag (CLI11 takes the next argument as the value
+// whatever it is, so "--out --quiet" would write into a directory named --quiet).
+CLI::Validator directory() {
+  return CLI::Validator(
+      [](std::string& dir) -> std::string {
+        if (dir.empty()) return "needs a directory";
+        if (dir[0] == '-')
+          return "needs a directory, got '" + dir + "' (write ./" + dir +
+                 " for a directory of that name)";
+        return {};
+      },
+      "", "directory");
+}
+
+// An integer flag stored in `target`, its range appended to the help text.
+template <typename Target>
+CLI::Option* add_integer(CLI::App& app, const std::string& name, Target& target, std::int64_t min,
+                         std::int64_t max, const std::string& help) {
+  return app.add_option(name, target, help + " [" + bound_text(min) + ", " + bound_text(max) + "]")
+      ->type_name("N")
+      ->transform(integer_in(min, max));
+}
+
+CLI::Option* add_number(CLI::App& app, const std::string& name, std::optional<double>& target,
+                        double min, double max, const std::string& help) {
+  return app
+      .add_option(name, target, help + " [" + number_text(min) + ", " + number_text(max) + "]")
+      ->type_name("X")
+      ->transform(number_in(min, max));
+}
+
+const char* kDescription =
+    R"(Trains Soft Actor-Critic with SimBa networks on a toy task. Every --env has a preset (network
+sizes, steps, warm-up, replay ratio, discount from the horizon heuristic, critics); flags override
+it. Ranges are in brackets; a flag outside its range, a malformed value or an unknown flag exits
+with status 2 before anything is written.)";
+
+const char* kFooter =
+    R"(Outputs: OUT/progress.csv (one row per evaluation), OUT/summary.json, OUT/checkpoint.simba,
+with --log-plasticity OUT/plasticity.csv. A directory that already holds a run (a checkpoint or
+progress.csv) is refused unless the run continues it (--resume DIR) or replaces it (--overwrite).
+A --config file holds one flag per line, as NAME = VALUE with the flag's name without dashes
+(steps = 40000, actor-arch = "mlp", quiet = true); flags on the command line take precedence.
+Exit status: 0 done, 1 training or file error, 2 usage error, 130 interrupted (checkpoint saved).)";
+
+void add_flags(CLI::App& app, Options& o) {
+  app.description(kDescription);
+  app.footer(kFooter);
+  app.get_formatter()->column_width(26);
+  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+  app.get_help_ptr()->disable_flag_override();  // --help=yes is a mistake, not a request
+  app.set_config("--config", "", "read flags from FILE (see below)")->type_name("FILE");
+  app.allow_config_extras(CLI::config_extras_mode::error);
+
+  app.add_option("--env", o.env, "task: " + env_list(" | ") + " (default pendulum)")
+      ->type_name("NAME")
+      ->check(env_name());
+  add_integer(app, "--steps", o.steps, 1, kMaxSteps,
+              "total environment steps (a total: with --resume, where to stop)");
+  add_integer(app, "--seed", o.seed, 0, std::numeric_limits<std::int64_t>::max(),
+              "seed of every random engine (default 0)");
+  app.add_flag("--paper-sizes", o.paper_sizes,
+               "the paper's networks (actor SimBa h=128 1 block, critic SimBa h=512\n2 blocks) "
+               "and learning rate 1e-4")
+      ->check(true_or_false());
+  const std::vector<std::string> archs = {"simba", "mlp"};
+  app.add_option("--actor-arch", o.actor_arch, "actor architecture: simba | mlp")
+      ->type_name("A")
+      ->check(CLI::IsMember(archs));
+  app.add_option("--critic-arch", o.critic_arch, "critic architecture: simba | mlp")
+      ->type_name("A")
+      ->check(CLI::IsMember(archs));
+  add_integer(app, "--actor-hidden", o.actor_hidden, 1, kMaxHidden, "actor width");
+  add_integer(app, "--critic-hidden", o.critic_hidden, 1, kMaxHidden, "critic width");
+  add_integer(app, "--actor-blocks", o.actor_blocks, 0, kMaxBlocks,
+              "actor residual blocks (MLP: hidden layers)");
+  add_integer(app, "--critic-blocks", o.critic_blocks, 0, kMaxBlocks,
+              "critic residual blocks (MLP: hidden layers)");
+  add_integer(app, "--critics", o.critics, 1, 2, "number of critics (2 = clipped double Q)");
+  add_number(app, "--lr", o.lr, 0, kMaxLearningRate,
+             "learning rate of actor, critic and temperature");
+  add_number(app, "--actor-lr", o.actor_lr, 0, kMaxLearningRate, "the actor's, overrides --lr");
+  add_number(app, "--critic-lr", o.critic_lr, 0, kMaxLearningRate, "the critic's, overrides --lr");
+  add_number(app, "--gamma", o.gamma, 0, 1, "discount (default: the horizon heuristic)");
+  add_number(app, "--replay-ratio", o.replay_ratio, 0, kMaxReplayRatio,
+             "updates per environment step (fractions accumulate)");
+  add_integer(app, "--batch", o.batch, 1, kMaxBatch, "batch size");
+  add_integer(app, "--warmup", o.warmup, 0, kMaxSteps,
+              "uniform random steps before the first update");
+  add_integer(app, "--warmup-repeat", o.warmup_repeat, 1, kMaxSteps,
+              "hold each uniform warm-up action for N steps (default 1;\nthe mountaincar preset "
+              "uses 20)");
+  add_integer(app, "--buffer-size", o.buffer_size, 1, kMaxBuffer, "replay capacity, transitions");
+  add_integer(app, "--eval-every", o.eval_every, 0, kMaxSteps,
+              "evaluate every N steps (0: only at the end)");
+  add_integer(app, "--eval-episodes", o.eval_episodes, 1, kMaxEvalEpisodes,
+              "deterministic episodes per evaluation");
+  add_integer(app, "--checkpoint-every", o.checkpoint_every, 0, kMaxSteps,
+              "also checkpoint every N steps (always at the end and on\nCtrl-C)");
+  add_integer(app, "--threads", o.threads, 1, kMaxThreads, "Eigen threads (default 1)");
+  app.add_option("--out", o.out,
+                 "output directory (default runs/<env>_seed<seed>; with --resume,\nthe resumed "
+                 "directory)")
+      ->type_name("DIR")
+      ->check(directory());
+  app.add_option("--resume", o.resume,
+                 "continue the run saved in DIR/checkpoint.simba; give the same\nconfiguration "
+                 "flags as the first run (a different one is refused)")
+      ->type_name("DIR")
+      ->check(directory());
+  app.add_flag("--overwrite", o.overwrite,
+               "replace the run already in the output directory (its checkpoint,\nprogress.csv, "
+               "summary.json and plasticity.csv are deleted first)")
+      ->check(true_or_false());
+  app.add_flag("--log-plasticity", o.log_plasticity,
+               "at every evaluation, also write the critic's plasticity metrics\n(dormant ratio at "
+               "tau 0.1, srank at delta 0.01, mean feature norm of\nits final features on a batch "
+               "drawn from the replay buffer) to\nOUT/plasticity.csv; training is unchanged by it")
+      ->check(true_or_false());
+  app.add_flag("--quiet", o.quiet, "no progress output")->check(true_or_false());
+}
+
+// --- Configuration ------------------------------------------------------------------------------
 
 // The run's full configuration: the preset with the flags applied.
 struct RunConfig {
@@ -227,6 +314,7 @@ struct RunConfig {
   int threads = 1;
 };
 
+// Every value is within its flag's range (the checks above), so the narrowing casts are exact.
 RunConfig make_config(const Options& o) {
   RunConfig rc;
   rc.preset = simba::env_preset(o.env, o.paper_sizes);
@@ -261,9 +349,11 @@ RunConfig make_config(const Options& o) {
   rc.trainer.eval_episodes = p.eval_episodes;
   rc.trainer.eval_at_start = true;
   rc.trainer.checkpoint_every = o.checkpoint_every.value_or(0);
-  rc.threads = o.threads;
+  rc.threads = static_cast<int>(o.threads);
   return rc;
 }
+
+// --- Outputs ------------------------------------------------------------------------------------
 
 std::string csv_number(double v) {
   if (std::isnan(v)) return "nan";
@@ -273,29 +363,17 @@ std::string csv_number(double v) {
   return s.str();
 }
 
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
+// For the progress line: "-" where there is no value yet (a loss before the first update).
+std::string short_number(double v) {
+  if (std::isnan(v)) return "-";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
 }
 
-std::string json_string(const std::string& text) {
-  std::string out = "\"";
-  for (const char ch : text) {
-    if (ch == '"' || ch == '\\') {
-      out += '\\';
-      out += ch;
-    } else if (static_cast<unsigned char>(ch) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", ch);
-      out += buf;
-    } else {
-      out += ch;
-    }
-  }
-  return out + "\"";
+nlohmann::ordered_json json_number(double v) {
+  if (!std::isfinite(v)) return nullptr;
+  return v;
 }
 
 std::string format_duration(double seconds) {
@@ -309,36 +387,59 @@ std::string format_duration(double seconds) {
   return buf;
 }
 
-// Writes `text` to `path` atomically (temporary file, then rename).
-void write_file_atomically(const std::filesystem::path& path, const std::string& text) {
-  const std::filesystem::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::trunc);
-    f << text;
-    f.flush();
-    if (!f) throw std::runtime_error("cannot write " + tmp.string());
+// A per-evaluation CSV file (progress.csv, plasticity.csv), kept in memory and replaced atomically
+// after every row: the file on disk always ends with a complete row, and no write goes through
+// whatever sits at a temporary's name. It costs a rewrite of the whole file per evaluation (a few
+// kilobytes for the presets' 10 to 25 evaluations).
+class CsvLog {
+ public:
+  // Keeps the rows of `previous` (the resumed run's file; none if it is empty) up to `last_step`,
+  // since a resumed run repeats the steps after its checkpoint and later rows would appear twice.
+  CsvLog(fs::path path, const char* header, const fs::path& previous, std::int64_t last_step)
+      : path_(std::move(path)), text_(std::string(header) + "\n") {
+    std::ifstream in(previous);
+    std::string line;
+    bool first = true;
+    while (std::getline(in, line)) {
+      if (first) {  // the previous file's header
+        first = false;
+        continue;
+      }
+      if (line.empty()) continue;
+      if (std::strtoll(line.c_str(), nullptr, 10) <= last_step) text_ += line + "\n";
+    }
+    write();
   }
-  std::filesystem::rename(tmp, path);
+
+  void add(const std::string& row) {
+    text_ += row;
+    text_ += '\n';
+    write();
+  }
+
+ private:
+  void write() const { simba::write_file_atomically(path_.string(), text_); }
+
+  fs::path path_;
+  std::string text_;
+};
+
+// The checkpoint, through the same atomic writer as the other files.
+template <typename Env>
+void save_checkpoint(const simba::Trainer<Env>& trainer, const fs::path& path) {
+  simba::CheckpointWriter w;
+  trainer.write(w);
+  const std::vector<unsigned char> bytes = w.bytes();
+  simba::write_file_atomically(path.string(), std::string(bytes.begin(), bytes.end()));
 }
 
-// Keeps the rows of an existing per-evaluation CSV (progress.csv, plasticity.csv) up to
-// `last_step` (a resumed run repeats the steps after its checkpoint, so later rows would appear
-// twice), or starts a new file with `header`.
-void prepare_csv(const std::filesystem::path& path, const char* header,
-                 const std::filesystem::path& previous, std::int64_t last_step) {
-  std::string kept = std::string(header) + "\n";
-  std::ifstream in(previous);
-  std::string line;
-  bool first = true;
-  while (std::getline(in, line)) {
-    if (first) {  // the previous file's header
-      first = false;
-      continue;
-    }
-    if (line.empty()) continue;
-    if (std::strtoll(line.c_str(), nullptr, 10) <= last_step) kept += line + "\n";
-  }
-  write_file_atomically(path, kept);
+// A SacConfig field's text (sac_config_fields) as a JSON value: the architectures are strings,
+// integers stay integers, everything else is a double (the text is exact, so is the value).
+nlohmann::ordered_json config_value(const std::string& key, const std::string& text) {
+  if (key.size() > 5 && key.compare(key.size() - 5, 5, ".arch") == 0) return text;
+  if (!text.empty() && text.find_first_not_of("0123456789") == std::string::npos)
+    return std::stoull(text);
+  return std::strtod(text.c_str(), nullptr);
 }
 
 std::string summary_json(const RunConfig& rc, const simba::Sac<float>& agent,
@@ -350,131 +451,151 @@ std::string summary_json(const RunConfig& rc, const simba::Sac<float>& agent,
       (last.eval_return_mean - p.zero_action_return) / (p.reference_return - p.zero_action_return);
   char checksum[16];
   std::snprintf(checksum, sizeof checksum, "%08x", simba::parameter_checksum(agent));
-  std::ostringstream j;
-  j << "{\n";
-  j << "  \"env\": " << json_string(p.env) << ",\n";
-  j << "  \"final_eval_return_mean\": " << json_number(last.eval_return_mean) << ",\n";
-  j << "  \"final_eval_return_std\": " << json_number(last.eval_return_std) << ",\n";
-  j << "  \"normalized_score\": " << json_number(normalized) << ",\n";
-  j << "  \"zero_action_return\": " << json_number(p.zero_action_return) << ",\n";
-  j << "  \"reference_return\": " << json_number(p.reference_return) << ",\n";
-  j << "  \"env_steps\": " << env_steps << ",\n";
-  j << "  \"updates\": " << agent.updates() << ",\n";
-  j << "  \"wall_seconds\": " << json_number(wall_seconds) << ",\n";
-  j << "  \"env_steps_per_s\": "
-    << json_number(wall_seconds > 0 ? static_cast<double>(env_steps) / wall_seconds : 0) << ",\n";
-  j << "  \"updates_per_s\": " << json_number(wall_seconds > 0 ? updates / wall_seconds : 0)
-    << ",\n";
-  j << "  \"parameter_checksum\": " << json_string(checksum) << ",\n";
+  nlohmann::ordered_json j;
+  j["env"] = p.env;
+  j["final_eval_return_mean"] = json_number(last.eval_return_mean);
+  j["final_eval_return_std"] = json_number(last.eval_return_std);
+  j["normalized_score"] = json_number(normalized);
+  j["zero_action_return"] = json_number(p.zero_action_return);
+  j["reference_return"] = json_number(p.reference_return);
+  j["env_steps"] = env_steps;
+  j["updates"] = agent.updates();
+  j["wall_seconds"] = json_number(wall_seconds);
+  j["env_steps_per_s"] =
+      json_number(wall_seconds > 0 ? static_cast<double>(env_steps) / wall_seconds : 0);
+  j["updates_per_s"] = json_number(wall_seconds > 0 ? updates / wall_seconds : 0);
+  j["parameter_checksum"] = checksum;
   // Per network (each critic has this many; targets are copies).
-  j << "  \"actor_parameters\": " << agent.actor().params().size() << ",\n";
-  j << "  \"critic_parameters\": " << agent.critic(0).params().size() << ",\n";
+  j["actor_parameters"] = agent.actor().params().size();
+  j["critic_parameters"] = agent.critic(0).params().size();
   if (lqr) {
-    j << "  \"lqr_policy\": {\n";
-    j << "    \"episodes\": " << lqr->episodes << ",\n";
-    j << "    \"mean_return\": " << json_number(lqr->mean_return) << ",\n";
-    j << "    \"policy_normalized_score\": " << json_number(lqr->normalized_score) << ",\n";
-    j << "    \"mean_action_cost\": " << json_number(lqr->mean_action_cost) << ",\n";
-    j << "    \"mean_squared_action_gap\": " << json_number(lqr->mean_squared_action_gap) << ",\n";
-    j << "    \"distractor_sensitivity\": " << json_number(lqr->distractor_sensitivity) << "\n";
-    j << "  },\n";
+    nlohmann::ordered_json& l = j["lqr_policy"];
+    l["episodes"] = lqr->episodes;
+    l["mean_return"] = json_number(lqr->mean_return);
+    l["policy_normalized_score"] = json_number(lqr->normalized_score);
+    l["mean_action_cost"] = json_number(lqr->mean_action_cost);
+    l["mean_squared_action_gap"] = json_number(lqr->mean_squared_action_gap);
+    l["distractor_sensitivity"] = json_number(lqr->distractor_sensitivity);
   }
-  j << "  \"config\": {\n";
-  j << "    \"env\": " << json_string(p.env) << ",\n";
-  j << "    \"steps\": " << p.steps << ",\n";
-  j << "    \"eval_every\": " << rc.trainer.eval_every << ",\n";
-  j << "    \"eval_episodes\": " << rc.trainer.eval_episodes << ",\n";
-  j << "    \"checkpoint_every\": " << rc.trainer.checkpoint_every << ",\n";
-  j << "    \"threads\": " << rc.threads << ",\n";
-  j << "    \"sac\": {";
-  bool first = true;
-  for (const auto& [key, value] : simba::sac_config_fields(agent.config())) {
-    j << (first ? "\n" : ",\n") << "      " << json_string(key) << ": ";
-    const bool text = key.size() > 5 && key.compare(key.size() - 5, 5, ".arch") == 0;
-    j << (text ? json_string(value) : value);
-    first = false;
-  }
-  j << "\n    }\n  }\n}\n";
-  return j.str();
+  nlohmann::ordered_json& config = j["config"];
+  config["env"] = p.env;
+  config["steps"] = p.steps;
+  config["eval_every"] = rc.trainer.eval_every;
+  config["eval_episodes"] = rc.trainer.eval_episodes;
+  config["checkpoint_every"] = rc.trainer.checkpoint_every;
+  config["threads"] = rc.threads;
+  nlohmann::ordered_json& sac = config["sac"];
+  for (const auto& [key, value] : simba::sac_config_fields(agent.config()))
+    sac[key] = config_value(key, value);
+  return j.dump(2) + "\n";
 }
+
+// --- The run ------------------------------------------------------------------------------------
 
 volatile std::sig_atomic_t g_interrupted = 0;
 extern "C" void on_interrupt(int) { g_interrupted = 1; }
+
+bool exists_or_link(const fs::path& path) {
+  std::error_code ec;
+  return fs::symlink_status(path, ec).type() != fs::file_type::not_found;
+}
+
+bool same_directory(const fs::path& a, const fs::path& b) {
+  std::error_code ec;
+  return a == b || fs::equivalent(a, b, ec);
+}
 
 int run(const Options& o) {
   const RunConfig rc = make_config(o);
   const simba::EnvPreset& p = rc.preset;
   Eigen::setNbThreads(rc.threads);
 
-  namespace fs = std::filesystem;
   const fs::path out = !o.out.empty() ? fs::path(o.out)
                        : !o.resume.empty()
                            ? fs::path(o.resume)
                            : fs::path("runs") / (p.env + "_seed" + std::to_string(p.sac.seed));
   const fs::path checkpoint = out / kCheckpointFile;
-  const fs::path progress = out / "progress.csv";
+  const fs::path progress = out / kProgressFile;
+  const fs::path plasticity = out / kPlasticityFile;
+  const fs::path summary = out / kSummaryFile;
+
+  // No run is lost by accident: only --resume continues and only --overwrite replaces the run in
+  // the output directory.
+  const bool continues = !o.resume.empty() && same_directory(out, fs::path(o.resume));
+  if (continues && o.overwrite)
+    throw UsageError("--overwrite would replace the run that --resume " + o.resume +
+                     " continues; give another --out to resume into, or drop --overwrite");
+  if (!continues && !o.overwrite && (exists_or_link(checkpoint) || exists_or_link(progress)))
+    throw UsageError(out.string() + " already holds a run (" +
+                     (exists_or_link(checkpoint) ? kCheckpointFile : kProgressFile) +
+                     "); continue it with --resume " + out.string() +
+                     ", or replace it with --overwrite");
 
   simba::AnyEnv probe = simba::make_env(p.env);
   simba::Sac<float> agent(probe.observation_dim(), probe.action_dim(), p.sac);
+  // The trainer saves no checkpoint itself: the loop below does, through the atomic writer.
   simba::TrainerConfig tc = rc.trainer;
-  tc.checkpoint_path = checkpoint.string();
+  tc.checkpoint_every = 0;
   simba::Trainer<simba::AnyEnv> trainer(agent, simba::make_env(p.env), simba::make_env(p.env), tc);
 
   // A file of the resumed directory (empty without --resume).
   const auto previous = [&](const char* file) {
     return o.resume.empty() ? fs::path() : fs::path(o.resume) / file;
   };
-  // Load before creating anything, so that a refused resume leaves no trace.
-  if (!o.resume.empty()) trainer.load_checkpoint(previous(kCheckpointFile).string());
+  // Load and check before creating anything, so that a refused resume leaves no trace.
+  if (!o.resume.empty()) {
+    trainer.load_checkpoint(previous(kCheckpointFile).string());
+    if (trainer.env_steps() > p.steps)
+      throw UsageError(
+          (o.steps ? "--steps " + std::to_string(p.steps)
+                   : "the preset's " + std::to_string(p.steps) + " steps (no --steps given)") +
+          " is below the step of " + previous(kCheckpointFile).string() + " (" +
+          std::to_string(trainer.env_steps()) +
+          "); --steps is the total to reach, give at least that");
+  }
   fs::create_directories(out);
-  const fs::path plasticity = out / "plasticity.csv";
+  if (o.overwrite && !continues)
+    for (const fs::path& old : {checkpoint, progress, summary, plasticity}) fs::remove(old);
   // A resumed run keeps the rows of the resumed directory's files up to its checkpoint.
   const std::int64_t kept_until = o.resume.empty() ? -1 : trainer.env_steps();
-  prepare_csv(progress, kProgressHeader, previous("progress.csv"), kept_until);
+  CsvLog progress_csv(progress, kProgressHeader, previous(kProgressFile), kept_until);
+  std::optional<CsvLog> plasticity_csv;
   if (o.log_plasticity)
-    prepare_csv(plasticity, kPlasticityHeader, previous("plasticity.csv"), kept_until);
+    plasticity_csv.emplace(plasticity, kPlasticityHeader, previous(kPlasticityFile), kept_until);
   if (!o.resume.empty() && !o.quiet)
     std::printf("resumed %s at step %lld\n", previous(kCheckpointFile).c_str(),
                 static_cast<long long>(trainer.env_steps()));
   const bool tty = !o.quiet && ::isatty(STDOUT_FILENO);
 
-  std::ofstream csv(progress, std::ios::app);
-  if (!csv) throw std::runtime_error("cannot open " + progress.string());
-  std::ofstream plasticity_csv;
-  if (o.log_plasticity) {
-    plasticity_csv.open(plasticity, std::ios::app);
-    if (!plasticity_csv) throw std::runtime_error("cannot open " + plasticity.string());
-  }
   simba::CriticPlasticityOptions probe_options;
   probe_options.batch_size = p.sac.batch_size;
   double last_eval = trainer.has_report() ? trainer.last_report().eval_return_mean
                                           : std::numeric_limits<double>::quiet_NaN();
   trainer.callbacks().on_report = [&](const simba::TrainingReport& r) {
-    csv << r.env_step << ',' << csv_number(r.wall_seconds) << ',' << csv_number(r.eval_return_mean)
+    std::ostringstream row;
+    row << r.env_step << ',' << csv_number(r.wall_seconds) << ',' << csv_number(r.eval_return_mean)
         << ',' << csv_number(r.eval_return_std) << ',' << csv_number(r.critic_loss) << ','
         << csv_number(r.actor_loss) << ',' << csv_number(r.alpha) << ',' << csv_number(r.entropy)
-        << ',' << csv_number(r.q_mean) << ',' << csv_number(r.updates_per_s) << '\n';
-    csv.flush();
+        << ',' << csv_number(r.q_mean) << ',' << csv_number(r.updates_per_s);
+    progress_csv.add(row.str());
     last_eval = r.eval_return_mean;
-    if (!csv) throw std::runtime_error("cannot write " + progress.string());
     if (!o.quiet && !tty)
       std::printf(
-          "step %lld  eval %.1f +- %.1f  critic_loss %.4g  alpha %.4g  %.0f steps/s  "
+          "step %lld  eval %.1f +- %.1f  critic_loss %s  alpha %.4g  %.0f steps/s  "
           "%.0f updates/s  %.1f s\n",
-          static_cast<long long>(r.env_step), r.eval_return_mean, r.eval_return_std, r.critic_loss,
-          r.alpha, r.env_steps_per_s, r.updates_per_s, r.wall_seconds);
+          static_cast<long long>(r.env_step), r.eval_return_mean, r.eval_return_std,
+          short_number(r.critic_loss).c_str(), r.alpha, r.env_steps_per_s, r.updates_per_s,
+          r.wall_seconds);
     // Before the first step the buffer is empty and there is nothing to probe with.
-    if (o.log_plasticity && trainer.buffer().size() > 0) {
+    if (plasticity_csv && trainer.buffer().size() > 0) {
       // The probe's own engine, a function of (seed, step): reproducible, and no training engine
       // moves.
       const std::uint64_t probe_seed =
           p.sac.seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(r.env_step);
       const simba::PlasticityMetrics m =
           simba::critic_plasticity(agent, trainer.buffer(), probe_seed, probe_options);
-      plasticity_csv << r.env_step << ',' << csv_number(m.dormant_ratio) << ',' << m.srank << ','
-                     << csv_number(m.feature_norm) << '\n';
-      plasticity_csv.flush();
-      if (!plasticity_csv) throw std::runtime_error("cannot write " + plasticity.string());
+      plasticity_csv->add(std::to_string(r.env_step) + ',' + csv_number(m.dormant_ratio) + ',' +
+                          std::to_string(m.srank) + ',' + csv_number(m.feature_norm));
       if (!o.quiet && !tty)
         std::printf("step %lld  critic features: dormant %.3f  srank %lld  norm %.4g\n",
                     static_cast<long long>(r.env_step), m.dormant_ratio,
@@ -491,6 +612,9 @@ int run(const Options& o) {
   double drawn_at = trainer.wall_seconds(), rate = 0;
   while (trainer.env_steps() < p.steps && !g_interrupted) {
     trainer.step();
+    // Where the trainer would save with checkpoint_every: after the step's evaluation.
+    if (rc.trainer.checkpoint_every > 0 && trainer.env_steps() % rc.trainer.checkpoint_every == 0)
+      save_checkpoint(trainer, checkpoint);
     if (!tty) continue;
     const double now = trainer.wall_seconds();
     if (now < drawn_at + 0.25 && trainer.env_steps() != p.steps) continue;
@@ -508,7 +632,7 @@ int run(const Options& o) {
   }
   if (tty) std::printf("\n");
   if (g_interrupted) {
-    trainer.save_checkpoint(checkpoint.string());
+    save_checkpoint(trainer, checkpoint);
     std::fprintf(stderr, "interrupted at step %lld; checkpoint saved, continue with --resume %s\n",
                  static_cast<long long>(trainer.env_steps()), out.c_str());
     return 130;
@@ -516,7 +640,7 @@ int run(const Options& o) {
   // The summary reports an evaluation of the final agent.
   if (!(trainer.has_report() && trainer.last_report().env_step == trainer.env_steps()))
     trainer.report();
-  trainer.save_checkpoint(checkpoint.string());
+  save_checkpoint(trainer, checkpoint);
 
   // On LQR-D, also how the final deterministic policy compares with the exact optimum (its own
   // seed stream, after the checkpoint: training state is untouched).
@@ -531,8 +655,8 @@ int run(const Options& o) {
 
   const simba::TrainingReport& last = trainer.last_report();
   const double wall = trainer.wall_seconds();
-  write_file_atomically(out / "summary.json",
-                        summary_json(rc, agent, last, trainer.env_steps(), wall, lqr));
+  simba::write_file_atomically(summary.string(),
+                               summary_json(rc, agent, last, trainer.env_steps(), wall, lqr));
   if (!o.quiet)
     std::printf(
         "%s: %lld steps, %lld updates in %.1f s (%.0f steps/s, %.0f updates/s); final "
@@ -545,24 +669,38 @@ int run(const Options& o) {
   return 0;
 }
 
+int usage_error(const std::string& message) {
+  std::fprintf(stderr, "simba_sac: %s\nrun 'simba_sac --help' for the options\n", message.c_str());
+  return 2;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   Options options;
+  CLI::App app("", "simba_sac");
+  add_flags(app, options);
   try {
-    bool help = false;
-    options = parse_options(argc, argv, help);
-    if (help) {
-      std::fputs(kUsage, stdout);
-      return 0;
-    }
+    app.parse(argc, argv);
     (void)make_config(options);  // reports flag combinations the agent would refuse
+  } catch (const CLI::CallForHelp&) {
+    std::cout << app.help();
+    return 0;
+  } catch (const CLI::ParseError& e) {
+    return usage_error(e.what());
   } catch (const UsageError& e) {
-    std::fprintf(stderr, "simba_sac: %s\nrun 'simba_sac --help' for the options\n", e.what());
-    return 2;
+    return usage_error(e.what());
   }
   try {
     return run(options);
+  } catch (const UsageError& e) {
+    return usage_error(e.what());
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr,
+                 "simba_sac: out of memory: the networks (--actor-hidden, --critic-hidden, "
+                 "--actor-blocks, --critic-blocks), the batch (--batch) or the replay buffer "
+                 "(--buffer-size) do not fit in this machine's memory\n");
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "simba_sac: %s\n", e.what());
     return 1;

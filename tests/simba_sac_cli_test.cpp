@@ -1,5 +1,6 @@
 // Tests of the simba_sac example as a program (tests/simba_sac_cli.cmake gives its path): usage
-// errors exit with status 2, the output files have the documented form, and --resume in a fresh
+// errors (malformed or out-of-range flags, a run in the way) exit with status 2, the output files
+// have the documented form and are written without following links, and --resume in a fresh
 // process continues a run bit for bit.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -51,10 +52,12 @@ class SimbaSacCli : public ::testing::Test {
     fs::create_directories(dir_);
   }
 
+  // Runs `program args`; a program still running after 300 s is killed (status 124), so that a
+  // flag that makes it loop forever fails the test instead of hanging it.
   Result run(const std::string& args, const char* program = kExecutable) const {
     const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string command = std::string("'") + program + "' " + args + " >'" + out.string() +
-                                "' 2>'" + err.string() + "'";
+    const std::string command = std::string("timeout 300 '") + program + "' " + args + " >'" +
+                                out.string() + "' 2>'" + err.string() + "'";
     const int raw = std::system(command.c_str());
     Result r;
     r.status = raw != -1 && WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
@@ -93,11 +96,19 @@ std::string json_value(const std::string& json, const std::string& key) {
   return json.substr(begin, end - begin);
 }
 
+bool contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
 TEST_F(SimbaSacCli, HelpPrintsTheUsageAndExitsZero) {
   const Result r = run("--help");
   EXPECT_EQ(r.status, 0);
   EXPECT_NE(r.out.find("--resume DIR"), std::string::npos);
   EXPECT_NE(r.out.find("--paper-sizes"), std::string::npos);
+  for (const char* part : {"--overwrite", "--config FILE", "--actor-hidden N", "[1, 16384]",
+                           "[1, 2^28]", "[1, 1024]", "[0, 1024]", "[1, 10000]"})
+    EXPECT_TRUE(contains(r.out, part)) << part << " in\n" << r.out;
+  EXPECT_EQ(run("-h").out, r.out);
 }
 
 TEST_F(SimbaSacCli, BadFlagsExitWithStatusTwoAndAMessage) {
@@ -116,6 +127,194 @@ TEST_F(SimbaSacCli, BadFlagsExitWithStatusTwoAndAMessage) {
   }
   EXPECT_NE(run("--env cartpole").err.find("unknown environment 'cartpole'"), std::string::npos);
   EXPECT_FALSE(fs::exists(dir_ / "never")) << "a refused command line must not start a run";
+}
+
+// The repros of issue 9: before the flags were range-checked in their own type these never
+// returned (the replay-ratio accumulator stops changing at 2^53), overflowed the parameter count
+// into a bare std::bad_alloc, or were cut to int (4294967297 episodes ran 1, 4294967298 threads
+// recorded 2). Each must be refused, naming the flag and its range, before anything is written.
+TEST_F(SimbaSacCli, OutOfRangeFlagsAreRefusedNamingTheFlagAndTheRange) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--env pendulum --steps 20 --warmup 10 --replay-ratio 1e17",
+       "--replay-ratio: must be in [0, 1024], got 1e17"},
+      {"--actor-hidden 2147483648", "--actor-hidden: must be in [1, 16384], got 2147483648"},
+      {"--actor-hidden 9223372036854775807", "--actor-hidden: must be in [1, 16384]"},
+      {"--critic-hidden 9223372036854775808", "--critic-hidden: must be in [1, 16384]"},
+      {"--batch 2147483648", "--batch: must be in [1, 65536]"},
+      {"--buffer-size 2147483648", "--buffer-size: must be in [1, 2^28]"},
+      {"--buffer-size 268435457", "--buffer-size: must be in [1, 2^28]"},
+      {"--eval-episodes 4294967297", "--eval-episodes: must be in [1, 10000]"},
+      {"--threads 4294967298", "--threads: must be in [1, 1024]"},
+      {"--actor-blocks 65", "--actor-blocks: must be in [0, 64]"},
+      {"--steps 1000000000001", "--steps: must be in [1, 10^12]"},
+      {"--seed 18446744073709551616", "--seed: must be in [0, 2^63-1]"},
+      {"--seed -1", "--seed: must be in [0, 2^63-1], got -1"},
+      {"--batch=-16", "--batch: must be in [1, 65536], got -16"},
+      {"--warmup -1", "--warmup: must be in [0, 10^12]"},
+      {"--lr 2", "--lr: must be in [0, 1], got 2"},
+      {"--critic-lr -1e-3", "--critic-lr: must be in [0, 1]"},
+      {"--replay-ratio nan", "--replay-ratio: expects a finite number in [0, 1024], got 'nan'"},
+      {"--gamma inf", "--gamma: expects a finite number in [0, 1], got 'inf'"},
+      {"--actor-lr 1e-400", "--actor-lr: expects a finite number"},
+      {"--eval-episodes 3x", "--eval-episodes: expects an integer in [1, 10000], got '3x'"},
+      {"--threads 2.0", "--threads: expects an integer in [1, 1024], got '2.0'"},
+      {"--batch ''", "--batch: expects an integer in [1, 65536], got ''"},
+      {"--quiet=1", "--quiet: takes no value or true | false, got '1'"},
+      {"--out", "--out"},
+      {"--out --quiet", "--out: needs a directory, got '--quiet'"},
+      {"--threads", "--threads"},
+  };
+  for (const auto& [args, message] : cases) {
+    const Result r = run(args + (contains(args, "--out") ? "" : " --out " + dir("never")));
+    EXPECT_EQ(r.status, 2) << args << ": " << r.err;
+    EXPECT_TRUE(contains(r.err, "simba_sac: " + message)) << args << ": " << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "never")) << "a refused command line must not start a run";
+  EXPECT_FALSE(fs::exists(dir_ / "--quiet"));
+}
+
+// Integers are base 10 (CLI11's own conversion would read 010 as octal 8); the bounds themselves
+// are accepted.
+TEST_F(SimbaSacCli, IntegerFlagsAreDecimalAndTheirBoundsAreAccepted) {
+  const Result r = run(kTiny + " --seed 010 --steps 2 --eval-episodes 1 --threads 1 --critics 2 " +
+                       "--replay-ratio 1024 --warmup 1 --out " + dir("run"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string summary = slurp(dir_ / "run" / "summary.json");
+  EXPECT_EQ(json_value(summary, "seed"), "10");
+  EXPECT_EQ(json_value(summary, "updates"), "1024") << "one step after the warm-up, ratio 1024";
+}
+
+TEST_F(SimbaSacCli, ARunInTheOutputDirectoryIsNeitherContinuedNorReplacedByAccident) {
+  ASSERT_EQ(run(kTiny + " --steps 150 --out " + dir("run")).status, 0);
+  const fs::path run_dir = dir_ / "run";
+  const std::string checkpoint = slurp(run_dir / "checkpoint.simba");
+  const std::string progress = slurp(run_dir / "progress.csv");
+
+  // The same command again (or another configuration) would overwrite the first run.
+  for (const std::string& args : {kTiny + " --steps 150", kTiny + " --steps 300 --seed 4"}) {
+    const Result r = run(args + " --out " + dir("run"));
+    EXPECT_EQ(r.status, 2) << args;
+    EXPECT_TRUE(contains(r.err, run_dir.string() + " already holds a run")) << r.err;
+    EXPECT_TRUE(contains(r.err, "--resume " + run_dir.string())) << r.err;
+    EXPECT_TRUE(contains(r.err, "--overwrite")) << r.err;
+  }
+  EXPECT_EQ(slurp(run_dir / "checkpoint.simba"), checkpoint);
+  EXPECT_EQ(slurp(run_dir / "progress.csv"), progress);
+
+  // progress.csv alone (a run interrupted before its first checkpoint) is a run too.
+  fs::create_directories(dir_ / "partial");
+  std::ofstream(dir_ / "partial" / "progress.csv") << "env_step\n0\n";
+  EXPECT_EQ(run(kTiny + " --steps 150 --out " + dir("partial")).status, 2);
+  EXPECT_EQ(slurp(dir_ / "partial" / "progress.csv"), "env_step\n0\n");
+
+  // Resuming another run into this directory would overwrite it as well.
+  ASSERT_EQ(run(kTiny + " --steps 100 --out " + dir("other")).status, 0);
+  EXPECT_EQ(run(kTiny + " --steps 150 --resume " + dir("other") + " --out " + dir("run")).status,
+            2);
+  EXPECT_EQ(slurp(run_dir / "checkpoint.simba"), checkpoint);
+
+  // --overwrite replaces the run: none of the old files survives, plasticity.csv included.
+  std::ofstream(run_dir / "plasticity.csv") << "stale\n";
+  Result r = run(kTiny + " --steps 100 --overwrite --out " + dir("run"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(json_value(slurp(run_dir / "summary.json"), "env_steps"), "100");
+  EXPECT_EQ(lines(slurp(run_dir / "progress.csv")).size(), 3u);
+  EXPECT_FALSE(fs::exists(run_dir / "plasticity.csv"));
+  // ... and --overwrite cannot contradict --resume of the same directory.
+  r = run(kTiny + " --steps 200 --overwrite --resume " + dir("run"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.err, "--overwrite")) << r.err;
+  EXPECT_EQ(json_value(slurp(run_dir / "summary.json"), "env_steps"), "100");
+}
+
+// --steps is a total: below the checkpoint's step there is nothing to do, and before this was
+// checked such a resume exited 0 without a word.
+TEST_F(SimbaSacCli, ResumeWithStepsBelowTheCheckpointIsRefused) {
+  ASSERT_EQ(run(kTiny + " --steps 200 --out " + dir("run")).status, 0);
+  const std::string progress = slurp(dir_ / "run" / "progress.csv");
+  const std::string summary = slurp(dir_ / "run" / "summary.json");
+  const Result r = run(kTiny + " --steps 100 --resume " + dir("run"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.err, "--steps 100 is below the step of")) << r.err;
+  EXPECT_TRUE(contains(r.err, "(200)")) << r.err;
+  EXPECT_EQ(slurp(dir_ / "run" / "progress.csv"), progress);
+  EXPECT_EQ(slurp(dir_ / "run" / "summary.json"), summary);
+}
+
+TEST_F(SimbaSacCli, ProgressLinesShowADashForALossNotYetMeasured) {
+  std::string loud = kTiny;
+  loud.erase(loud.find(" --quiet"));
+  const Result r = run(loud + " --steps 200 --out " + dir("run"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto out = lines(r.out);
+  ASSERT_GE(out.size(), 3u) << r.out;
+  EXPECT_TRUE(contains(out[0], "step 0 ") && contains(out[0], "critic_loss -  ")) << out[0];
+  EXPECT_FALSE(contains(r.out, "nan")) << r.out;
+  EXPECT_TRUE(contains(out[2], "step 200 ")) << out[2];
+  EXPECT_FALSE(contains(out[2], "critic_loss -")) << out[2];
+  // The CSV keeps its "nan": it is read by programs.
+  EXPECT_EQ(fields(lines(slurp(dir_ / "run" / "progress.csv"))[1])[4], "nan");
+}
+
+// A link planted where a temporary file used to be written (DIR/checkpoint.simba.tmp and the same
+// for the other files) once made the run write through it into the victim.
+TEST_F(SimbaSacCli, OutputsAreNeverWrittenThroughALinkAtATemporaryName) {
+  const fs::path victim = dir_ / "victim.txt";
+  std::ofstream(victim) << "precious";
+  const fs::path run_dir = dir_ / "run";
+  fs::create_directories(run_dir);
+  const std::vector<std::string> temporaries = {"checkpoint.simba.tmp", "progress.csv.tmp",
+                                                "summary.json.tmp", "plasticity.csv.tmp"};
+  for (const auto& name : temporaries) fs::create_symlink(victim, run_dir / name);
+
+  const std::string flags = kTiny + " --log-plasticity --checkpoint-every 100";
+  Result r = run(flags + " --steps 200 --out " + dir("run"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = run(flags + " --steps 300 --resume " + dir("run"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(slurp(victim), "precious");
+  for (const auto& name : temporaries) EXPECT_TRUE(fs::is_symlink(run_dir / name)) << name;
+  for (const char* name : {"checkpoint.simba", "progress.csv", "summary.json", "plasticity.csv"})
+    EXPECT_TRUE(fs::is_regular_file(fs::symlink_status(run_dir / name))) << name;
+  EXPECT_EQ(json_value(slurp(run_dir / "summary.json"), "env_steps"), "300");
+  // Nothing but the planted links is left of any temporary.
+  std::size_t entries = 0;
+  for ([[maybe_unused]] const auto& entry : fs::directory_iterator(run_dir)) ++entries;
+  EXPECT_EQ(entries, 4u + temporaries.size());
+}
+
+TEST_F(SimbaSacCli, ConfigFileSetsFlagsAndTheCommandLineWins) {
+  ASSERT_EQ(run(kTiny + " --steps 200 --out " + dir("flags")).status, 0);
+  {
+    std::ofstream f(dir_ / "run.toml");
+    f << "# the flags of kTiny\nenv = \"pendulum\"\nactor-hidden = 8\ncritic-hidden = 8\n"
+         "batch = 16\nwarmup = 100\neval-every = 100\neval-episodes = 1\nseed = 3\n"
+         "quiet = true\nlog-plasticity = false\nsteps = 400\n";
+  }
+  const std::string config = "--config '" + (dir_ / "run.toml").string() + "'";
+  const Result r = run(config + " --steps 200 --out " + dir("config"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(r.out.empty()) << "quiet = true applies: " << r.out;
+  const std::string a = slurp(dir_ / "flags" / "summary.json");
+  const std::string b = slurp(dir_ / "config" / "summary.json");
+  EXPECT_EQ(json_value(b, "env_steps"), "200") << "the command line's --steps wins";
+  EXPECT_EQ(json_value(b, "parameter_checksum"), json_value(a, "parameter_checksum"));
+  EXPECT_FALSE(fs::exists(dir_ / "config" / "plasticity.csv"));
+
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"stepz = 5\n", "stepz"},
+      {"actor-hidden = 2147483648\n", "--actor-hidden: must be in [1, 16384]"},
+      {"replay-ratio = 1e17\n", "--replay-ratio: must be in [0, 1024]"},
+      {"quiet = 1\n", "takes no value or true | false, got '1'"},
+      {"env = \"cartpole\"\n", "unknown environment 'cartpole'"}};
+  for (const auto& [text, message] : bad) {
+    std::ofstream(dir_ / "bad.toml") << text;
+    const Result e = run("--config '" + (dir_ / "bad.toml").string() + "' --out " + dir("never"));
+    EXPECT_EQ(e.status, 2) << text;
+    EXPECT_TRUE(contains(e.err, "simba_sac: ") && contains(e.err, message)) << text << e.err;
+  }
+  EXPECT_EQ(run("--config '" + (dir_ / "missing.toml").string() + "'").status, 2);
+  EXPECT_FALSE(fs::exists(dir_ / "never"));
 }
 
 TEST_F(SimbaSacCli, WritesProgressSummaryAndCheckpoint) {
@@ -156,7 +355,8 @@ TEST_F(SimbaSacCli, WritesProgressSummaryAndCheckpoint) {
   const simba::CheckpointReader checkpoint((dir_ / "run" / "checkpoint.simba").string());
   EXPECT_TRUE(checkpoint.has_section("sac.config"));
   EXPECT_TRUE(checkpoint.has_section("trainer.replay"));
-  EXPECT_FALSE(fs::exists(dir_ / "run" / "checkpoint.simba.tmp"));
+  for (const auto& entry : fs::directory_iterator(dir_ / "run"))
+    EXPECT_FALSE(contains(entry.path().filename().string(), ".tmp")) << entry.path();
 }
 
 TEST_F(SimbaSacCli, LqrRunsReportThePolicyAgainstTheOptimum) {
