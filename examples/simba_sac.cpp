@@ -424,13 +424,21 @@ class CsvLog {
   std::string text_;
 };
 
-// The checkpoint, through the same atomic writer as the other files.
+// The checkpoint, through the same atomic writer as the other files (CheckpointWriter::save
+// writes through whatever sits at PATH.tmp). The scopes keep at most two copies of the image.
 template <typename Env>
 void save_checkpoint(const simba::Trainer<Env>& trainer, const fs::path& path) {
-  simba::CheckpointWriter w;
-  trainer.write(w);
-  const std::vector<unsigned char> bytes = w.bytes();
-  simba::write_file_atomically(path.string(), std::string(bytes.begin(), bytes.end()));
+  std::string image;
+  {
+    std::vector<unsigned char> bytes;
+    {
+      simba::CheckpointWriter w;
+      trainer.write(w);
+      bytes = w.bytes();
+    }
+    image.assign(bytes.begin(), bytes.end());
+  }
+  simba::write_file_atomically(path.string(), image);
 }
 
 // A SacConfig field's text (sac_config_fields) as a JSON value: the architectures are strings,

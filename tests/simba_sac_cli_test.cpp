@@ -56,7 +56,7 @@ class SimbaSacCli : public ::testing::Test {
   // flag that makes it loop forever fails the test instead of hanging it.
   Result run(const std::string& args, const char* program = kExecutable) const {
     const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string command = std::string("timeout 300 '") + program + "' " + args + " >'" +
+    const std::string command = std::string("timeout -k 5 300 '") + program + "' " + args + " >'" +
                                 out.string() + "' 2>'" + err.string() + "'";
     const int raw = std::system(command.c_str());
     Result r;
