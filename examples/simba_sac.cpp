@@ -55,8 +55,9 @@ constexpr const char* kProgressHeader =
 constexpr const char* kPlasticityHeader = "env_step,dormant_ratio,srank,feature_norm";
 
 // Upper bounds of the flags, checked before any arithmetic uses them (and listed by --help).
-// Step counts: 10^12 steps is beyond any run (years at 10^4 steps/s), and with the largest replay
-// ratio the update count stays below 2^53, so the replay-ratio accumulator keeps every fraction.
+// Step counts: 10^12 steps is beyond any run (years at 10^4 steps/s). A replay ratio of at most
+// 1024 keeps the trainer's accumulator below 1025, where taking 1 off per update is exact (at 1e17
+// it never changed: an endless loop), and the update count below 10^12 * 1024 < 2^53.
 constexpr std::int64_t kMaxSteps = 1'000'000'000'000;
 constexpr double kMaxReplayRatio = 1024;
 // Network widths up to 32 times the paper's largest (512) and depths far past its 4 blocks; a
@@ -97,7 +98,7 @@ std::string bound_text(std::int64_t v) {
   if (v >= 1'000'000) {
     int k = 0;
     std::int64_t p = 1;
-    while (p < v) p *= 10, ++k;
+    while (p <= v / 10) p *= 10, ++k;
     if (p == v) return "10^" + std::to_string(k);
     if ((v & (v - 1)) == 0) {
       k = 0;
