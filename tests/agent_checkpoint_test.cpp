@@ -8,12 +8,16 @@
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <initializer_list>
 #include <iterator>
+#include <limits>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "simba/core/checkpoint.hpp"
+#include "simba/core/checkpoint_archive.hpp"
 #include "simba/rl/envs/lqr_distractor.hpp"
 #include "simba/rl/envs/pendulum.hpp"
 #include "simba/rl/trainer.hpp"
@@ -327,6 +331,302 @@ TEST(AgentCheckpoint, AnotherEnvironmentIsRefusedAfterTheAgentSectionsValidated)
   EXPECT_NE(message.find("time limit"), std::string::npos) << message;
   expect_unchanged(before, Snapshot::of(t));
   std::remove(path.c_str());
+}
+
+// ---- Field-by-field validation (issue 9) ------------------------------------------------------
+
+// The agent's image in memory: equal images mean bit-identical agents.
+std::vector<unsigned char> agent_image(const Sac<float>& agent) {
+  CheckpointWriter w;
+  write_sac(w, agent);
+  return w.bytes();
+}
+
+// A trainer checkpoint written through the same descriptions as Trainer::write, with the agent's
+// and the loop's state edited first: the file is intact (valid checksums), only its values differ.
+template <typename Env>
+std::vector<unsigned char> edited_checkpoint(
+    const Trainer<Env>& t, const std::function<void(SacCheckpointState<float>&)>& edit_agent,
+    const std::function<void(TrainerLoopState&)>& edit_loop) {
+  CheckpointWriter w;
+  detail::write_sac_config(w, t.agent(), "sac.config");
+  SacCheckpointState<float> s = sac_state(t.agent());
+  if (edit_agent) edit_agent(s);
+  CheckpointOutArchive agent_out(w, "sac.");
+  describe(agent_out, s, t.agent());
+  TrainerLoopState loop = t.loop_state();
+  if (edit_loop) edit_loop(loop);
+  CheckpointOutArchive loop_out(w);
+  describe(loop_out, loop, t.state_shape());
+  w.begin_section("trainer.env");
+  EnvCheckpoint<Env>::write(w, const_cast<Trainer<Env>&>(t).train_env());
+  write_replay_buffer(w, "trainer.replay", t.buffer());
+  return w.bytes();
+}
+
+TEST(AgentCheckpoint, OutOfBoundsValuesInAnIntactFileAreRefusedAndChangeNothing) {
+  Sac<float> source_agent(3, 1, small_config(2));
+  Trainer<Pendulum> source(source_agent, Pendulum(60), Pendulum(60), loop_config());
+  source.train(100);
+
+  Sac<float> agent(3, 1, small_config(2));
+  Trainer<Pendulum> running(agent, Pendulum(60), Pendulum(60), loop_config());
+  running.train(70);
+  const Snapshot before = Snapshot::of(running);
+  const std::vector<unsigned char> agent_before = agent_image(agent);
+
+  constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  Rng zero_engine;
+  set_rng_state(zero_engine, [] {
+    std::string s;
+    for (std::size_t i = 0; i < Rng::state_size; ++i) s += "0 ";
+    return s + std::to_string(Rng::state_size);
+  }());
+  using AgentEdit = std::function<void(SacCheckpointState<float>&)>;
+  using LoopEdit = std::function<void(TrainerLoopState&)>;
+  const AgentEdit no_agent_edit;  // empty: no edit
+  const LoopEdit no_loop_edit;
+  struct Case {
+    const char* what;
+    AgentEdit agent;
+    LoopEdit loop;
+  };
+  const std::vector<Case> cases = {
+      {"AdamW step INT64_MAX", [&](auto& s) { s.actor_opt.step = kMax; }, no_loop_edit},
+      {"AdamW step 2^53 + 1", [&](auto& s) { s.critic_opts[1].step = kMaxCheckpointCount + 1; },
+       no_loop_edit},
+      {"SAC update count INT64_MAX", [&](auto& s) { s.updates = kMax; }, no_loop_edit},
+      {"negative SAC update count", [&](auto& s) { s.updates = -1; }, no_loop_edit},
+      {"NaN actor parameter", [&](auto& s) { s.actor[3] = nan; }, no_loop_edit},
+      {"infinite target parameter", [&](auto& s) { s.targets[1][0] = -inf; }, no_loop_edit},
+      {"NaN temperature", [&](auto& s) { s.temperature[0] = nan; }, no_loop_edit},
+      {"infinite temperature", [&](auto& s) { s.temperature[0] = inf; }, no_loop_edit},
+      {"log_alpha whose exp overflows", [&](auto& s) { s.temperature[0] = 1000.0f; }, no_loop_edit},
+      {"all-zero agent engine", [&](auto& s) { s.rng = zero_engine; }, no_loop_edit},
+      {"trainer env steps INT64_MAX", no_agent_edit, [&](auto& l) { l.env_steps = kMax; }},
+      {"report window count INT64_MAX", no_agent_edit, [&](auto& l) { l.window.count = kMax; }},
+      {"negative window count", no_agent_edit, [&](auto& l) { l.window.count = -1; }},
+      {"NaN window sum", no_agent_edit,
+       [&](auto& l) { l.window.critic_loss = std::numeric_limits<double>::quiet_NaN(); }},
+      {"infinite episode return", no_agent_edit,
+       [&](auto& l) { l.episode_return = std::numeric_limits<double>::infinity(); }},
+      {"all-zero reset engine", no_agent_edit, [&](auto& l) { l.env_rng = zero_engine; }},
+      {"report updates INT64_MAX", no_agent_edit, [&](auto& l) { l.last_report.updates = kMax; }},
+  };
+  // The unedited image loads: each refusal below is due to its one edit.
+  {
+    Sac<float> a(3, 1, small_config(2));
+    Trainer<Pendulum> t(a, Pendulum(60), Pendulum(60), loop_config());
+    t.load(CheckpointReader::from_memory(edited_checkpoint(source, no_agent_edit, no_loop_edit)));
+    EXPECT_EQ(t.env_steps(), 100);
+    EXPECT_EQ(agent_image(a), agent_image(source_agent));
+  }
+  for (const Case& c : cases) {
+    const auto image = edited_checkpoint(source, c.agent, c.loop);
+    try {
+      running.load(CheckpointReader::from_memory(image));
+      ADD_FAILURE() << c.what << ": accepted";
+    } catch (const CheckpointError& e) {
+      EXPECT_EQ(e.kind(), CheckpointError::Kind::kLayout) << c.what << ": " << e.what();
+    }
+    expect_unchanged(before, Snapshot::of(running));
+    EXPECT_EQ(agent_image(agent), agent_before) << c.what;
+    // load_agent validates the agent's sections alone with the same checks.
+    if (!c.loop) {
+      Sac<float>& target = running.agent();
+      EXPECT_THROW(apply_sac(target, read_sac(CheckpointReader::from_memory(image), target)),
+                   CheckpointError)
+          << c.what;
+      EXPECT_EQ(agent_image(agent), agent_before) << c.what;
+    }
+  }
+}
+
+// ---- One description per type (issue 10 item 5) ----------------------------------------------
+
+// A dynamic vector of the given entries (no fixed-size temporaries: GCC 12 misreports their
+// AVX-512 copies as out of bounds).
+Eigen::VectorXd vec(std::initializer_list<double> values) {
+  Eigen::VectorXd v(static_cast<Index>(values.size()));
+  Index i = 0;
+  for (const double x : values) v[i++] = x;
+  return v;
+}
+
+TEST(AgentCheckpoint, EveryTrainerLoopFieldSurvivesARoundTrip) {
+  const TrainerStateShape shape{3, 2, 50};
+  TrainerLoopState s;
+  s.env_steps = 1001;
+  s.episodes = 17;
+  s.accumulator = 0.625;
+  s.rng.seed(5);
+  s.rng.discard(3);
+  s.env_rng.seed(6);
+  s.obs = vec({0.5, -1.5, 2.25});
+  s.episode_return = -12.75;
+  s.episode_length = 49;
+  s.wall_seconds = 33.5;
+  s.started = true;
+  s.window = {7, 1.5, -2.5, 0.125, 3.5, 4.75};
+  s.has_report = true;
+  s.last_report.env_step = 1000;
+  s.last_report.updates = 990;
+  s.last_report.wall_seconds = 30.25;
+  s.last_report.eval_return_mean = -150.5;
+  s.last_report.eval_return_std = 8.5;
+  s.last_report.critic_loss = std::numeric_limits<double>::quiet_NaN();  // allowed: no updates
+  s.last_report.actor_loss = 2.5;
+  s.last_report.alpha = 0.03125;
+  s.last_report.entropy = -1.25;
+  s.last_report.q_mean = 20.5;
+  s.last_report.env_steps_per_s = 1234.5;
+  s.last_report.updates_per_s = 617.25;
+  s.action = vec({0.25, -0.75});
+
+  CheckpointWriter w;
+  CheckpointOutArchive out(w);
+  TrainerLoopState written = s;
+  describe(out, written, shape);
+  const CheckpointReader reader = CheckpointReader::from_memory(w.bytes());
+  CheckpointInArchive in(reader);
+  TrainerLoopState r;
+  describe(in, r, shape);
+  in.finish();
+
+  const TrainerLoopState defaults;
+  EXPECT_EQ(r.env_steps, s.env_steps);
+  EXPECT_EQ(r.episodes, s.episodes);
+  EXPECT_EQ(r.accumulator, s.accumulator);
+  EXPECT_EQ(r.rng, s.rng);
+  EXPECT_NE(r.rng, defaults.rng);
+  EXPECT_EQ(r.env_rng, s.env_rng);
+  EXPECT_NE(r.env_rng, r.rng);
+  EXPECT_EQ(r.obs, s.obs);
+  EXPECT_EQ(r.episode_return, s.episode_return);
+  EXPECT_EQ(r.episode_length, s.episode_length);
+  EXPECT_EQ(r.wall_seconds, s.wall_seconds);
+  EXPECT_EQ(r.started, s.started);
+  EXPECT_EQ(r.window.count, s.window.count);
+  EXPECT_EQ(r.window.critic_loss, s.window.critic_loss);
+  EXPECT_EQ(r.window.actor_loss, s.window.actor_loss);
+  EXPECT_EQ(r.window.alpha, s.window.alpha);
+  EXPECT_EQ(r.window.entropy, s.window.entropy);
+  EXPECT_EQ(r.window.q_mean, s.window.q_mean);
+  EXPECT_EQ(r.has_report, s.has_report);
+  EXPECT_EQ(r.last_report.env_step, s.last_report.env_step);
+  EXPECT_EQ(r.last_report.updates, s.last_report.updates);
+  EXPECT_EQ(r.last_report.wall_seconds, s.last_report.wall_seconds);
+  EXPECT_EQ(r.last_report.eval_return_mean, s.last_report.eval_return_mean);
+  EXPECT_EQ(r.last_report.eval_return_std, s.last_report.eval_return_std);
+  EXPECT_TRUE(std::isnan(r.last_report.critic_loss));
+  EXPECT_EQ(r.last_report.actor_loss, s.last_report.actor_loss);
+  EXPECT_EQ(r.last_report.alpha, s.last_report.alpha);
+  EXPECT_EQ(r.last_report.entropy, s.last_report.entropy);
+  EXPECT_EQ(r.last_report.q_mean, s.last_report.q_mean);
+  EXPECT_EQ(r.last_report.env_steps_per_s, s.last_report.env_steps_per_s);
+  EXPECT_EQ(r.last_report.updates_per_s, s.last_report.updates_per_s);
+  EXPECT_EQ(r.action, s.action);
+}
+
+TEST(AgentCheckpoint, EveryAgentStateFieldSurvivesARoundTrip) {
+  Sac<float> agent(3, 1, small_config(2));
+  // Distinct values in every vector, so that a swapped or dropped field shows.
+  SacCheckpointState<float> s = sac_state(agent);
+  float next = 0.001f;
+  const auto fill = [&](Vector<float>& v) {
+    for (Index i = 0; i < v.size(); ++i) v[i] = (next += 0.001f);
+  };
+  const auto fill_opt = [&](AdamWState<float>& o, std::int64_t step) {
+    fill(o.exp_avg);
+    fill(o.exp_avg_sq);
+    o.step = step;
+  };
+  fill(s.actor);
+  fill(s.temperature);
+  fill_opt(s.actor_opt, 11);
+  fill_opt(s.temperature_opt, 12);
+  for (std::size_t i = 0; i < 2; ++i) {
+    fill(s.critics[i]);
+    fill(s.targets[i]);
+    fill_opt(s.critic_opts[i], 13 + static_cast<std::int64_t>(i));
+  }
+  s.rsnorm.mean = vec({0.5, 1.5, 2.5});
+  s.rsnorm.var = vec({3.5, 4.5, 5.5});
+  s.rsnorm.count = 42;
+  s.rng.seed(99);
+  s.updates = 1234;
+
+  CheckpointWriter w;
+  CheckpointOutArchive out(w, "sac.");
+  SacCheckpointState<float> written = s;
+  describe(out, written, agent);
+  const CheckpointReader reader = CheckpointReader::from_memory(w.bytes());
+  CheckpointInArchive in(reader, "sac.");
+  SacCheckpointState<float> r;
+  describe(in, r, agent);
+  in.finish();
+
+  EXPECT_EQ(r.actor, s.actor);
+  EXPECT_EQ(r.temperature, s.temperature);
+  const auto same_opt = [](const AdamWState<float>& a, const AdamWState<float>& b) {
+    return a.exp_avg == b.exp_avg && a.exp_avg_sq == b.exp_avg_sq && a.step == b.step;
+  };
+  EXPECT_TRUE(same_opt(r.actor_opt, s.actor_opt));
+  EXPECT_TRUE(same_opt(r.temperature_opt, s.temperature_opt));
+  ASSERT_EQ(r.critics.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(r.critics[i], s.critics[i]) << i;
+    EXPECT_EQ(r.targets[i], s.targets[i]) << i;
+    EXPECT_TRUE(same_opt(r.critic_opts[i], s.critic_opts[i])) << i;
+  }
+  EXPECT_EQ(r.rsnorm.mean, s.rsnorm.mean);
+  EXPECT_EQ(r.rsnorm.var, s.rsnorm.var);
+  EXPECT_EQ(r.rsnorm.count, s.rsnorm.count);
+  EXPECT_EQ(r.rng, s.rng);
+  EXPECT_EQ(r.updates, s.updates);
+
+  // Applied to an agent, the state is what sac_state() reads back.
+  apply_sac(agent, r);
+  const SacCheckpointState<float> applied = sac_state(agent);
+  EXPECT_EQ(applied.actor, s.actor);
+  EXPECT_EQ(applied.critics[1], s.critics[1]);
+  EXPECT_EQ(applied.updates, s.updates);
+}
+
+// ---- Streams and memory (issue 10 item 5) -----------------------------------------------------
+
+TEST(AgentCheckpoint, TrainerAndAgentRoundTripThroughAStreamInsideOtherData) {
+  Sac<float> agent(3, 1, small_config());
+  Trainer<Pendulum> t(agent, Pendulum(60), Pendulum(60), loop_config());
+  t.train(90);
+  std::stringstream io;
+  io << "user header\n";
+  t.save_checkpoint(io);
+  io << "between";
+  save_agent(io, agent);
+  io << "user trailer";
+
+  Sac<float> other_agent(3, 1, small_config());
+  Trainer<Pendulum> other(other_agent, Pendulum(60), Pendulum(60), loop_config());
+  std::string line;
+  std::getline(io, line);
+  ASSERT_EQ(line, "user header");
+  other.load_checkpoint(io);
+  char between[7];
+  io.read(between, 7);
+  ASSERT_EQ(std::string(between, 7), "between");
+  Sac<float> agent_only(3, 1, small_config());
+  load_agent(io, agent_only);
+  std::string rest((std::istreambuf_iterator<char>(io)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(rest, "user trailer");
+  EXPECT_EQ(other.env_steps(), 90);
+  EXPECT_EQ(agent_image(other_agent), agent_image(agent));
+  EXPECT_EQ(agent_image(agent_only), agent_image(agent));
+  other.train(120);
+  t.train(120);
+  expect_same_training_state(t, other);
 }
 
 }  // namespace

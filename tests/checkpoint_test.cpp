@@ -3,26 +3,31 @@
 // that leave every object untouched.
 #include "simba/core/checkpoint.hpp"
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <iterator>
 #include <limits>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "simba/core/crc32.hpp"
-#include "simba/core/network_checkpoint.hpp"
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/layers/linear.hpp"
 #include "simba/layers/running_norm.hpp"
+#include "simba/nn/network_checkpoint.hpp"
 #include "simba/optim/adamw.hpp"
 
 namespace simba {
@@ -293,32 +298,169 @@ TEST_F(CheckpointTest, MissingFileAndDirectoryGiveIoErrors) {
   expect_error(Kind::kIo, [&] { w.save(path("no_such_dir/x.ckpt")); });
 }
 
+// The temporaries next to `file` (write_file_atomically names them file.tmp.<suffix>).
+std::vector<std::string> temporaries_of(const fs::path& dir, const std::string& file) {
+  std::vector<std::string> found;
+  const std::string prefix = fs::path(file).filename().string() + ".tmp";
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename().string().rfind(prefix, 0) == 0) found.push_back(e.path().string());
+  return found;
+}
+
 TEST_F(CheckpointTest, SaveIsAtomicAndLeavesNoTemporaryFile) {
   const std::string file = path("atomic.ckpt");
   CheckpointWriter first;
   first.begin_section("v");
   first.write_u32(1);
   first.save(file);
-  EXPECT_FALSE(fs::exists(file + ".tmp"));
-  const Bytes old_bytes = read_bytes(file);
+  EXPECT_TRUE(temporaries_of(dir_, file).empty());
 
+  // A stale file (or directory) of the old fixed temporary name neither blocks a save nor is used.
+  fs::create_directory(file + ".tmp");
   CheckpointWriter second;
   second.begin_section("v");
   second.write_u32(2);
-  // A directory where the temporary file would go makes the save fail before `file` is touched.
-  fs::create_directory(file + ".tmp");
-  const std::string msg = expect_error(Kind::kIo, [&] { second.save(file); });
-  EXPECT_NE(msg.find(file), std::string::npos) << msg;
-  EXPECT_EQ(read_bytes(file), old_bytes);
-  EXPECT_EQ(CheckpointReader(file).section("v").read_u32(), 1u);
-  fs::remove(file + ".tmp");
-
   second.save(file);
-  EXPECT_FALSE(fs::exists(file + ".tmp"));
   EXPECT_EQ(CheckpointReader(file).section("v").read_u32(), 2u);
+  fs::remove(file + ".tmp");
+  EXPECT_TRUE(temporaries_of(dir_, file).empty());
+
+  // A failing rename (a directory where the file should go) throws kIo naming the path and
+  // leaves no temporary behind.
+  const std::string blocked = path("blocked.ckpt");
+  fs::create_directory(blocked);
+  fs::create_directory(blocked + "/inside");  // not empty: rename over it fails everywhere
+  const std::string msg = expect_error(Kind::kIo, [&] { second.save(blocked); });
+  EXPECT_NE(msg.find(blocked), std::string::npos) << msg;
+  EXPECT_TRUE(fs::is_directory(blocked + "/inside"));
+  EXPECT_TRUE(temporaries_of(dir_, blocked).empty());
+  fs::remove_all(blocked);
+
   std::vector<std::string> entries;
   for (const auto& e : fs::directory_iterator(dir_)) entries.push_back(e.path().string());
   EXPECT_EQ(entries, std::vector<std::string>{file});
+}
+
+TEST_F(CheckpointTest, SaveNeverWritesThroughALinkAtTheTemporaryName) {
+  // Before: save() opened `path`.tmp with O_TRUNC and followed a planted link to any file.
+  const std::string victim = path("victim.txt");
+  { std::ofstream(victim) << "precious"; }
+  const std::string file = path("run.ckpt");
+  std::error_code ec;
+  fs::create_symlink(victim, file + ".tmp", ec);
+  if (ec) GTEST_SKIP() << "cannot create a symbolic link here: " << ec.message();
+  CheckpointWriter w;
+  w.begin_section("v");
+  w.write_u32(7);
+  w.save(file);
+  std::ifstream in(victim);
+  std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(content, "precious");
+  EXPECT_TRUE(fs::is_symlink(file + ".tmp"));
+  EXPECT_FALSE(fs::is_symlink(file));
+  EXPECT_EQ(CheckpointReader(file).section("v").read_u32(), 7u);
+}
+
+TEST_F(CheckpointTest, NonRegularFilesAreRefusedWithoutBlocking) {
+  expect_error(Kind::kIo, [&] { CheckpointReader r(dir_.string()); });
+  if (fs::exists("/dev/zero")) expect_error(Kind::kIo, [&] { CheckpointReader r("/dev/zero"); });
+#if SIMBA_POSIX_IO
+  // Before: open() of a FIFO without a writer blocked forever.
+  const std::string fifo = path("fifo");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  auto result = std::async(std::launch::async, [&] {
+    try {
+      CheckpointReader r(fifo);
+    } catch (const CheckpointError& e) {
+      return std::string(to_string(e.kind())) + ": " + e.what();
+    }
+    return std::string("accepted");
+  });
+  if (result.wait_for(std::chrono::seconds(10)) == std::future_status::timeout) {
+    const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);  // unblocks the reader
+    if (fd >= 0) ::close(fd);
+    result.wait();
+    FAIL() << "opening a FIFO blocked";
+  }
+  const std::string msg = result.get();
+  EXPECT_EQ(msg.rfind("I/O error", 0), 0u) << msg;
+  EXPECT_NE(msg.find("not a regular file"), std::string::npos) << msg;
+#else
+  GTEST_SKIP() << "the FIFO case needs mkfifo (SIMBA_NO_POSIX build)";
+#endif
+}
+
+TEST_F(CheckpointTest, TheHeaderIsCheckedBeforeTheBodyIsReadOrAllocated) {
+  // A 100 GiB sparse file of zeros: before, the reader allocated its size first (std::bad_alloc).
+  const std::string sparse = path("sparse.ckpt");
+  { std::ofstream(sparse).put('\0'); }
+  std::error_code ec;
+  fs::resize_file(sparse, std::uintmax_t{100} << 30, ec);
+  if (!ec) {
+    const std::string msg = expect_error(Kind::kCorrupt, [&] { CheckpointReader r(sparse); });
+    EXPECT_NE(msg.find("bad magic"), std::string::npos) << msg;
+  }
+  fs::remove(sparse);
+
+  // A valid header that declares more than the limit, or more than a stream holds.
+  CheckpointWriter w;
+  w.begin_section("s");
+  w.write_u64(5);
+  Bytes b = w.bytes();
+  const auto declare = [&](std::uint64_t size) {
+    Bytes h = b;
+    for (int i = 0; i < 8; ++i) h[12 + i] = static_cast<unsigned char>(size >> (8 * i));
+    const std::uint32_t crc = crc32(h.data(), 20);
+    for (int i = 0; i < 4; ++i) h[20 + i] = static_cast<unsigned char>(crc >> (8 * i));
+    return h;
+  };
+  const Bytes huge = declare(kMaxCheckpointBytes + 1);
+  std::string msg = expect_error(Kind::kCorrupt, [&] { CheckpointReader::from_memory(huge); });
+  EXPECT_NE(msg.find("limit"), std::string::npos) << msg;
+  write_bytes(path("huge.ckpt"), huge);
+  expect_error(Kind::kCorrupt, [&] { CheckpointReader r(path("huge.ckpt")); });
+  const Bytes lying = declare(std::uint64_t{1} << 39);  // 512 GiB, within the limit
+  std::istringstream in(std::string(lying.begin(), lying.end()));
+  msg = expect_error(Kind::kTruncated, [&] { CheckpointReader::from_stream(in); });
+  EXPECT_NE(msg.find(std::to_string(lying.size()) + " bytes"), std::string::npos) << msg;
+  expect_error(Kind::kTruncated, [&] { CheckpointReader::from_memory(lying); });
+}
+
+TEST_F(CheckpointTest, RandomEngineStatesMustRoundTripAndNotBeDegenerate) {
+  Rng engine(42);
+  engine.discard(7);
+  std::string zeros;
+  for (std::size_t i = 0; i < Rng::state_size; ++i) zeros += "0 ";
+  zeros += std::to_string(Rng::state_size);
+  const std::string texts[] = {rng_state(engine), zeros, rng_state(engine) + " junk",
+                               rng_state(engine) + " ", "12 34"};
+  CheckpointWriter w;
+  w.begin_section("engines");
+  for (const auto& t : texts) w.write_string(t);
+  const CheckpointReader reader = CheckpointReader::from_memory(w.bytes());
+  SectionReader r = reader.section("engines");
+  EXPECT_EQ(r.read_rng("engine"), engine);
+  for (const char* what : {"all-zero state", "trailing junk", "trailing space", "short text"}) {
+    const std::string msg = expect_error(Kind::kLayout, [&] { r.read_rng("engine"); });
+    EXPECT_NE(msg.find("malformed engine state"), std::string::npos) << what << ": " << msg;
+  }
+  r.expect_end();
+}
+
+TEST_F(CheckpointTest, CountsAboveTheDocumentedBoundAreRefused) {
+  CheckpointWriter w;
+  w.begin_section("c");
+  for (std::int64_t v : {std::int64_t{0}, kMaxCheckpointCount, kMaxCheckpointCount + 1,
+                         std::numeric_limits<std::int64_t>::max(), std::int64_t{-1}})
+    w.write_i64(v);
+  const CheckpointReader reader = CheckpointReader::from_memory(w.bytes());
+  SectionReader r = reader.section("c");
+  EXPECT_EQ(r.read_count("n"), 0);
+  EXPECT_EQ(r.read_count("n"), kMaxCheckpointCount);
+  for (int i = 0; i < 3; ++i) {
+    const std::string msg = expect_error(Kind::kLayout, [&] { r.read_count("the step count"); });
+    EXPECT_NE(msg.find("the step count is"), std::string::npos) << msg;
+  }
 }
 
 // ---- Network checkpoints ---------------------------------------------------------------------
@@ -417,6 +559,72 @@ void round_trip(const std::string& file) {
 
 TEST_F(CheckpointTest, NetworkRoundTripIsBitExactInFloat) { round_trip<float>(path("f.ckpt")); }
 TEST_F(CheckpointTest, NetworkRoundTripIsBitExactInDouble) { round_trip<double>(path("d.ckpt")); }
+
+TEST_F(CheckpointTest, NetworkRoundTripsThroughStreamsAndMemoryBitExact) {
+  Agent<float> a(1), b(2), c(3);
+  a.scramble(10);
+  b.scramble(20);
+  c.scramble(30);
+  // The stream image is byte for byte the file image.
+  save_network(path("a.ckpt"), a.store, &a.norm, &a.opt);
+  std::ostringstream out;
+  save_network(out, a.store, &a.norm, &a.opt);
+  const Bytes file = read_bytes(path("a.ckpt"));
+  const std::string image = out.str();
+  EXPECT_EQ(Bytes(image.begin(), image.end()), file);
+  const Bytes memory = network_bytes(a.store, &a.norm, &a.opt);
+  EXPECT_EQ(memory, file);
+
+  std::istringstream in(out.str());
+  load_network(in, b.store, &b.norm, &b.opt);
+  expect_same_state(Snapshot<float>(a), b, "from a stream");
+  load_network(memory, c.store, &c.norm, &c.opt);
+  expect_same_state(Snapshot<float>(a), c, "from memory");
+  EXPECT_EQ(CheckpointReader::from_memory(out.str()).section_names(),
+            CheckpointReader(path("a.ckpt")).section_names());
+
+  // A refused stream or buffer changes nothing either.
+  Agent<float> d(4);
+  const Snapshot<float> before(d);
+  Bytes damaged = memory;
+  damaged[damaged.size() / 2] ^= 1;
+  expect_error(Kind::kCorrupt, [&] { load_network(damaged, d.store, &d.norm, &d.opt); });
+  std::istringstream cut(image.substr(0, image.size() - 5));
+  expect_error(Kind::kTruncated, [&] { load_network(cut, d.store, &d.norm, &d.opt); });
+  expect_same_state(before, d, "after refused loads");
+}
+
+TEST_F(CheckpointTest, NetworksEmbeddedInAUsersOwnStreamAmongOtherData) {
+  Agent<double> a(1), b(2);
+  a.scramble(10);
+  b.scramble(20);
+  // A user's format: a text header, two networks, more data; the reader stops after each image.
+  std::stringstream io;
+  io << "my-format v3\n";
+  save_network(io, a.store, &a.norm, &a.opt);
+  io << "middle";
+  save_network(io, b.store);
+  io << "tail data";
+
+  Agent<double> x(3), y(4);
+  std::string line;
+  std::getline(io, line);
+  EXPECT_EQ(line, "my-format v3");
+  load_network(io, x.store, &x.norm, &x.opt);
+  char middle[6];
+  io.read(middle, 6);
+  EXPECT_EQ(std::string(middle, 6), "middle");
+  load_network(io, y.store);
+  std::string rest((std::istreambuf_iterator<char>(io)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(rest, "tail data");
+  expect_same_state(Snapshot<double>(a), x, "first embedded network");
+  EXPECT_TRUE(same_bits(y.store.values(), b.store.values()));
+
+  // A stream whose writes fail reports kIo.
+  std::ostringstream failing;
+  failing.setstate(std::ios::badbit);
+  expect_error(Kind::kIo, [&] { save_network(failing, a.store); });
+}
 
 TEST_F(CheckpointTest, ParametersAloneRoundTripAndExtraSectionsAreIgnored) {
   Agent<double> a(1), b(2);
@@ -618,14 +826,22 @@ TEST_F(CheckpointTest, InvalidValuesInAnIntactFileChangeNothing) {
   struct Case {
     const char* what;
     std::int64_t step;
-    double m0, v0, count, mean0, var0;
+    double m0, v0, count, mean0, var0, p0 = 0.25;
   };
   const double nan = std::nan("");
+  const std::int64_t max = std::numeric_limits<std::int64_t>::max();
   const Case cases[] = {
-      {"negative step", -1, 0.1, 0.1, 5, 0, 1},        {"NaN exp_avg", 3, nan, 0.1, 5, 0, 1},
-      {"negative exp_avg_sq", 3, 0.1, -1e-9, 5, 0, 1}, {"zero count", 3, 0.1, 0.1, 0, 0, 1},
-      {"infinite count", 3, 0.1, 0.1, INFINITY, 0, 1}, {"NaN mean", 3, 0.1, 0.1, 5, nan, 1},
+      {"negative step", -1, 0.1, 0.1, 5, 0, 1},
+      {"NaN exp_avg", 3, nan, 0.1, 5, 0, 1},
+      {"negative exp_avg_sq", 3, 0.1, -1e-9, 5, 0, 1},
+      {"zero count", 3, 0.1, 0.1, 0, 0, 1},
+      {"infinite count", 3, 0.1, 0.1, INFINITY, 0, 1},
+      {"NaN mean", 3, 0.1, 0.1, 5, nan, 1},
       {"negative var", 3, 0.1, 0.1, 5, 0, -0.5},
+      {"step INT64_MAX", max, 0.1, 0.1, 5, 0, 1},
+      {"step 2^53 + 1", kMaxCheckpointCount + 1, 0.1, 0.1, 5, 0, 1},
+      {"NaN parameter", 3, 0.1, 0.1, 5, 0, 1, nan},
+      {"infinite parameter", 3, 0.1, 0.1, 5, 0, 1, -INFINITY},
   };
   // The same file with valid values loads, so each refusal below is due to its one bad value.
   const Case valid{"valid", 3, 0.1, 0.1, 5, 0, 1};
@@ -633,7 +849,9 @@ TEST_F(CheckpointTest, InvalidValuesInAnIntactFileChangeNothing) {
     for (bool make_valid : {true, false}) {
       const Case& k = make_valid ? valid : c;
       CheckpointWriter w;
-      write_parameters(w, kParametersSection, a.store);
+      Vector<double> values = a.store.values();
+      values[values.size() / 2] = k.p0;
+      write_parameter_values(w, kParametersSection, a.store, values);
       write_norm(w, k.count, k.mean0, k.var0);
       write_opt(w, k.step, k.m0, k.v0);
       const std::string file = path("bad.ckpt");

@@ -1,5 +1,7 @@
-// Binary checkpoint container: named sections of typed values in a little-endian file, protected
-// by CRC-32 checksums and written atomically.
+// Binary checkpoint container: named sections of typed values in a little-endian image, protected
+// by CRC-32 checksums. An image goes to a file (written atomically, see atomic_file.hpp), to any
+// std::ostream (e.g. inside a file or message of the user's own format) or to memory, and is read
+// back from the same three sources.
 //
 // File format, version 1 (all integers little-endian):
 //   offset  0  magic, 8 bytes: 0x89 'S' 'I' 'M' 'B' 'A' '\r' '\n'
@@ -15,29 +17,39 @@
 // reported instead of silently reinterpreting bytes.
 #pragma once
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <istream>
 #include <limits>
+#include <new>
+#include <ostream>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <utility>
 #include <vector>
 
+#include "simba/core/atomic_file.hpp"  // defines SIMBA_POSIX_IO and includes the POSIX headers
 #include "simba/core/crc32.hpp"
+#include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
 
 namespace simba {
 
 inline constexpr std::uint32_t kCheckpointFormatVersion = 1;
 inline constexpr unsigned char kCheckpointMagic[8] = {0x89, 'S', 'I', 'M', 'B', 'A', '\r', '\n'};
+
+// Upper bound on the size a header may declare (1 TiB). A larger one is refused as corrupt before
+// anything is allocated.
+inline constexpr std::uint64_t kMaxCheckpointBytes = std::uint64_t{1} << 40;
+
+// Upper bound on every counter stored in a checkpoint (steps, updates, episodes, window counts):
+// 2^53, so that a count is exact as a double and can be incremented for centuries without
+// overflowing std::int64_t. Larger (or negative) counts are refused on load.
+inline constexpr std::int64_t kMaxCheckpointCount = std::int64_t{1} << 53;
 
 // What went wrong while reading or writing a checkpoint.
 //   kIo        the file could not be opened, read, written, synced or renamed
@@ -216,48 +228,37 @@ class CheckpointWriter {
     write_array(m.data(), static_cast<std::size_t>(m.size()));
   }
 
-  // The complete file image as save() would write it.
+  // The complete checkpoint image: what save() writes to a file and write() to a stream.
   std::vector<unsigned char> bytes() {
-    finish();
-    std::vector<unsigned char> out = buffer_;
-    const std::uint32_t crc = crc32(buffer_.data(), buffer_.size());
-    out.resize(out.size() + 4);
-    detail::store_le(out.data() + buffer_.size(), crc, 4);
-    return out;
+    const Sealed sealed(*this);
+    return buffer_;
+  }
+  std::string str() {
+    const Sealed sealed(*this);
+    return std::string(reinterpret_cast<const char*>(buffer_.data()), buffer_.size());
   }
 
-  // Writes `path`.tmp, flushes and fsyncs it, then renames it over `path` (and fsyncs the
-  // directory), so `path` always holds either the previous complete file or the new one. On failure
-  // the temporary file is removed, `path` is untouched and CheckpointError(kIo) is thrown. Two
-  // writers saving to the same path at the same time would share the temporary name: don't.
-  void save(const std::string& path) {
-    finish();
-    unsigned char trailer[4];
-    detail::store_le(trailer, crc32(buffer_.data(), buffer_.size()), 4);
+  // Writes the image to `out` at its current position, e.g. into a file or message of the user's
+  // own format: CheckpointReader::from_stream reads exactly these bytes back and stops after them.
+  // Throws CheckpointError(kIo) naming `name` when the stream fails.
+  void write(std::ostream& out, const std::string& name = "<stream>") {
+    const Sealed sealed(*this);
+    out.write(reinterpret_cast<const char*>(buffer_.data()),
+              static_cast<std::streamsize>(buffer_.size()));
+    if (!out) fail(name, "cannot write to the stream");
+  }
 
-    const std::string tmp = path + ".tmp";
-    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) fail(path, "cannot create '" + tmp + "': " + detail::errno_text(errno));
-    const auto abandon = [&](const std::string& what) {
-      const int error = errno;
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      fail(path, what + " '" + tmp + "': " + detail::errno_text(error));
-    };
-    if (!write_all(fd, buffer_.data(), buffer_.size()) || !write_all(fd, trailer, 4))
-      abandon("cannot write");
-    if (::fsync(fd) != 0) abandon("cannot fsync");
-    if (::close(fd) != 0) {
-      const int error = errno;
-      ::unlink(tmp.c_str());
-      fail(path, "cannot close '" + tmp + "': " + detail::errno_text(error));
+  // Replaces `path` atomically by the image (write_file_atomically: a fresh temporary created
+  // exclusively in the same directory, never through an existing link, synced and renamed over
+  // `path`), so `path` always holds either the previous complete file or the new one. On failure
+  // `path` is untouched, no temporary is left and CheckpointError(kIo) is thrown.
+  void save(const std::string& path) {
+    const Sealed sealed(*this);
+    try {
+      write_file_atomically(path, buffer_.data(), buffer_.size());
+    } catch (const std::runtime_error& e) {
+      fail(path, e.what());
     }
-    if (::rename(tmp.c_str(), path.c_str()) != 0) {
-      const int error = errno;
-      ::unlink(tmp.c_str());
-      fail(path, "cannot rename '" + tmp + "': " + detail::errno_text(error));
-    }
-    sync_directory_of(path);
   }
 
  private:
@@ -265,29 +266,22 @@ class CheckpointWriter {
     throw CheckpointError(CheckpointError::Kind::kIo, path, detail);
   }
 
-  static bool write_all(int fd, const unsigned char* data, std::size_t size) {
-    while (size > 0) {
-      const ssize_t n = ::write(fd, data, size);
-      if (n < 0 && errno == EINTR) continue;
-      if (n == 0) errno = EIO;  // no progress and no error code: report it as an I/O error
-      if (n <= 0) return false;
-      data += n;
-      size -= static_cast<std::size_t>(n);
+  // Completes the header and appends the trailer for as long as it lives, so the image can be
+  // written without copying it; removes the trailer again so that more sections can follow.
+  class Sealed {
+   public:
+    explicit Sealed(CheckpointWriter& w) : w_(w) {
+      w_.finish();
+      const std::uint32_t crc = crc32(w_.buffer_.data(), w_.buffer_.size());
+      w_.put_le(crc, detail::kTrailerSize);
     }
-    return true;
-  }
+    ~Sealed() { w_.buffer_.resize(w_.buffer_.size() - detail::kTrailerSize); }
+    Sealed(const Sealed&) = delete;
+    Sealed& operator=(const Sealed&) = delete;
 
-  // Makes the rename durable. Best effort: the file itself is already complete and synced.
-  static void sync_directory_of(const std::string& path) {
-    const auto slash = path.find_last_of('/');
-    const std::string dir = slash == std::string::npos ? "."
-                            : slash == 0               ? "/"
-                                                       : path.substr(0, slash);
-    const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (fd < 0) return;
-    ::fsync(fd);
-    ::close(fd);
-  }
+   private:
+    CheckpointWriter& w_;
+  };
 
   void require_section() const {
     if (!open_) throw std::logic_error("CheckpointWriter: value written before begin_section()");
@@ -390,6 +384,51 @@ class SectionReader {
     return v;
   }
 
+  // A count in [0, max]; kLayout naming `what` otherwise.
+  std::int64_t read_count(const char* what, std::int64_t max = kMaxCheckpointCount) {
+    const std::int64_t v = read_i64();
+    if (v < 0 || v > max)
+      fail(std::string(what) + " is " + std::to_string(v) + ", outside [0, " + std::to_string(max) +
+           "]");
+    return v;
+  }
+
+  // A finite double; kLayout naming `what` otherwise.
+  double read_finite_f64(const char* what) {
+    const double v = read_f64();
+    if (!std::isfinite(v)) fail(std::string(what) + " is not finite");
+    return v;
+  }
+
+  // A random engine state written as rng_state() text. Refused (kLayout naming `what`) unless the
+  // text is exactly what rng_state() writes for the engine it parses to (no trailing or missing
+  // characters) and the engine is not the degenerate all-zero state, which draws only zeros.
+  Rng read_rng(const char* what) {
+    const std::string text = read_string();
+    Rng rng;
+    if (!parse_rng_state(text, rng)) fail(std::string("malformed ") + what + " state");
+    return rng;
+  }
+
+  // True when `text` is rng_state() of a non-degenerate engine, which is then stored in `out`.
+  static bool parse_rng_state(const std::string& text, Rng& out) {
+    Rng parsed;
+    try {
+      set_rng_state(parsed, text);
+    } catch (const std::invalid_argument&) {
+      return false;
+    }
+    if (rng_state(parsed) != text) return false;
+    // A state whose next n outputs are all zero is the zero state (tempering is a bijection and
+    // n consecutive words determine the state); it would never draw anything else.
+    Rng probe = parsed;
+    bool all_zero = true;
+    for (std::size_t i = 0; i < Rng::state_size && all_zero; ++i) all_zero = probe() == 0;
+    if (all_zero) return false;
+    out = parsed;
+    return true;
+  }
+
   // Throws kLayout unless every value of the section has been read.
   void expect_end() const {
     if (!at_end()) fail(std::to_string(remaining()) + " unread bytes at the end of the section");
@@ -453,16 +492,47 @@ class SectionReader {
   std::string name_;
 };
 
-// Reads a whole checkpoint file into memory and verifies it before anything is used: the magic,
-// the header checksum, the version, the size (kTruncated when short), the file checksum and the
-// section table. Only then are sections handed out.
+// Reads a whole checkpoint into memory and verifies it before anything is used. The header comes
+// first: the magic, the header checksum, the version and the declared size (which must not exceed
+// kMaxCheckpointBytes and must match the file's size), and only then is the body read and
+// allocated; then the checksum and the section table are checked. Only then are sections handed
+// out. Sources: a file path (the constructor), a stream or a memory buffer (from_stream,
+// from_memory); errors name the path, or the `name` given for a stream or buffer.
+//
+// A path must name a regular file: a FIFO, a device or a directory is refused (kIo) without
+// blocking (POSIX: opened with O_NONBLOCK and checked with fstat before any read).
 class CheckpointReader {
  public:
-  explicit CheckpointReader(std::string path) : path_(std::move(path)) {
-    read_file();
-    verify();
+  explicit CheckpointReader(std::string path) : path_(std::move(path)) { read_file(); }
+
+  // Reads one checkpoint from `in`'s current position and leaves `in` just after it, so a
+  // checkpoint can sit inside a larger stream (CheckpointWriter::write). A stream that ends before
+  // the declared size is kTruncated, a failing stream kIo.
+  static CheckpointReader from_stream(std::istream& in, std::string name = "<stream>") {
+    CheckpointReader r(std::move(name), Unread{});
+    r.read_stream(in, /*known_size=*/false, 0);
+    return r;
   }
 
+  // A whole buffer holding exactly one checkpoint (bytes after it are kCorrupt, as in a file).
+  static CheckpointReader from_memory(const void* data, std::size_t size,
+                                      std::string name = "<memory>") {
+    CheckpointReader r(std::move(name), Unread{});
+    const auto* b = static_cast<const unsigned char*>(data);
+    const std::size_t declared = r.check_header(b, size, size);
+    r.bytes_.assign(b, b + declared);
+    r.verify_body();
+    return r;
+  }
+  static CheckpointReader from_memory(const std::vector<unsigned char>& bytes,
+                                      std::string name = "<memory>") {
+    return from_memory(bytes.data(), bytes.size(), std::move(name));
+  }
+  static CheckpointReader from_memory(const std::string& bytes, std::string name = "<memory>") {
+    return from_memory(bytes.data(), bytes.size(), std::move(name));
+  }
+
+  // The name errors use: the path, or the name given for a stream or buffer.
   const std::string& path() const { return path_; }
   std::uint32_t version() const { return version_; }
 
@@ -483,6 +553,9 @@ class CheckpointReader {
   }
 
  private:
+  struct Unread {};
+  CheckpointReader(std::string name, Unread) : path_(std::move(name)) {}
+
   struct Section {
     std::string name;
     std::size_t offset;
@@ -499,35 +572,10 @@ class CheckpointReader {
     return nullptr;
   }
 
-  void read_file() {
-    const int fd = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) fail(CheckpointError::Kind::kIo, "cannot open: " + detail::errno_text(errno));
-    struct stat st {};
-    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-      ::close(fd);
-      fail(CheckpointError::Kind::kIo, "not a regular file");
-    }
-    bytes_.resize(static_cast<std::size_t>(st.st_size));
-    std::size_t got = 0;
-    while (got < bytes_.size()) {
-      const ssize_t n = ::read(fd, bytes_.data() + got, bytes_.size() - got);
-      if (n < 0 && errno == EINTR) continue;
-      if (n < 0) {
-        const int error = errno;
-        ::close(fd);
-        fail(CheckpointError::Kind::kIo, "cannot read: " + detail::errno_text(error));
-      }
-      if (n == 0) break;  // the file shrank while being read; the checks below see it
-      got += static_cast<std::size_t>(n);
-    }
-    ::close(fd);
-    bytes_.resize(got);
-  }
-
-  void verify() {
+  // Checks the first min(n, kHeaderSize) bytes and returns the declared size. `available` is the
+  // size of the whole source when known (a file or buffer), else SIZE_MAX.
+  std::size_t check_header(const unsigned char* b, std::size_t n, std::size_t available) {
     using Kind = CheckpointError::Kind;
-    const std::size_t n = bytes_.size();
-    const unsigned char* b = bytes_.data();
     // A prefix of the magic is a truncated checkpoint; anything else is not a checkpoint.
     if (n > 0 && std::memcmp(b, kCheckpointMagic, std::min<std::size_t>(n, 8)) != 0)
       fail(Kind::kCorrupt, "bad magic number (not a simba checkpoint)");
@@ -542,11 +590,116 @@ class CheckpointReader {
     const std::uint64_t declared = detail::load_le(b + 12, 8);
     if (declared < detail::kHeaderSize + detail::kTrailerSize)
       fail(Kind::kCorrupt, "the header declares an impossible size " + std::to_string(declared));
-    if (n < declared)
-      fail(Kind::kTruncated, "the file has " + std::to_string(n) + " bytes, its header says " +
-                                 std::to_string(declared));
-    if (n > declared)
-      fail(Kind::kCorrupt, std::to_string(n - declared) + " bytes after the end of the checkpoint");
+    if (declared > kMaxCheckpointBytes)
+      fail(Kind::kCorrupt, "the header declares " + std::to_string(declared) +
+                               " bytes, more than the limit of " +
+                               std::to_string(kMaxCheckpointBytes));
+    if (available != std::numeric_limits<std::size_t>::max()) {
+      if (available < declared)
+        fail(Kind::kTruncated, "the file has " + std::to_string(available) +
+                                   " bytes, its header says " + std::to_string(declared));
+      if (available > declared)
+        fail(Kind::kCorrupt,
+             std::to_string(available - declared) + " bytes after the end of the checkpoint");
+    }
+    return static_cast<std::size_t>(declared);
+  }
+
+  // Reads a header, checks it, then reads the rest of the declared size in bounded chunks (so a
+  // lying size in a short stream costs no more memory than the stream holds).
+  void read_stream(std::istream& in, bool known_size, std::size_t size) {
+    using Kind = CheckpointError::Kind;
+    unsigned char header[detail::kHeaderSize];
+    in.read(reinterpret_cast<char*>(header), detail::kHeaderSize);
+    if (in.bad()) fail(Kind::kIo, "cannot read the stream");
+    const auto got = static_cast<std::size_t>(in.gcount());
+    const std::size_t declared =
+        check_header(header, got, known_size ? size : std::numeric_limits<std::size_t>::max());
+    allocate_and_read(declared, header, [&](unsigned char* out, std::size_t want) {
+      in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(want));
+      if (in.bad()) fail(Kind::kIo, "cannot read the stream");
+      return static_cast<std::size_t>(in.gcount());
+    });
+    verify_body();
+  }
+
+  // bytes_ = the header, then up to declared - header bytes from `read_some` (returns how many
+  // it read, 0 at the end), growing in chunks of at most 64 MiB.
+  template <typename ReadSome>
+  void allocate_and_read(std::size_t declared, const unsigned char* header, ReadSome read_some) {
+    using Kind = CheckpointError::Kind;
+    constexpr std::size_t kChunk = std::size_t{64} << 20;
+    try {
+      bytes_.assign(header, header + detail::kHeaderSize);
+      while (bytes_.size() < declared) {
+        const std::size_t at = bytes_.size();
+        const std::size_t want = std::min(kChunk, declared - at);
+        bytes_.resize(at + want);
+        const std::size_t got = read_some(bytes_.data() + at, want);
+        bytes_.resize(at + got);
+        if (got == 0) break;
+      }
+    } catch (const std::bad_alloc&) {
+      bytes_.clear();
+      bytes_.shrink_to_fit();
+      fail(Kind::kIo, "cannot allocate " + std::to_string(declared) + " bytes");
+    }
+    if (bytes_.size() < declared)
+      fail(Kind::kTruncated, "the file has " + std::to_string(bytes_.size()) +
+                                 " bytes, its header says " + std::to_string(declared));
+  }
+
+  void read_file() {
+    using Kind = CheckpointError::Kind;
+#if SIMBA_POSIX_IO
+    // O_NONBLOCK: opening a FIFO without a writer returns at once instead of waiting for one.
+    const int fd = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
+    if (fd < 0) fail(Kind::kIo, "cannot open: " + detail::errno_text(errno));
+    struct stat st {};
+    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+      ::close(fd);
+      fail(Kind::kIo, "not a regular file");
+    }
+    struct Closer {
+      int fd;
+      ~Closer() { ::close(fd); }
+    } closer{fd};
+    const auto size = static_cast<std::size_t>(st.st_size);
+    const auto read_some = [&](unsigned char* out, std::size_t want) -> std::size_t {
+      std::size_t got = 0;
+      while (got < want) {
+        const ssize_t n = ::read(fd, out + got, want - got);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) fail(Kind::kIo, "cannot read: " + detail::errno_text(errno));
+        if (n == 0) break;  // the file shrank while being read; the checks see it
+        got += static_cast<std::size_t>(n);
+      }
+      return got;
+    };
+    unsigned char header[detail::kHeaderSize];
+    const std::size_t got = read_some(header, detail::kHeaderSize);
+    const std::size_t declared = check_header(header, got, got < detail::kHeaderSize ? got : size);
+    allocate_and_read(declared, header, read_some);
+    verify_body();
+#else
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::file_status st = fs::status(path_, ec);
+    if (ec || !fs::exists(st)) fail(Kind::kIo, "cannot open: no such file");
+    if (!fs::is_regular_file(st)) fail(Kind::kIo, "not a regular file");
+    const std::uintmax_t size = fs::file_size(path_, ec);
+    if (ec) fail(Kind::kIo, "cannot determine the size: " + ec.message());
+    std::ifstream in(path_, std::ios::binary);
+    if (!in) fail(Kind::kIo, "cannot open");
+    read_stream(in, true, static_cast<std::size_t>(size));
+#endif
+  }
+
+  // The body checksum and the section table of bytes_ (whose header check_header accepted).
+  void verify_body() {
+    using Kind = CheckpointError::Kind;
+    const std::size_t n = bytes_.size();
+    const unsigned char* b = bytes_.data();
     const std::size_t body_end = n - detail::kTrailerSize;
     const auto stored = static_cast<std::uint32_t>(detail::load_le(b + body_end, 4));
     if (stored != crc32(b, body_end)) fail(Kind::kCorrupt, "checksum mismatch");

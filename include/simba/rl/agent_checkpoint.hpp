@@ -17,17 +17,23 @@
 //   state             string random engine state, i64 update count
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <istream>
+#include <ostream>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "simba/core/checkpoint.hpp"
+#include "simba/core/checkpoint_archive.hpp"
 #include "simba/core/crc32.hpp"
 #include "simba/core/network_checkpoint.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
+#include "simba/layers/running_norm_checkpoint.hpp"
+#include "simba/optim/adamw_checkpoint.hpp"
 #include "simba/rl/sac.hpp"
 #include "simba/rl/sac_config.hpp"
 
@@ -73,7 +79,8 @@ inline std::vector<std::pair<std::string, std::string>> sac_config_fields(const 
   return f;
 }
 
-// Everything read_sac() validated, waiting to be assigned by apply_sac().
+// An agent's state: everything read_sac() validated, waiting to be assigned by apply_sac(), and
+// what write_sac() writes (captured from the agent by sac_state()).
 template <typename Scalar>
 struct SacCheckpointState {
   Vector<Scalar> actor, temperature;
@@ -85,12 +92,61 @@ struct SacCheckpointState {
   std::int64_t updates = 0;
 };
 
-// Appends the agent's sections, named `prefix` + the names above.
+// The one description of an agent's state sections (core/checkpoint_archive.hpp), used by both
+// write_sac and read_sac. `agent` gives the layouts and dimensions the state must fit.
+template <class Archive, typename Scalar>
+void describe(Archive& a, SacCheckpointState<Scalar>& s, const Sac<Scalar>& agent) {
+  const auto critics = static_cast<std::size_t>(agent.num_critics());
+  describe_parameters(a, "actor.parameters", s.actor, agent.actor().params());
+  describe_adamw(a, "actor.adamw", s.actor_opt, agent.actor_optimizer());
+  s.critics.resize(critics);
+  s.critic_opts.resize(critics);
+  s.targets.resize(critics);
+  for (std::size_t i = 0; i < critics; ++i) {
+    const std::string k = std::to_string(i);
+    const int c = static_cast<int>(i);
+    describe_parameters(a, "critic" + k + ".parameters", s.critics[i], agent.critic(c).params());
+    describe_adamw(a, "critic" + k + ".adamw", s.critic_opts[i], agent.critic_optimizer(c));
+    describe_parameters(a, "target" + k + ".parameters", s.targets[i],
+                        agent.target_critic(c).params());
+  }
+  describe_parameters(a, "temperature.parameters", s.temperature, agent.temperature());
+  // The temperature is exp(log_alpha): it must be a positive finite number, not only log_alpha.
+  const double alpha = std::exp(static_cast<double>(s.temperature(0)));
+  a.check(std::isfinite(alpha) && alpha > 0,
+          "section '" + a.name("temperature.parameters") +
+              "': log_alpha is outside the range where exp(log_alpha) is finite and positive");
+  describe_adamw(a, "temperature.adamw", s.temperature_opt, agent.temperature_optimizer());
+  describe_running_norm(a, "rsnorm", s.rsnorm, agent.rsnorm());
+  a.section("state");
+  a.rng("random engine", s.rng);
+  a.count("update count", s.updates);
+}
+
+// The agent's current state (a copy).
 template <typename Scalar>
-void write_sac(CheckpointWriter& w, const Sac<Scalar>& agent, const std::string& prefix = "sac.") {
-  const Sac<Scalar>& a = agent;
-  const auto name = [&](const std::string& s) { return prefix + s; };
-  w.begin_section(name("config"));
+SacCheckpointState<Scalar> sac_state(const Sac<Scalar>& agent) {
+  SacCheckpointState<Scalar> s;
+  s.actor = agent.actor().params().values();
+  s.actor_opt = adamw_state(agent.actor_optimizer());
+  for (int i = 0; i < agent.num_critics(); ++i) {
+    s.critics.push_back(agent.critic(i).params().values());
+    s.critic_opts.push_back(adamw_state(agent.critic_optimizer(i)));
+    s.targets.push_back(agent.target_critic(i).params().values());
+  }
+  s.temperature = agent.temperature().values();
+  s.temperature_opt = adamw_state(agent.temperature_optimizer());
+  s.rsnorm = running_norm_statistics(agent.rsnorm());
+  s.rng = agent.rng();
+  s.updates = agent.updates();
+  return s;
+}
+
+namespace detail {
+
+template <typename Scalar>
+void write_sac_config(CheckpointWriter& w, const Sac<Scalar>& agent, const std::string& section) {
+  w.begin_section(section);
   w.write_string(detail::scalar_type_name<Scalar>());
   w.write_i64(static_cast<std::int64_t>(agent.observation_dim()));
   w.write_i64(static_cast<std::int64_t>(agent.action_dim()));
@@ -100,85 +156,66 @@ void write_sac(CheckpointWriter& w, const Sac<Scalar>& agent, const std::string&
     w.write_string(key);
     w.write_string(value);
   }
-  write_parameters(w, name("actor.parameters"), agent.actor().params());
-  write_adamw(w, name("actor.adamw"), a.actor_optimizer());
-  for (int i = 0; i < agent.num_critics(); ++i) {
-    const std::string k = std::to_string(i);
-    write_parameters(w, name("critic" + k + ".parameters"), agent.critic(i).params());
-    write_adamw(w, name("critic" + k + ".adamw"), a.critic_optimizer(i));
-    write_parameters(w, name("target" + k + ".parameters"), agent.target_critic(i).params());
+}
+
+// Throws kLayout naming the first difference between the file's configuration and the agent's.
+template <typename Scalar>
+void check_sac_config(const CheckpointReader& reader, const Sac<Scalar>& agent,
+                      const std::string& section) {
+  SectionReader r = reader.section(section);
+  const std::string type = r.read_string();
+  if (type != detail::scalar_type_name<Scalar>())
+    r.fail("the file holds a " + type + " agent, this agent is " +
+           detail::scalar_type_name<Scalar>());
+  const std::int64_t obs_dim = r.read_i64(), act_dim = r.read_i64();
+  if (obs_dim != agent.observation_dim() || act_dim != agent.action_dim())
+    r.fail("the file's agent has observation/action dimensions " + std::to_string(obs_dim) + "/" +
+           std::to_string(act_dim) + ", this agent " + std::to_string(agent.observation_dim()) +
+           "/" + std::to_string(agent.action_dim()));
+  const auto expected = sac_config_fields(agent.config());
+  const std::uint64_t n = r.read_u64();
+  for (std::uint64_t k = 0; k < n; ++k) {
+    const std::string key = r.read_string(), value = r.read_string();
+    if (k >= expected.size()) r.fail("unknown configuration field '" + key + "' in the file");
+    const auto& [want_key, want_value] = expected[static_cast<std::size_t>(k)];
+    if (key != want_key)
+      r.fail("configuration field " + std::to_string(k) + " is '" + key + "' in the file, '" +
+             want_key + "' expected");
+    if (value != want_value)
+      r.fail("configuration differs: " + key + " is " + value + " in the file, " + want_value +
+             " in this agent");
   }
-  write_parameters(w, name("temperature.parameters"), agent.temperature());
-  write_adamw(w, name("temperature.adamw"), a.temperature_optimizer());
-  write_running_norm(w, name("rsnorm"), agent.rsnorm());
-  w.begin_section(name("state"));
-  w.write_string(rng_state(a.rng()));
-  w.write_i64(agent.updates());
+  if (n < expected.size())
+    r.fail("configuration field '" + expected[static_cast<std::size_t>(n)].first +
+           "' is missing from the file");
+  r.expect_end();
+}
+
+}  // namespace detail
+
+// Appends the agent's sections, named `prefix` + the names above.
+template <typename Scalar>
+void write_sac(CheckpointWriter& w, const Sac<Scalar>& agent, const std::string& prefix = "sac.") {
+  detail::write_sac_config(w, agent, prefix + "config");
+  SacCheckpointState<Scalar> s = sac_state(agent);
+  CheckpointOutArchive out(w, prefix);
+  describe(out, s, agent);
 }
 
 // Reads and validates the agent's sections against `agent` (not modified). Throws CheckpointError:
-// kLayout when a section is missing or malformed, or when the file's agent differs from `agent` in
-// scalar type, dimensions or any configuration field (the message names the first difference).
+// kLayout when a section is missing or malformed, when the file's agent differs from `agent` in
+// scalar type, dimensions or any configuration field (the message names the first difference), or
+// when a value is out of bounds: non-finite parameters or moments, a temperature exp(log_alpha)
+// that is not a positive finite number, a step or update count outside [0, kMaxCheckpointCount],
+// a random engine state that does not round-trip or is degenerate.
 template <typename Scalar>
 SacCheckpointState<Scalar> read_sac(const CheckpointReader& reader, const Sac<Scalar>& agent,
                                     const std::string& prefix = "sac.") {
-  const Sac<Scalar>& a = agent;
-  const auto name = [&](const std::string& s) { return prefix + s; };
-  {
-    SectionReader r = reader.section(name("config"));
-    const std::string type = r.read_string();
-    if (type != detail::scalar_type_name<Scalar>())
-      r.fail("the file holds a " + type + " agent, this agent is " +
-             detail::scalar_type_name<Scalar>());
-    const std::int64_t obs_dim = r.read_i64(), act_dim = r.read_i64();
-    if (obs_dim != agent.observation_dim() || act_dim != agent.action_dim())
-      r.fail("the file's agent has observation/action dimensions " + std::to_string(obs_dim) + "/" +
-             std::to_string(act_dim) + ", this agent " + std::to_string(agent.observation_dim()) +
-             "/" + std::to_string(agent.action_dim()));
-    const auto expected = sac_config_fields(agent.config());
-    const std::uint64_t n = r.read_u64();
-    for (std::uint64_t k = 0; k < n; ++k) {
-      const std::string key = r.read_string(), value = r.read_string();
-      if (k >= expected.size()) r.fail("unknown configuration field '" + key + "' in the file");
-      const auto& [want_key, want_value] = expected[static_cast<std::size_t>(k)];
-      if (key != want_key)
-        r.fail("configuration field " + std::to_string(k) + " is '" + key + "' in the file, '" +
-               want_key + "' expected");
-      if (value != want_value)
-        r.fail("configuration differs: " + key + " is " + value + " in the file, " + want_value +
-               " in this agent");
-    }
-    if (n < expected.size())
-      r.fail("configuration field '" + expected[static_cast<std::size_t>(n)].first +
-             "' is missing from the file");
-    r.expect_end();
-  }
-
+  detail::check_sac_config(reader, agent, prefix + "config");
   SacCheckpointState<Scalar> s;
-  s.actor = read_parameters(reader, name("actor.parameters"), agent.actor().params());
-  s.actor_opt = read_adamw(reader, name("actor.adamw"), a.actor_optimizer());
-  for (int i = 0; i < agent.num_critics(); ++i) {
-    const std::string k = std::to_string(i);
-    s.critics.push_back(
-        read_parameters(reader, name("critic" + k + ".parameters"), agent.critic(i).params()));
-    s.critic_opts.push_back(
-        read_adamw(reader, name("critic" + k + ".adamw"), a.critic_optimizer(i)));
-    s.targets.push_back(read_parameters(reader, name("target" + k + ".parameters"),
-                                        agent.target_critic(i).params()));
-  }
-  s.temperature = read_parameters(reader, name("temperature.parameters"), agent.temperature());
-  s.temperature_opt = read_adamw(reader, name("temperature.adamw"), a.temperature_optimizer());
-  s.rsnorm = read_running_norm(reader, name("rsnorm"), agent.rsnorm());
-  SectionReader r = reader.section(name("state"));
-  const std::string engine = r.read_string();
-  try {
-    set_rng_state(s.rng, engine);
-  } catch (const std::invalid_argument&) {
-    r.fail("malformed random engine state");
-  }
-  s.updates = r.read_i64();
-  if (s.updates < 0) r.fail("negative update count");
-  r.expect_end();
+  CheckpointInArchive in(reader, prefix);
+  describe(in, s, agent);
+  in.finish();
   return s;
 }
 
@@ -213,13 +250,27 @@ void save_agent(const std::string& path, const Sac<Scalar>& agent) {
   w.save(path);
 }
 
+// The same image written at `out`'s current position (CheckpointError kIo if the stream fails).
+template <typename Scalar>
+void save_agent(std::ostream& out, const Sac<Scalar>& agent) {
+  CheckpointWriter w;
+  write_sac(w, agent);
+  w.write(out);
+}
+
 // Loads what save_agent (or a Trainer checkpoint) wrote into an agent of the same configuration.
-// Throws CheckpointError and leaves the agent unchanged when the file is unreadable, damaged or
-// holds another configuration.
+// Throws CheckpointError and leaves the agent unchanged when the file is unreadable, damaged,
+// holds another configuration or a value out of bounds (read_sac).
 template <typename Scalar>
 void load_agent(const std::string& path, Sac<Scalar>& agent) {
   const CheckpointReader reader(path);
   apply_sac(agent, read_sac(reader, agent));
+}
+
+// Loads one image from `in`'s current position and leaves `in` just after it.
+template <typename Scalar>
+void load_agent(std::istream& in, Sac<Scalar>& agent) {
+  apply_sac(agent, read_sac(CheckpointReader::from_stream(in), agent));
 }
 
 // CRC-32 over the parameter vectors of the actor, critics, target critics and temperature, in that

@@ -3,17 +3,21 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <istream>
 #include <limits>
+#include <ostream>
 #include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "simba/core/checkpoint.hpp"
+#include "simba/core/checkpoint_archive.hpp"
 #include "simba/core/error.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
@@ -65,6 +69,77 @@ struct EpisodeReport {
   int length = 0;
   bool terminated = false;  // else truncated by the time limit
 };
+
+// Sums over the updates of the current logging window (saved with checkpoints, so that a resumed
+// run reports the same means).
+struct TrainerWindowSums {
+  std::int64_t count = 0;
+  double critic_loss = 0, actor_loss = 0, alpha = 0, entropy = 0, q_mean = 0;
+};
+
+// The training loop's own state (section "trainer.state" of a Trainer checkpoint); the agent, the
+// environment and the replay buffer have their own sections.
+struct TrainerLoopState {
+  std::int64_t env_steps = 0, episodes = 0;
+  double accumulator = 0;  // replay-ratio accumulator
+  Rng rng, env_rng;        // trainer engine, training-reset engine
+  Eigen::VectorXd obs;     // the observation the next step acts from
+  double episode_return = 0;
+  int episode_length = 0;
+  double wall_seconds = 0;
+  bool started = false;
+  TrainerWindowSums window;
+  bool has_report = false;
+  TrainingReport last_report;
+  Eigen::VectorXd action;  // the held warm-up action
+};
+
+// What a TrainerLoopState must fit: the agent's dimensions and the training env's time limit.
+struct TrainerStateShape {
+  Index observation_dim = 0, action_dim = 0;
+  int max_episode_steps = 0;
+};
+
+// The one description of the loop state (core/checkpoint_archive.hpp), for writing and reading;
+// each field's bound is checked where it is read. Counts are in [0, kMaxCheckpointCount]; a
+// report's loss means may be NaN (a window without updates) but not infinite.
+template <class Archive>
+void describe(Archive& a, TrainerLoopState& s, const TrainerStateShape& shape) {
+  a.section("trainer.state");
+  a.count("env_steps", s.env_steps);
+  a.count("episodes", s.episodes);
+  a.check(s.episodes <= s.env_steps, "more episodes than env steps");
+  a.finite("replay-ratio accumulator", s.accumulator);
+  a.check(s.accumulator >= 0 && s.accumulator < 1, "replay-ratio accumulator outside [0, 1)");
+  a.rng("trainer random engine", s.rng);
+  a.rng("reset random engine", s.env_rng);
+  a.vector("current observation", s.obs, shape.observation_dim);
+  a.finite("episode_return", s.episode_return);
+  a.count("episode_length", s.episode_length, std::max(0, shape.max_episode_steps - 1));
+  a.finite("wall_seconds", s.wall_seconds);
+  a.check(s.wall_seconds >= 0, "negative wall_seconds");
+  a.flag("started", s.started);
+  a.count("window count", s.window.count);
+  a.finite("window critic_loss sum", s.window.critic_loss);
+  a.finite("window actor_loss sum", s.window.actor_loss);
+  a.finite("window alpha sum", s.window.alpha);
+  a.finite("window entropy sum", s.window.entropy);
+  a.finite("window q_mean sum", s.window.q_mean);
+  a.flag("has_report", s.has_report);
+  TrainingReport& r = s.last_report;
+  a.count("report env_step", r.env_step);
+  a.count("report updates", r.updates);
+  a.finite("report wall_seconds", r.wall_seconds);
+  a.finite("report eval_return_mean", r.eval_return_mean);
+  a.finite("report eval_return_std", r.eval_return_std);
+  for (double* mean : {&r.critic_loss, &r.actor_loss, &r.alpha, &r.entropy, &r.q_mean}) {
+    a.real("report loss mean", *mean);
+    a.check(!std::isinf(*mean), "infinite mean in the last report");
+  }
+  a.finite("report env_steps_per_s", r.env_steps_per_s);
+  a.finite("report updates_per_s", r.updates_per_s);
+  a.vector("held warm-up action", s.action, shape.action_dim);
+}
 
 // Callbacks the loop calls; empty ones are skipped.
 struct TrainerCallbacks {
@@ -248,33 +323,21 @@ class Trainer {
     if (callbacks_.on_checkpoint) callbacks_.on_checkpoint(path);
   }
 
+  // The same image written at `out`'s current position (CheckpointError kIo if the stream fails).
+  void save_checkpoint(std::ostream& out) const {
+    CheckpointWriter w;
+    write(w);
+    w.write(out);
+  }
+
   // Appends the sections of save_checkpoint to a writer (to add sections of one's own).
   void write(CheckpointWriter& w) const {
     static_assert(has_env_checkpoint_v<Env>,
                   "checkpoints need an EnvCheckpoint specialisation for the environment type");
     write_sac(w, agent_);
-    w.begin_section("trainer.state");
-    w.write_i64(env_steps_);
-    w.write_i64(episodes_);
-    w.write_f64(accumulator_);
-    w.write_string(rng_state(rng_));
-    w.write_string(rng_state(env_rng_));
-    w.write_array(obs_);
-    w.write_f64(episode_return_);
-    w.write_i64(episode_length_);
-    w.write_f64(wall_seconds());
-    w.write_u32(started_ ? 1 : 0);
-    w.write_i64(window_.count);
-    w.write_f64(window_.critic_loss);
-    w.write_f64(window_.actor_loss);
-    w.write_f64(window_.alpha);
-    w.write_f64(window_.entropy);
-    w.write_f64(window_.q_mean);
-    w.write_u32(has_report_ ? 1 : 0);
-    w.write_i64(last_report_.env_step);
-    w.write_i64(last_report_.updates);
-    for (const double v : report_values(last_report_)) w.write_f64(v);
-    w.write_array(action_);  // the held warm-up action
+    TrainerLoopState loop = loop_state();
+    CheckpointOutArchive out(w);
+    describe(out, loop, state_shape());
     w.begin_section("trainer.env");
     EnvCheckpoint<Env>::write(w, train_env_);
     write_replay_buffer(w, "trainer.replay", buffer_);
@@ -289,11 +352,20 @@ class Trainer {
     load(reader);
   }
 
+  // Loads one image from `in`'s current position and leaves `in` just after it.
+  void load_checkpoint(std::istream& in) { load(CheckpointReader::from_stream(in)); }
+
+  // Restores from a verified checkpoint (a file, stream or memory buffer) with the same guarantee.
   void load(const CheckpointReader& reader) {
     static_assert(has_env_checkpoint_v<Env>,
                   "checkpoints need an EnvCheckpoint specialisation for the environment type");
     SacCheckpointState<Scalar> agent_state = read_sac(reader, agent_);
-    LoopState loop = read_loop_state(reader);
+    TrainerLoopState loop;
+    {
+      CheckpointInArchive in(reader);
+      describe(in, loop, state_shape());
+      in.finish();
+    }
     SectionReader env_section = reader.section("trainer.env");
     auto env_state = EnvCheckpoint<Env>::read(env_section, train_env_);
     env_section.expect_end();
@@ -302,25 +374,34 @@ class Trainer {
     apply_sac(agent_, agent_state);
     EnvCheckpoint<Env>::apply(train_env_, env_state);
     apply_replay_buffer(buffer_, replay);
-    env_steps_ = loop.env_steps;
-    episodes_ = loop.episodes;
-    accumulator_ = loop.accumulator;
-    rng_ = loop.rng;
-    env_rng_ = loop.env_rng;
-    obs_ = loop.obs;
-    action_ = loop.action;
-    episode_return_ = loop.episode_return;
-    episode_length_ = loop.episode_length;
-    wall_offset_ = loop.wall_seconds;
-    started_ = loop.started;
-    window_ = loop.window;
-    has_report_ = loop.has_report;
-    last_report_ = loop.last_report;
+    set_loop_state(std::move(loop));
     session_start_ = Clock::now();
     start_rate_window();
   }
 
   // --- State.
+  // The loop's own state as saved in checkpoints.
+  TrainerLoopState loop_state() const {
+    TrainerLoopState s;
+    s.env_steps = env_steps_;
+    s.episodes = episodes_;
+    s.accumulator = accumulator_;
+    s.rng = rng_;
+    s.env_rng = env_rng_;
+    s.obs = obs_;
+    s.episode_return = episode_return_;
+    s.episode_length = episode_length_;
+    s.wall_seconds = wall_seconds();
+    s.started = started_;
+    s.window = window_;
+    s.has_report = has_report_;
+    s.last_report = last_report_;
+    s.action = action_;
+    return s;
+  }
+  TrainerStateShape state_shape() const {
+    return {agent_.observation_dim(), agent_.action_dim(), train_env_.max_episode_steps()};
+  }
   Sac<Scalar>& agent() { return agent_; }
   const Sac<Scalar>& agent() const { return agent_; }
   const TrainerConfig& config() const { return config_; }
@@ -344,12 +425,7 @@ class Trainer {
  private:
   using Clock = std::chrono::steady_clock;
 
-  // Sums over the updates of the current logging window (saved with checkpoints, so that a resumed
-  // run reports the same means).
-  struct Window {
-    std::int64_t count = 0;
-    double critic_loss = 0, actor_loss = 0, alpha = 0, entropy = 0, q_mean = 0;
-  };
+  using Window = TrainerWindowSums;
 
   // The rates of a report are measured from here: the previous report or this session's start.
   void start_rate_window() {
@@ -358,29 +434,26 @@ class Trainer {
     rate_start_updates_ = agent_.updates();
   }
 
-  struct LoopState {
-    std::int64_t env_steps = 0, episodes = 0;
-    double accumulator = 0;
-    Rng rng, env_rng;
-    Eigen::VectorXd obs, action;
-    double episode_return = 0;
-    int episode_length = 0;
-    double wall_seconds = 0;
-    bool started = false;
-    Window window;
-    bool has_report = false;
-    TrainingReport last_report;
-  };
-
-  // The floating-point fields of a report, in the order read_loop_state reads them.
-  static std::vector<double> report_values(const TrainingReport& r) {
-    return {
-        r.wall_seconds, r.eval_return_mean, r.eval_return_std, r.critic_loss,     r.actor_loss,
-        r.alpha,        r.entropy,          r.q_mean,          r.env_steps_per_s, r.updates_per_s};
-  }
-
   static double seconds(Clock::time_point a, Clock::time_point b) {
     return std::chrono::duration<double>(b - a).count();
+  }
+
+  // Assigns a state describe() accepted for state_shape(); does not throw.
+  void set_loop_state(TrainerLoopState&& loop) {
+    env_steps_ = loop.env_steps;
+    episodes_ = loop.episodes;
+    accumulator_ = loop.accumulator;
+    rng_ = loop.rng;
+    env_rng_ = loop.env_rng;
+    obs_ = std::move(loop.obs);
+    action_ = std::move(loop.action);
+    episode_return_ = loop.episode_return;
+    episode_length_ = loop.episode_length;
+    wall_offset_ = loop.wall_seconds;
+    started_ = loop.started;
+    window_ = loop.window;
+    has_report_ = loop.has_report;
+    last_report_ = loop.last_report;
   }
 
   void check_env(const Env& env, const char* which) const {
@@ -400,53 +473,6 @@ class Trainer {
     window_.alpha += s.alpha;
     window_.entropy += s.entropy;
     window_.q_mean += s.q_mean;
-  }
-
-  LoopState read_loop_state(const CheckpointReader& reader) const {
-    SectionReader r = reader.section("trainer.state");
-    LoopState s;
-    s.env_steps = r.read_i64();
-    s.episodes = r.read_i64();
-    s.accumulator = r.read_f64();
-    if (s.env_steps < 0 || s.episodes < 0) r.fail("negative step or episode count");
-    if (!(std::isfinite(s.accumulator) && s.accumulator >= 0 && s.accumulator < 1))
-      r.fail("replay-ratio accumulator outside [0, 1)");
-    try {
-      set_rng_state(s.rng, r.read_string());
-      set_rng_state(s.env_rng, r.read_string());
-    } catch (const std::invalid_argument&) {
-      r.fail("malformed random engine state");
-    }
-    s.obs = r.read_vector<double>();
-    if (s.obs.size() != agent_.observation_dim() || !s.obs.allFinite())
-      r.fail("the current observation has the wrong size or non-finite values");
-    s.episode_return = r.read_f64();
-    const std::int64_t length = r.read_i64();
-    if (length < 0 || length >= train_env_.max_episode_steps())
-      r.fail("episode length outside the time limit");
-    s.episode_length = static_cast<int>(length);
-    s.wall_seconds = r.read_f64();
-    s.started = r.read_u32() != 0;
-    s.window.count = r.read_i64();
-    s.window.critic_loss = r.read_f64();
-    s.window.actor_loss = r.read_f64();
-    s.window.alpha = r.read_f64();
-    s.window.entropy = r.read_f64();
-    s.window.q_mean = r.read_f64();
-    s.has_report = r.read_u32() != 0;
-    s.last_report.env_step = r.read_i64();
-    s.last_report.updates = r.read_i64();
-    double* values[] = {&s.last_report.wall_seconds,    &s.last_report.eval_return_mean,
-                        &s.last_report.eval_return_std, &s.last_report.critic_loss,
-                        &s.last_report.actor_loss,      &s.last_report.alpha,
-                        &s.last_report.entropy,         &s.last_report.q_mean,
-                        &s.last_report.env_steps_per_s, &s.last_report.updates_per_s};
-    for (double* v : values) *v = r.read_f64();
-    s.action = r.read_vector<double>();
-    if (s.action.size() != agent_.action_dim() || !s.action.allFinite())
-      r.fail("the held action has the wrong size or non-finite values");
-    r.expect_end();
-    return s;
   }
 
   Sac<Scalar>& agent_;

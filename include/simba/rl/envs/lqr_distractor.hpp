@@ -5,12 +5,14 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
 #include "simba/core/error.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
+#include "simba/rl/env_checkpoint.hpp"
 #include "simba/rl/envs/environment.hpp"
 
 namespace simba::envs {
@@ -232,3 +234,46 @@ class LqrDistractor {
 };
 
 }  // namespace simba::envs
+
+namespace simba {
+
+// Checkpoint hook (rl/env_checkpoint.hpp): the state that resumes an episode bit for bit.
+template <>
+struct EnvCheckpoint<envs::LqrDistractor> {
+  struct State {
+    envs::LqrDistractorState state;
+    int elapsed = 0;
+    Rng noise;
+  };
+  static void write(CheckpointWriter& w, const envs::LqrDistractor& env) {
+    detail::write_episode_clock(w, env.max_episode_steps(), env.elapsed_steps());
+    w.write_u64(static_cast<std::uint64_t>(env.num_integrators()));
+    w.write_u64(static_cast<std::uint64_t>(env.num_distractors()));
+    detail::write_vector(w, env.state().position);
+    detail::write_vector(w, env.state().velocity);
+    detail::write_vector(w, env.state().distractors);
+    // LqrDistractor exposes its noise engine through a non-const accessor only; this reads it.
+    w.write_string(rng_state(env.noise_rng()));
+  }
+  static State read(SectionReader& r, const envs::LqrDistractor& env) {
+    State s;
+    s.elapsed = detail::read_episode_clock(r, env.max_episode_steps());
+    const std::uint64_t j = r.read_u64(), k = r.read_u64();
+    if (j != static_cast<std::uint64_t>(env.num_integrators()) ||
+        k != static_cast<std::uint64_t>(env.num_distractors()))
+      r.fail("the file's environment has " + std::to_string(j) + " integrators and " +
+             std::to_string(k) + " distractors, this one " + std::to_string(env.num_integrators()) +
+             " and " + std::to_string(env.num_distractors()));
+    s.state.position = detail::read_vector(r, env.num_integrators(), "position");
+    s.state.velocity = detail::read_vector(r, env.num_integrators(), "velocity");
+    s.state.distractors = detail::read_vector(r, env.num_distractors(), "distractors");
+    s.noise = r.read_rng("noise engine");
+    return s;
+  }
+  static void apply(envs::LqrDistractor& env, const State& s) {
+    env.set_state(s.state, s.elapsed);
+    env.noise_rng() = s.noise;
+  }
+};
+
+}  // namespace simba

@@ -4,9 +4,12 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <cstdint>
+#include <string>
 
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
+#include "simba/rl/env_checkpoint.hpp"
 #include "simba/rl/envs/environment.hpp"
 
 namespace simba::envs {
@@ -148,3 +151,36 @@ class MountainCarContinuous {
 };
 
 }  // namespace simba::envs
+
+namespace simba {
+
+// Checkpoint hook (rl/env_checkpoint.hpp): the state that resumes an episode bit for bit.
+template <>
+struct EnvCheckpoint<envs::MountainCarContinuous> {
+  struct State {
+    envs::MountainCarState state;
+    int elapsed = 0;
+  };
+  static void write(CheckpointWriter& w, const envs::MountainCarContinuous& env) {
+    detail::write_episode_clock(w, env.max_episode_steps(), env.elapsed_steps());
+    w.write_u32(env.float32_state() ? 1 : 0);
+    w.write_f64(env.state().position);
+    w.write_f64(env.state().velocity);
+  }
+  static State read(SectionReader& r, const envs::MountainCarContinuous& env) {
+    State s;
+    s.elapsed = detail::read_episode_clock(r, env.max_episode_steps());
+    const bool float32 = r.read_u32() != 0;
+    if (float32 != env.float32_state())
+      r.fail("the file's environment has float32_state " + std::to_string(float32) + ", this one " +
+             std::to_string(env.float32_state()));
+    s.state.position = detail::read_finite(r, "position");
+    s.state.velocity = detail::read_finite(r, "velocity");
+    return s;
+  }
+  static void apply(envs::MountainCarContinuous& env, const State& s) {
+    env.set_state(s.state, s.elapsed);
+  }
+};
+
+}  // namespace simba

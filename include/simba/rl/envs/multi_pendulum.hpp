@@ -2,12 +2,14 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <string>
 #include <vector>
 
 #include "simba/core/error.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
+#include "simba/rl/env_checkpoint.hpp"
 #include "simba/rl/envs/environment.hpp"
 #include "simba/rl/envs/pendulum.hpp"
 
@@ -94,3 +96,41 @@ class MultiPendulum {
 };
 
 }  // namespace simba::envs
+
+namespace simba {
+
+// Checkpoint hook (rl/env_checkpoint.hpp): the state that resumes an episode bit for bit.
+template <>
+struct EnvCheckpoint<envs::MultiPendulum> {
+  struct State {
+    std::vector<envs::PendulumState> states;
+    int elapsed = 0;
+  };
+  static void write(CheckpointWriter& w, const envs::MultiPendulum& env) {
+    detail::write_episode_clock(w, env.max_episode_steps(), env.elapsed_steps());
+    w.write_u64(static_cast<std::uint64_t>(env.num_pendulums()));
+    for (const envs::PendulumState& s : env.state()) {
+      w.write_f64(s.theta);
+      w.write_f64(s.thetadot);
+    }
+  }
+  static State read(SectionReader& r, const envs::MultiPendulum& env) {
+    State s;
+    s.elapsed = detail::read_episode_clock(r, env.max_episode_steps());
+    const std::uint64_t k = r.read_u64();
+    if (k != static_cast<std::uint64_t>(env.num_pendulums()))
+      r.fail("the file's environment has " + std::to_string(k) + " pendulums, this one " +
+             std::to_string(env.num_pendulums()));
+    s.states.resize(static_cast<std::size_t>(k));
+    for (envs::PendulumState& p : s.states) {
+      p.theta = detail::read_finite(r, "theta");
+      p.thetadot = detail::read_finite(r, "thetadot");
+    }
+    return s;
+  }
+  static void apply(envs::MultiPendulum& env, const State& s) {
+    env.set_state(s.states, s.elapsed);
+  }
+};
+
+}  // namespace simba

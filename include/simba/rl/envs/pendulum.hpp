@@ -3,9 +3,12 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <cstdint>
+#include <string>
 
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
+#include "simba/rl/env_checkpoint.hpp"
 #include "simba/rl/envs/environment.hpp"
 
 namespace simba::envs {
@@ -139,3 +142,29 @@ class Pendulum {
 };
 
 }  // namespace simba::envs
+
+namespace simba {
+
+// Checkpoint hook (rl/env_checkpoint.hpp): the state that resumes an episode bit for bit.
+template <>
+struct EnvCheckpoint<envs::Pendulum> {
+  struct State {
+    envs::PendulumState state;
+    int elapsed = 0;
+  };
+  static void write(CheckpointWriter& w, const envs::Pendulum& env) {
+    detail::write_episode_clock(w, env.max_episode_steps(), env.elapsed_steps());
+    w.write_f64(env.state().theta);
+    w.write_f64(env.state().thetadot);
+  }
+  static State read(SectionReader& r, const envs::Pendulum& env) {
+    State s;
+    s.elapsed = detail::read_episode_clock(r, env.max_episode_steps());
+    s.state.theta = detail::read_finite(r, "theta");
+    s.state.thetadot = detail::read_finite(r, "thetadot");
+    return s;
+  }
+  static void apply(envs::Pendulum& env, const State& s) { env.set_state(s.state, s.elapsed); }
+};
+
+}  // namespace simba

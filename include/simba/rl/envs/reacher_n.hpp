@@ -3,10 +3,13 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <cstdint>
+#include <string>
 
 #include "simba/core/error.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
+#include "simba/rl/env_checkpoint.hpp"
 #include "simba/rl/envs/environment.hpp"
 
 namespace simba::envs {
@@ -144,3 +147,38 @@ class ReacherN {
 };
 
 }  // namespace simba::envs
+
+namespace simba {
+
+// Checkpoint hook (rl/env_checkpoint.hpp): the state that resumes an episode bit for bit.
+template <>
+struct EnvCheckpoint<envs::ReacherN> {
+  struct State {
+    envs::ReacherState state;
+    int elapsed = 0;
+  };
+  static void write(CheckpointWriter& w, const envs::ReacherN& env) {
+    detail::write_episode_clock(w, env.max_episode_steps(), env.elapsed_steps());
+    w.write_u64(static_cast<std::uint64_t>(env.num_joints()));
+    detail::write_vector(w, env.state().angles);
+    detail::write_vector(w, env.state().angular_velocities);
+    w.write_f64(env.state().goal.x());
+    w.write_f64(env.state().goal.y());
+  }
+  static State read(SectionReader& r, const envs::ReacherN& env) {
+    State s;
+    s.elapsed = detail::read_episode_clock(r, env.max_episode_steps());
+    const std::uint64_t j = r.read_u64();
+    if (j != static_cast<std::uint64_t>(env.num_joints()))
+      r.fail("the file's environment has " + std::to_string(j) + " joints, this one " +
+             std::to_string(env.num_joints()));
+    s.state.angles = detail::read_vector(r, env.num_joints(), "angles");
+    s.state.angular_velocities = detail::read_vector(r, env.num_joints(), "angular velocities");
+    s.state.goal.x() = detail::read_finite(r, "goal x");
+    s.state.goal.y() = detail::read_finite(r, "goal y");
+    return s;
+  }
+  static void apply(envs::ReacherN& env, const State& s) { env.set_state(s.state, s.elapsed); }
+};
+
+}  // namespace simba
