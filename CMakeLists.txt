@@ -13,6 +13,8 @@ option(SIMBA_BUILD_EXAMPLES "Build the simba examples" ${SIMBA_IS_TOP_LEVEL})
 option(SIMBA_BUILD_BENCHMARKS "Build the simba benchmarks" ${SIMBA_IS_TOP_LEVEL})
 option(SIMBA_USE_BLAS "Build the project's own programs with EIGEN_USE_BLAS against OpenBLAS" OFF)
 option(SIMBA_SANITIZE "Build the project's own programs with -fsanitize=address,undefined" OFF)
+option(SIMBA_BUILD_FUZZERS "Build the libFuzzer checkpoint fuzzer (needs clang; see tests/fuzz/run.sh)" OFF)
+option(SIMBA_POSIX "Build the project's own programs with simba's POSIX file I/O (OFF: define SIMBA_NO_POSIX, the portable fallback)" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 # Before the target: its install interface names CMAKE_INSTALL_INCLUDEDIR.
@@ -29,8 +31,11 @@ target_link_libraries(simba INTERFACE Eigen3::Eigen)
 include(cmake/SimbaInstall.cmake)
 
 # Also when a parent project turns one of these on explicitly: our programs need the options target.
-if(SIMBA_BUILD_TESTS OR SIMBA_BUILD_EXAMPLES OR SIMBA_BUILD_BENCHMARKS)
+if(SIMBA_BUILD_TESTS OR SIMBA_BUILD_EXAMPLES OR SIMBA_BUILD_BENCHMARKS OR SIMBA_BUILD_FUZZERS)
   include(cmake/SimbaProjectOptions.cmake)
+endif()
+if(SIMBA_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(SIMBA_BUILD_EXAMPLES)

@@ -28,6 +28,12 @@ if(SIMBA_USE_BLAS)
   target_link_libraries(simba_project_options INTERFACE BLAS::BLAS)
 endif()
 
+# OFF exercises the portable file I/O (std::ofstream + std::rename, std::ifstream) that builds where
+# POSIX is absent; users select it by defining SIMBA_NO_POSIX themselves.
+if(NOT SIMBA_POSIX)
+  target_compile_definitions(simba_project_options INTERFACE SIMBA_NO_POSIX)
+endif()
+
 if(SIMBA_SANITIZE)
   target_compile_options(simba_project_options INTERFACE
     -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all

@@ -3,10 +3,7 @@
 // that leave every object untouched.
 #include "simba/core/checkpoint.hpp"
 
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -23,6 +20,11 @@
 #include <vector>
 
 #include "simba/core/crc32.hpp"
+#if SIMBA_POSIX_IO  // set by checkpoint.hpp: POSIX file I/O, so mkfifo and getpid exist
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#endif
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/layers/linear.hpp"
@@ -42,8 +44,13 @@ class CheckpointTest : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::path(::testing::TempDir()) / ("simba_ckpt_" + std::to_string(::getpid()) + "_" +
-                                             info->test_suite_name() + "_" + info->name());
+#if SIMBA_POSIX_IO
+    const std::string pid = std::to_string(::getpid());
+#else
+    const std::string pid = "0";
+#endif
+    dir_ = fs::path(::testing::TempDir()) /
+           ("simba_ckpt_" + pid + "_" + info->test_suite_name() + "_" + info->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
