@@ -7,7 +7,8 @@
 #   envs      core, envs   (rl/envs/: the toy tasks, usable without the RL stack)
 #   rl        everything but the umbrellas (rl/: agents, replay, training loop)
 #
-# and rl/trainer.hpp, directly or not, includes no toy task (rl/envs/ other than environment.hpp).
+# and rl/trainer.hpp, directly or not, includes no toy task (rl/envs/ other than the environment
+# concept, environment.hpp, and its checkpoint hook, env_checkpoint.hpp).
 #   cmake -DINCLUDE_DIR=<include root> [-DPRINT_GRAPH=ON] -P cmake/check_include_graph.cmake
 # fails naming every edge that goes the wrong way; PRINT_GRAPH prints which folder includes which.
 cmake_minimum_required(VERSION 3.16)
@@ -70,7 +71,7 @@ while(pending)
   list(APPEND pending ${includes_${current}})
 endwhile()
 foreach(header ${reached})
-  if(header MATCHES "^simba/rl/envs/" AND NOT header STREQUAL "simba/rl/envs/environment.hpp")
+  if(header MATCHES "^simba/rl/envs/" AND NOT header MATCHES "^simba/rl/envs/(environment|env_checkpoint)\\.hpp$")
     list(APPEND problems "simba/rl/trainer.hpp pulls in the toy task ${header}\n")
   endif()
 endforeach()

@@ -1,5 +1,5 @@
 // Tests of include/simba/rl/env_registry.hpp (AnyEnv, make_env, presets) and
-// include/simba/rl/env_checkpoint.hpp (saving and restoring a running environment).
+// include/simba/rl/envs/env_checkpoint.hpp (saving and restoring a running environment).
 #include "simba/rl/env_registry.hpp"
 
 #include <gtest/gtest.h>
@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "simba/core/checkpoint.hpp"
-#include "simba/rl/env_checkpoint.hpp"
+#include "simba/rl/envs/env_checkpoint.hpp"
 #include "simba/rl/envs/pendulum.hpp"
 
 namespace simba {

@@ -4,6 +4,7 @@
 // A test (simba_umbrella_includes_all_headers) fails when a header of these folders is missing.
 #pragma once
 
+#include "simba/rl/envs/env_checkpoint.hpp"
 #include "simba/rl/envs/environment.hpp"
 #include "simba/rl/envs/lqr_distractor.hpp"
 #include "simba/rl/envs/lqr_policy_report.hpp"

@@ -5,7 +5,9 @@
 // A test (simba_umbrella_includes_all_headers) fails when a header of these folders is missing.
 #pragma once
 
+#include "simba/core/atomic_file.hpp"
 #include "simba/core/checkpoint.hpp"
+#include "simba/core/checkpoint_archive.hpp"
 #include "simba/core/crc32.hpp"
 #include "simba/core/error.hpp"
 #include "simba/core/gemm.hpp"
@@ -20,6 +22,7 @@
 #include "simba/layers/relu.hpp"
 #include "simba/layers/residual_block.hpp"
 #include "simba/layers/running_norm.hpp"
+#include "simba/layers/running_norm_checkpoint.hpp"
 #include "simba/layers/sequential.hpp"
 #include "simba/models/encoder.hpp"
 #include "simba/models/heads.hpp"
@@ -28,4 +31,6 @@
 #include "simba/models/simba_encoder.hpp"
 #include "simba/models/tanh_gaussian_head.hpp"
 #include "simba/models/value_head.hpp"
+#include "simba/nn/network_checkpoint.hpp"
 #include "simba/optim/adamw.hpp"
+#include "simba/optim/adamw_checkpoint.hpp"

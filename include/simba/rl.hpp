@@ -5,7 +5,6 @@
 
 #include "simba/rl/agent_checkpoint.hpp"
 #include "simba/rl/critic_plasticity.hpp"
-#include "simba/rl/env_checkpoint.hpp"
 #include "simba/rl/env_registry.hpp"
 #include "simba/rl/networks.hpp"
 #include "simba/rl/replay_buffer.hpp"

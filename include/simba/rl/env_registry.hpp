@@ -20,7 +20,7 @@
 #include "simba/core/checkpoint.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
-#include "simba/rl/env_checkpoint.hpp"
+#include "simba/rl/envs/env_checkpoint.hpp"
 #include "simba/rl/envs/environment.hpp"
 #include "simba/rl/envs/lqr_distractor.hpp"
 #include "simba/rl/envs/mountain_car_continuous.hpp"
