@@ -17,6 +17,7 @@
 #include <cmath>
 #include <limits>
 #include <set>
+#include <string>
 #include <vector>
 
 #include "simba/rl/replay_buffer.hpp"
@@ -294,6 +295,41 @@ TEST(ReplayBuffer, UniformIndexCoversTheRange) {
     ++counts[static_cast<std::size_t>(i)];
   }
   for (int c : counts) EXPECT_NEAR(c, 10000, 500);  // 5.8 standard deviations
+}
+
+// Issue 9: a capacity >= 2^31 ended in a bare std::bad_alloc. The limits are checked before any
+// arithmetic or allocation, naming the value and the limit.
+TEST(ReplayBuffer, SizesBeyondTheDocumentedLimitsAreRefusedBeforeAllocating) {
+  const auto refused = [](Index capacity, Index obs_dim, Index act_dim,
+                          const std::string& fragment) {
+    try {
+      Buffer b(capacity, obs_dim, act_dim);
+      ADD_FAILURE() << "accepted capacity " << capacity << ", dims " << obs_dim << ", " << act_dim;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  refused(Index{1} << 31, 3, 1, "capacity must be in [1, 1073741824], got 2147483648");
+  refused(std::numeric_limits<Index>::max(), 3, 1, "capacity must be in [1, 1073741824]");
+  refused(0, 3, 1, "capacity");
+  refused(10, Index{1} << 40, 1, "obs_dim and act_dim must be in [1, 16777216]");
+  refused(10, 3, std::numeric_limits<Index>::max(), "obs_dim and act_dim");
+  // Each factor within its limit, their product beyond the byte limit.
+  refused(Buffer::kMaxCapacity, Buffer::kMaxDim, Buffer::kMaxDim, "exceeds the limit of");
+  EXPECT_NO_THROW(Buffer(Buffer::kMaxDim / 8, 1, 1));
+}
+
+// Within the limits but beyond what the system provides (the observations alone are 2^47 bytes,
+// more than a 47-bit address space can map): the std::bad_alloc names the bytes asked for.
+TEST(ReplayBuffer, AnAllocationFailureSaysHowManyBytesWereAskedFor) {
+  try {
+    Buffer b(Buffer::kMaxCapacity, Index{1} << 15, 1);
+    ADD_FAILURE() << "allocated 2^48 bytes";
+  } catch (const std::bad_alloc& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot allocate 281492156579840 bytes"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

@@ -4,9 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "support/gradient_check.hpp"
 #include "support/shape_error.hpp"
@@ -652,6 +654,130 @@ TEST(SacErrors, InvalidConfigThrows) {
   expect_rejected(c, "initial_temperature");
   testing::expect_invalid_argument([] { Agent agent(0, kAct, tiny_config(1)); }, {"dimension"});
   EXPECT_NO_THROW(validate(SacConfig{}));
+}
+
+// Everything an update may change: parameters (actor, critics, targets, log_alpha), the three
+// optimisers' moments and step counts, the random engine and the update count.
+struct AgentSnapshot {
+  Eigen::VectorXd values;
+  std::vector<Eigen::VectorXd> moments;
+  std::vector<std::int64_t> steps;
+  Rng rng;
+  std::int64_t updates = 0;
+  double alpha = 0;
+};
+
+AgentSnapshot snapshot(Agent& agent) {
+  AgentSnapshot s;
+  s.values = all_values(agent);
+  const auto add = [&](const AdamW<double>& opt) {
+    s.moments.push_back(opt.exp_avg());
+    s.moments.push_back(opt.exp_avg_sq());
+    s.steps.push_back(opt.step_count());
+  };
+  add(agent.actor_optimizer());
+  for (int i = 0; i < agent.num_critics(); ++i) add(agent.critic_optimizer(i));
+  add(agent.temperature_optimizer());
+  s.rng = agent.rng();
+  s.updates = agent.updates();
+  s.alpha = agent.alpha();
+  return s;
+}
+
+void expect_same(const AgentSnapshot& a, const AgentSnapshot& b) {
+  EXPECT_TRUE(same_bits(a.values, b.values));
+  ASSERT_EQ(a.moments.size(), b.moments.size());
+  for (std::size_t i = 0; i < a.moments.size(); ++i)
+    EXPECT_TRUE(same_bits(a.moments[i], b.moments[i])) << "moment " << i;
+  EXPECT_EQ(a.steps, b.steps);
+  EXPECT_TRUE(a.rng == b.rng);
+  EXPECT_EQ(a.updates, b.updates);
+  EXPECT_EQ(a.alpha, b.alpha);
+}
+
+// Issue 9: an update on a batch with a NaN observation or reward turned every parameter NaN.
+TEST(SacErrors, UpdateRefusesNonFiniteBatchesAndLeavesTheAgentExactlyAsBefore) {
+  Agent agent(kObs, kAct, tiny_config(2));
+  Rng rng(21);
+  warm_up(agent, rng);
+  const AgentSnapshot before = snapshot(agent);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  const auto refused = [&](Batch b, const std::string& what) {
+    try {
+      agent.update(b);
+      ADD_FAILURE() << "no exception for a non-finite " << what;
+    } catch (const std::domain_error& e) {
+      EXPECT_NE(std::string(e.what()).find("Sac::update: " + what), std::string::npos) << e.what();
+    }
+    expect_same(snapshot(agent), before);
+  };
+  Batch b = random_batch(rng, 5);
+  b.obs(1, 3) = nan;
+  refused(b, "obs(1, 3)");
+  b = random_batch(rng, 5);
+  b.reward(0, 2) = nan;
+  refused(b, "reward(0, 2)");
+  b = random_batch(rng, 5);
+  b.next_obs(0, 4) = -inf;
+  refused(b, "next_obs(0, 4)");
+  b = random_batch(rng, 5);
+  b.action(1, 0) = inf;
+  refused(b, "action(1, 0)");
+  b = random_batch(rng, 5);
+  b.terminated(0, 1) = nan;
+  refused(b, "terminated(0, 1)");
+  b = random_batch(rng, 5);
+  b.terminated(0, 1) = 2;
+  refused(b, "terminated(0, 1)");
+  // The agent still trains on a good batch afterwards.
+  agent.update(random_batch(rng, 5));
+  EXPECT_TRUE(all_values(agent).allFinite());
+  EXPECT_EQ(agent.updates(), before.updates + 1);
+}
+
+// Issue 9: act checked finiteness in double and then cast to float, so 1e39 gave a NaN action.
+TEST(SacErrors, ActRefusesObservationsBeyondTheScalarsRange) {
+  Sac<float> agent(kObs, kAct, tiny_config(1));
+  const Rng rng_before = agent.rng();
+  Eigen::VectorXd obs = Eigen::VectorXd::Ones(kObs);
+  obs(0) = 1e39;
+  for (const bool deterministic : {true, false})
+    testing::expect_invalid_argument([&] { agent.act(obs, deterministic); },
+                                     {"Sac::act", "scalar"});
+  EXPECT_TRUE(agent.rng() == rng_before);
+  // Finite in float, but the first Linear layer overflows: refused too, and the engine is as
+  // before.
+  obs(0) = 3e38;
+  for (const bool deterministic : {true, false})
+    EXPECT_THROW(agent.act(obs, deterministic), std::domain_error);
+  EXPECT_TRUE(agent.rng() == rng_before);
+  obs(0) = 1e6;
+  EXPECT_TRUE(agent.act(obs, true).allFinite());
+}
+
+// Issue 9: replay_ratio 1e17 hung the loop; batch sizes and capacities >= 2^31 ended in a bare
+// std::bad_alloc.
+TEST(SacErrors, ConfigBoundsAreCheckedNamingTheFieldAndTheLimit) {
+  const auto rejected = [](const SacConfig& c, std::initializer_list<std::string> fragments) {
+    testing::expect_invalid_argument([&] { validate(c); }, fragments);
+    testing::expect_invalid_argument([&] { Sac<float> agent(kObs, kAct, c); }, fragments);
+  };
+  SacConfig c = tiny_config(1);
+  c.replay_ratio = 1e17;
+  rejected(c, {"replay_ratio", "[0, 1024]", "1e+17"});
+  c.replay_ratio = std::numeric_limits<double>::infinity();
+  rejected(c, {"replay_ratio"});
+  c.replay_ratio = SacConfig::kMaxReplayRatio;
+  EXPECT_NO_THROW(validate(c));
+  c = tiny_config(1);
+  c.batch_size = Index{1} << 31;
+  rejected(c, {"batch_size", "[1, 1048576]", "2147483648"});
+  c = tiny_config(1);
+  c.buffer_capacity = Index{1} << 31;
+  rejected(c, {"buffer_capacity", "[1, 1073741824]", "2147483648"});
+  c.buffer_capacity = std::numeric_limits<Index>::max();
+  rejected(c, {"buffer_capacity"});
 }
 
 // --- 8. RSNorm.

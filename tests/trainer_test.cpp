@@ -5,6 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -358,6 +361,216 @@ TEST(Trainer, DeriveSeedSeparatesStreams) {
   EXPECT_NE(derive_seed(0, 1), derive_seed(0, 2));
   EXPECT_NE(derive_seed(0, 1), derive_seed(1, 1));
   EXPECT_EQ(derive_seed(5, 3), derive_seed(5, 3));
+}
+
+// --- Issue 9: bounded inputs, all-or-nothing steps.
+
+// `--steps 20 --warmup 10 --replay-ratio 1e17` never returned: the accumulator stopped changing
+// at 2^53. Now the ratio is refused naming the limit, and the largest allowed ratio runs exactly
+// its updates.
+TEST(TrainerBounds, ReplayRatio1e17IsRefusedAndTheMaximumRunsItsUpdatesExactly) {
+  SacConfig c = tiny_sac_config();
+  c.warmup_steps = 10;
+  c.replay_ratio = 1e17;
+  try {
+    Sac<float> agent(3, 1, c);
+    Trainer<Pendulum> t(agent, Pendulum(), Pendulum(), quiet_loop());
+    t.train(20);
+    ADD_FAILURE() << "replay_ratio 1e17 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("replay_ratio must be in [0, 1024], got 1e+17"),
+              std::string::npos)
+        << e.what();
+  }
+  c.replay_ratio = SacConfig::kMaxReplayRatio;
+  c.batch_size = 4;
+  Sac<float> agent(3, 1, c);
+  Trainer<Pendulum> t(agent, Pendulum(), Pendulum(), quiet_loop());
+  t.train(12);
+  EXPECT_EQ(t.updates(), 2 * 1024);
+  EXPECT_EQ(t.replay_accumulator(), 0.0);
+}
+
+// After n steps from 0, exactly floor(n * r') updates, r' = the ratio with its fraction on the
+// 2^-52 grid, and the accumulator is exactly the remaining fraction.
+TEST(TrainerBounds, ReplayAccumulatorIsExactOverAMillionSteps) {
+  __extension__ using U128 = unsigned __int128;
+  for (const double r : {0.3, 0.1, 1.0 / 3.0, 2.7, 1023.999, 0.5, 1e-17}) {
+    const double whole = std::floor(r);
+    const auto units = static_cast<std::uint64_t>(std::nearbyint(std::ldexp(r - whole, 52)));
+    double acc = 0;
+    std::int64_t total = 0;
+    const std::int64_t n = 1'000'000;
+    for (std::int64_t i = 0; i < n; ++i) total += replay_updates_for_step(r, acc);
+    const U128 scaled = static_cast<U128>(n) * units;
+    const auto expected = static_cast<std::int64_t>(n * static_cast<std::int64_t>(whole) +
+                                                    static_cast<std::int64_t>(scaled >> 52));
+    EXPECT_EQ(total, expected) << r;
+    const auto rest = static_cast<std::uint64_t>(scaled & ((U128{1} << 52) - 1));
+    EXPECT_EQ(acc, std::ldexp(static_cast<double>(rest), -52)) << r;
+  }
+  double acc = 0.75;
+  EXPECT_EQ(replay_updates_for_step(SacConfig::kMaxReplayRatio, acc), 1024);
+  EXPECT_EQ(acc, 0.75);
+  EXPECT_THROW(replay_updates_for_step(1e17, acc), std::invalid_argument);
+  EXPECT_THROW(replay_updates_for_step(std::nan(""), acc), std::invalid_argument);
+}
+
+// `--eval-episodes 4294967297` ran 1 episode (static_cast<int>); the field is now 64-bit and
+// bounded.
+TEST(TrainerBounds, EvalEpisodesBeyondTheLimitAreRefusedNotTruncated) {
+  Sac<float> agent(3, 1, tiny_sac_config());
+  TrainerConfig tc = quiet_loop();
+  tc.eval_episodes = 4294967297;
+  try {
+    Trainer<Pendulum> t(agent, Pendulum(), Pendulum(), tc);
+    ADD_FAILURE() << "eval_episodes 4294967297 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("eval_episodes must be in [1, 1000000], got 4294967297"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// A copyable task whose next step can be made faulty through a switch shared by all copies (so
+// that the trainer's rollback of the environment does not also undo the fault): observation
+// [x, t], reward -x^2, truncated after 7 steps.
+class FaultyEnv {
+ public:
+  enum Fault { kNone, kNanReward, kHugeObservation };
+  explicit FaultyEnv(std::shared_ptr<Fault> fault) : fault_(std::move(fault)) {}
+  Index observation_dim() const { return 2; }
+  Index action_dim() const { return 1; }
+  int max_episode_steps() const { return 7; }
+  const Eigen::VectorXd& reset(Rng& rng) {
+    t_ = 0;
+    x_ = uniform(rng, -1.0, 1.0);
+    write();
+    return obs_;
+  }
+  envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action) {
+    ++t_;
+    ++total_steps_;
+    x_ = 0.9 * x_ + 0.1 * action[0];
+    write();
+    double reward = -x_ * x_;
+    if (*fault_ == kNanReward) reward = std::numeric_limits<double>::quiet_NaN();
+    if (*fault_ == kHugeObservation) obs_[0] = 1e39;  // finite in double, not in float
+    return envs::StepResult{obs_, reward, false, t_ == 7};
+  }
+  int total_steps() const { return total_steps_; }
+  int elapsed() const { return t_; }
+  double x() const { return x_; }
+
+ private:
+  void write() {
+    obs_[0] = x_;
+    obs_[1] = t_;
+  }
+  std::shared_ptr<Fault> fault_;
+  double x_ = 0;
+  int t_ = 0, total_steps_ = 0;
+  Eigen::VectorXd obs_ = Eigen::VectorXd::Zero(2);
+};
+
+// Everything of a trainer that one step can change.
+struct TrainerSnapshot {
+  int env_total = 0, env_elapsed = 0;
+  double env_x = 0;
+  Eigen::VectorXd mean, var;
+  double count = 0;
+  Index buffer_size = 0, buffer_position = 0;
+  Eigen::MatrixXf buffer_obs, buffer_next_obs, buffer_actions;
+  Eigen::RowVectorXf buffer_rewards;
+  std::int64_t env_steps = 0, episodes = 0, updates = 0;
+  double accumulator = 0;
+  Eigen::VectorXd observation;
+  Rng rng, env_rng, agent_rng;
+  Eigen::VectorXf actor;
+};
+
+TrainerSnapshot snapshot(Trainer<FaultyEnv>& t) {
+  TrainerSnapshot s;
+  s.env_total = t.train_env().total_steps();
+  s.env_elapsed = t.train_env().elapsed();
+  s.env_x = t.train_env().x();
+  s.mean = t.agent().rsnorm().mean();
+  s.var = t.agent().rsnorm().var();
+  s.count = t.agent().rsnorm().count();
+  s.buffer_size = t.buffer().size();
+  s.buffer_position = t.buffer().position();
+  s.buffer_obs = t.buffer().observations();
+  s.buffer_next_obs = t.buffer().next_observations();
+  s.buffer_actions = t.buffer().actions();
+  s.buffer_rewards = t.buffer().rewards();
+  s.env_steps = t.env_steps();
+  s.episodes = t.episodes();
+  s.updates = t.updates();
+  s.accumulator = t.replay_accumulator();
+  s.observation = t.observation();
+  s.rng = t.rng();
+  s.env_rng = t.env_rng();
+  s.agent_rng = t.agent().rng();
+  s.actor = t.agent().actor().params().values();
+  return s;
+}
+
+void expect_same(const TrainerSnapshot& a, const TrainerSnapshot& b) {
+  EXPECT_EQ(a.env_total, b.env_total);
+  EXPECT_EQ(a.env_elapsed, b.env_elapsed);
+  EXPECT_EQ(a.env_x, b.env_x);
+  EXPECT_EQ(a.mean, b.mean);
+  EXPECT_EQ(a.var, b.var);
+  EXPECT_EQ(a.count, b.count);
+  EXPECT_EQ(a.buffer_size, b.buffer_size);
+  EXPECT_EQ(a.buffer_position, b.buffer_position);
+  EXPECT_EQ(a.buffer_obs, b.buffer_obs);
+  EXPECT_EQ(a.buffer_next_obs, b.buffer_next_obs);
+  EXPECT_EQ(a.buffer_actions, b.buffer_actions);
+  EXPECT_EQ(a.buffer_rewards, b.buffer_rewards);
+  EXPECT_EQ(a.env_steps, b.env_steps);
+  EXPECT_EQ(a.episodes, b.episodes);
+  EXPECT_EQ(a.updates, b.updates);
+  EXPECT_EQ(a.accumulator, b.accumulator);
+  EXPECT_EQ(a.observation, b.observation);
+  EXPECT_TRUE(a.rng == b.rng);
+  EXPECT_TRUE(a.env_rng == b.env_rng);
+  EXPECT_TRUE(a.agent_rng == b.agent_rng);
+  EXPECT_EQ(a.actor, b.actor);
+}
+
+// `Trainer::step` on a NaN reward threw with the environment stepped and RSNorm updated but the
+// step counter not. A refused step now changes nothing, in warm-up and while training, and a run
+// whose faulty step was refused continues bit for bit like one that never met the fault.
+TEST(TrainerBounds, ARefusedStepLeavesTheTrainerItsAgentAndTheEnvironmentUnchanged) {
+  SacConfig c = tiny_sac_config();
+  c.warmup_steps = 10;
+  c.replay_ratio = 0.5;
+  const auto fault = std::make_shared<FaultyEnv::Fault>(FaultyEnv::kNone);
+  const auto never = std::make_shared<FaultyEnv::Fault>(FaultyEnv::kNone);
+  Sac<float> agent(2, 1, c), reference_agent(2, 1, c);
+  static_assert(Trainer<FaultyEnv>::kEnvRollback);
+  Trainer<FaultyEnv> t(agent, FaultyEnv(fault), FaultyEnv(fault), quiet_loop());
+  Trainer<FaultyEnv> reference(reference_agent, FaultyEnv(never), FaultyEnv(never), quiet_loop());
+  for (const std::int64_t at : {5, 9, 15, 24}) {  // warm-up, last warm-up step, training
+    t.train(at);
+    reference.train(at);
+    for (const auto kind : {FaultyEnv::kNanReward, FaultyEnv::kHugeObservation}) {
+      const TrainerSnapshot before = snapshot(t);
+      *fault = kind;
+      try {
+        t.step();
+        ADD_FAILURE() << "faulty step accepted at " << at;
+      } catch (const std::domain_error& e) {
+        EXPECT_NE(std::string(e.what()).find("Trainer::step"), std::string::npos) << e.what();
+      }
+      *fault = FaultyEnv::kNone;
+      expect_same(snapshot(t), before);
+    }
+  }
+  t.train(40);
+  reference.train(40);
+  expect_same(snapshot(t), snapshot(reference));
 }
 
 }  // namespace

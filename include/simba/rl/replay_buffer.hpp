@@ -6,8 +6,10 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <new>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "simba/core/error.hpp"
 #include "simba/core/random.hpp"
@@ -35,9 +37,25 @@ inline Index uniform_index(Rng& rng, Index n) {
 //   terminated, truncated (1 x B, flags as 0/1). Nothing is allocated unless B changes.
 //   The storage accessors and restore() let a checkpoint save and reload the buffer exactly.
 // Storage is allocated in full by the constructor (capacity * (2 obs_dim + act_dim + 3) scalars).
+// Limits, checked before any arithmetic: capacity <= kMaxCapacity, obs_dim and act_dim <=
+// kMaxDim, and the storage's bytes <= kMaxBytes; std::invalid_argument names the value and the
+// limit. If the system cannot provide storage within those limits, ReplayBufferAllocationError (a
+// std::bad_alloc) says how many bytes were asked for.
+class ReplayBufferAllocationError : public std::bad_alloc {
+ public:
+  explicit ReplayBufferAllocationError(std::string message) : message_(std::move(message)) {}
+  const char* what() const noexcept override { return message_.c_str(); }
+
+ private:
+  std::string message_;
+};
+
 template <typename Scalar>
 class ReplayBuffer {
  public:
+  static constexpr Index kMaxCapacity = Index{1} << 30;
+  static constexpr Index kMaxDim = Index{1} << 24;
+  static constexpr Index kMaxBytes = Index{1} << 50;  // 1 PiB, beyond any machine's memory
   struct Batch {
     Matrix<Scalar> obs;       // obs_dim x B
     Matrix<Scalar> action;    // act_dim x B
@@ -51,14 +69,32 @@ class ReplayBuffer {
 
   ReplayBuffer(Index capacity, Index obs_dim, Index act_dim)
       : capacity_(capacity), obs_dim_(obs_dim), act_dim_(act_dim) {
-    require(capacity > 0, kName, "capacity must be positive, got " + std::to_string(capacity));
-    require(obs_dim > 0 && act_dim > 0, kName, "dimensions must be positive");
-    obs_.setZero(obs_dim, capacity);
-    action_.setZero(act_dim, capacity);
-    next_obs_.setZero(obs_dim, capacity);
-    reward_.setZero(capacity);
-    terminated_.setZero(capacity);
-    truncated_.setZero(capacity);
+    require(capacity > 0 && capacity <= kMaxCapacity, kName,
+            "capacity must be in [1, " + std::to_string(kMaxCapacity) + "], got " +
+                std::to_string(capacity));
+    require(obs_dim > 0 && act_dim > 0 && obs_dim <= kMaxDim && act_dim <= kMaxDim, kName,
+            "obs_dim and act_dim must be in [1, " + std::to_string(kMaxDim) + "], got " +
+                std::to_string(obs_dim) + " and " + std::to_string(act_dim));
+    // Both factors are bounded above, so the column size cannot overflow; the product is compared
+    // by division so that it is never formed when it would exceed the limit.
+    const Index column_bytes = (2 * obs_dim + act_dim + 3) * static_cast<Index>(sizeof(Scalar));
+    require(capacity <= kMaxBytes / column_bytes, kName,
+            "capacity " + std::to_string(capacity) + " x " + std::to_string(column_bytes) +
+                " bytes per transition exceeds the limit of " + std::to_string(kMaxBytes) +
+                " bytes");
+    try {
+      obs_.setZero(obs_dim, capacity);
+      action_.setZero(act_dim, capacity);
+      next_obs_.setZero(obs_dim, capacity);
+      reward_.setZero(capacity);
+      terminated_.setZero(capacity);
+      truncated_.setZero(capacity);
+    } catch (const std::bad_alloc&) {
+      throw ReplayBufferAllocationError(std::string(kName) + ": cannot allocate " +
+                                        std::to_string(capacity * column_bytes) +
+                                        " bytes for capacity " + std::to_string(capacity) + " (" +
+                                        std::to_string(column_bytes) + " bytes per transition)");
+    }
   }
 
   Index capacity() const { return capacity_; }

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -75,21 +76,23 @@ class Sac {
   }
 
   // An action in [-1, 1]^A for one raw observation: tanh(mean) when deterministic, else a sample
-  // drawn with the agent's random engine. Does not change the RSNorm statistics.
+  // drawn with the agent's random engine (act_dim standard normal draws). Does not change the
+  // RSNorm statistics. The observation must be finite after conversion to Scalar (for float,
+  // |x| <= FLT_MAX), else std::invalid_argument; an observation so large that the networks
+  // overflow (a non-finite action) throws std::domain_error. Nothing changes when it throws.
   Eigen::VectorXd act(const Eigen::Ref<const Eigen::VectorXd>& obs, bool deterministic) {
     require_shape("Sac::act", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
-    require(obs.allFinite(), "Sac::act", "observation contains NaN or infinite values");
-    const Matrix<Scalar> normalized = rsnorm_.predict(obs.cast<Scalar>());
-    if (deterministic) return actor_.deterministic(normalized).template cast<double>();
-    Matrix<Scalar> noise(act_dim_, 1);
-    fill_standard_normal(noise, rng_);
-    return actor_.sample(normalized, noise).template cast<double>();
+    return act_checked(obs, deterministic).col(0);
   }
 
   // One SAC update on one batch of raw transitions, in the paper's order: (1) actor with the
   // pre-update critic, (2) temperature, (3) critic with targets from the updated actor and
   // temperature, (4) Polyak update of the target critic. Columns are samples; reward and
   // terminated are 1 x B. Only `terminated` stops bootstrapping.
+  // Every input is checked before anything changes: a wrong shape throws std::invalid_argument, a
+  // NaN or infinite value (or a `terminated` outside [0, 1]) std::domain_error naming the input,
+  // and the agent is then exactly as before (parameters, optimiser states, temperature, random
+  // engine, update count). Finite inputs so large that the losses overflow Scalar are not caught.
   SacUpdateStats update(const ConstMatrixRef<Scalar>& obs, const ConstMatrixRef<Scalar>& action,
                         const ConstMatrixRef<Scalar>& reward,
                         const ConstMatrixRef<Scalar>& next_obs,
@@ -263,6 +266,32 @@ class Sac {
     return c;
   }
 
+  // The shared part of act and act_batch: converts to Scalar and checks, normalises, draws one
+  // noise column per observation (column by column) and checks the actions.
+  Eigen::MatrixXd act_checked(const Eigen::Ref<const Eigen::MatrixXd>& obs, bool deterministic) {
+    const Matrix<Scalar> x = obs.cast<Scalar>();
+    require(x.allFinite(), "Sac::act",
+            "observation contains NaN or infinite values (or values beyond the range of the "
+            "agent's scalar)");
+    const Matrix<Scalar> normalized = rsnorm_.predict(x);
+    Eigen::MatrixXd action;
+    const Rng before = rng_;
+    if (deterministic) {
+      action = actor_.deterministic(normalized).template cast<double>();
+    } else {
+      Matrix<Scalar> noise(act_dim_, x.cols());
+      fill_standard_normal(noise, rng_);
+      action = actor_.sample(normalized, noise).template cast<double>();
+    }
+    if (!action.allFinite()) {
+      rng_ = before;
+      throw std::domain_error(
+          "Sac::act: the action is not finite (the observation is so large that the networks "
+          "overflow the agent's scalar); nothing changed");
+    }
+    return action;
+  }
+
   void check_batch(const ConstMatrixRef<Scalar>& obs, const ConstMatrixRef<Scalar>& action,
                    const ConstMatrixRef<Scalar>& reward, const ConstMatrixRef<Scalar>& next_obs,
                    const ConstMatrixRef<Scalar>& terminated) const {
@@ -273,6 +302,26 @@ class Sac {
     require_shape("Sac::update", "reward", reward, 1, b);
     require_shape("Sac::update", "next_obs", next_obs, obs_dim_, b);
     require_shape("Sac::update", "terminated", terminated, 1, b);
+    require_finite("obs", obs);
+    require_finite("action", action);
+    require_finite("reward", reward);
+    require_finite("next_obs", next_obs);
+    require_finite("terminated", terminated);
+    for (Index j = 0; j < b; ++j)
+      if (!(terminated(0, j) >= 0 && terminated(0, j) <= 1))
+        throw std::domain_error("Sac::update: terminated(0, " + std::to_string(j) +
+                                ") is outside [0, 1]; the agent is unchanged");
+  }
+
+  static void require_finite(const char* what, const ConstMatrixRef<Scalar>& m) {
+    if (m.allFinite()) return;
+    for (Index j = 0; j < m.cols(); ++j)
+      for (Index i = 0; i < m.rows(); ++i)
+        if (!std::isfinite(m(i, j)))
+          throw std::domain_error(std::string("Sac::update: ") + what + "(" + std::to_string(i) +
+                                  ", " + std::to_string(j) + ") is not finite (" +
+                                  std::to_string(static_cast<double>(m(i, j))) +
+                                  "); the agent is unchanged");
   }
 
   // min_q_ (1 x B) = min over networks of their forward on x; argmin_ records which one.

@@ -5,12 +5,26 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <string>
 
 #include "simba/core/error.hpp"
 #include "simba/rl/networks.hpp"
 
 namespace simba {
+
+namespace detail {
+// Shortest round-tripping text of a double, for messages ("1024", "1e+17", "0.3").
+inline std::string number_text(double v) {
+  char buf[40];
+  for (int digits = 1; digits <= 17; ++digits) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+}  // namespace detail
 
 struct SacConfig {
   NetworkConfig actor{"simba", 128, 1};
@@ -41,6 +55,13 @@ struct SacConfig {
   Index warmup_action_repeat = 1;
   double replay_ratio = 2.0;  // updates per environment step (fractions accumulate)
   std::uint64_t seed = 0;
+
+  // Upper bounds, checked by validate() before any arithmetic on the values. A step runs at most
+  // kMaxReplayRatio + 1 updates; the replay buffer's bytes must also fit in memory (ReplayBuffer
+  // checks its byte size before allocating).
+  static constexpr double kMaxReplayRatio = 1024;
+  static constexpr Index kMaxBatchSize = Index{1} << 20;       // 1,048,576
+  static constexpr Index kMaxBufferCapacity = Index{1} << 30;  // 1,073,741,824
 };
 
 // The authors' discount heuristic: T = max_episode_steps / action_repeat,
@@ -68,13 +89,22 @@ inline void validate(const SacConfig& c) {
   finite_nonneg(c.actor_weight_decay, "actor_weight_decay");
   finite_nonneg(c.critic_weight_decay, "critic_weight_decay");
   finite_nonneg(c.target_entropy_scale, "target_entropy_scale");
-  finite_nonneg(c.replay_ratio, "replay_ratio");
+  require(std::isfinite(c.replay_ratio) && c.replay_ratio >= 0 &&
+              c.replay_ratio <= SacConfig::kMaxReplayRatio,
+          where,
+          "replay_ratio must be in [0, " + detail::number_text(SacConfig::kMaxReplayRatio) +
+              "], got " + detail::number_text(c.replay_ratio));
   require(c.initial_temperature > 0 && std::isfinite(c.initial_temperature), where,
           "initial_temperature must be positive");
   require(c.tau >= 0 && c.tau <= 1, where, "tau must be in [0, 1]");
   require(c.gamma >= 0 && c.gamma <= 1, where, "gamma must be in [0, 1]");
-  require(c.batch_size > 0, where, "batch_size must be positive");
-  require(c.buffer_capacity > 0, where, "buffer_capacity must be positive");
+  const auto in_range = [&](Index v, Index max, const char* name) {
+    require(v > 0 && v <= max, where,
+            std::string(name) + " must be in [1, " + std::to_string(max) + "], got " +
+                std::to_string(v));
+  };
+  in_range(c.batch_size, SacConfig::kMaxBatchSize, "batch_size");
+  in_range(c.buffer_capacity, SacConfig::kMaxBufferCapacity, "buffer_capacity");
   require(c.warmup_steps >= 0, where, "warmup_steps must be >= 0");
   require(c.warmup_action_repeat >= 1, where, "warmup_action_repeat must be >= 1");
 }

@@ -8,8 +8,10 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -30,10 +32,12 @@ namespace simba {
 // ratio, batch size, buffer capacity, seed).
 struct TrainerConfig {
   std::int64_t eval_every = 5000;  // evaluate after every multiple of this many env steps; 0: never
-  int eval_episodes = 10;
+  std::int64_t eval_episodes = 10;    // in [1, kMaxEvalEpisodes]
   bool eval_at_start = true;          // also evaluate the untrained agent before the first step
   std::int64_t checkpoint_every = 0;  // save after every multiple of this many env steps; 0: never
   std::string checkpoint_path;        // where periodic checkpoints go
+
+  static constexpr std::int64_t kMaxEvalEpisodes = 1'000'000;
 };
 
 // M deterministic evaluation episodes. std is the population standard deviation.
@@ -83,6 +87,28 @@ inline std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t stream) {
   return z ^ (z >> 31);
 }
 
+// The replay-ratio accumulator, exact. The ratio r in [0, SacConfig::kMaxReplayRatio] is used as
+// its whole part q plus its fraction rounded to a multiple of 2^-52 (r' = q + f); the accumulator
+// stays a multiple of 2^-52 in [0, 1), so every sum below is exact and the accumulator can never
+// freeze (a growing double accumulator stops changing at 2^53). Returns the number of updates of
+// one env step, q or q + 1, and advances `accumulator`; after n steps from 0, exactly
+// floor(n * r') updates have run. Throws std::invalid_argument for a ratio out of range.
+inline std::int64_t replay_updates_for_step(double ratio, double& accumulator) {
+  require(std::isfinite(ratio) && ratio >= 0 && ratio <= SacConfig::kMaxReplayRatio,
+          "replay_updates_for_step", "replay ratio out of [0, kMaxReplayRatio]");
+  const double whole = std::floor(ratio);
+  const double fraction = std::ldexp(std::nearbyint(std::ldexp(ratio - whole, 52)), -52);
+  // A value outside the grid (only from a hand-made checkpoint) is put back on it.
+  double acc = std::ldexp(std::nearbyint(std::ldexp(accumulator, 52)), -52) + fraction;
+  std::int64_t updates = static_cast<std::int64_t>(whole);
+  while (acc >= 1.0) {  // at most twice: acc < 2
+    acc -= 1.0;
+    ++updates;
+  }
+  accumulator = acc;
+  return updates;
+}
+
 // Trains a Sac agent on one environment. Each env step:
 //   1. the agent's RSNorm statistics take the observation it acts from (Sac::observe), during
 //      warm-up too;
@@ -120,12 +146,16 @@ class Trainer {
     check_env(eval_env_, "evaluation");
     require(config_.eval_every >= 0 && config_.checkpoint_every >= 0, "Trainer",
             "eval_every and checkpoint_every must be >= 0");
-    require(config_.eval_episodes > 0, "Trainer", "eval_episodes must be positive");
+    require(config_.eval_episodes > 0 && config_.eval_episodes <= TrainerConfig::kMaxEvalEpisodes,
+            "Trainer",
+            "eval_episodes must be in [1, " + std::to_string(TrainerConfig::kMaxEvalEpisodes) +
+                "], got " + std::to_string(config_.eval_episodes));
     require(config_.checkpoint_every == 0 || !config_.checkpoint_path.empty(), "Trainer",
             "checkpoint_every needs a checkpoint_path");
     require(config_.checkpoint_every == 0 || has_env_checkpoint_v<Env>, "Trainer",
             "checkpoints need an EnvCheckpoint specialisation for the environment type");
     obs_ = train_env_.reset(env_rng_);
+    if constexpr (kEnvRollback) env_backup_.emplace(train_env_);
     session_start_ = Clock::now();
     start_rate_window();
   }
@@ -139,41 +169,21 @@ class Trainer {
   }
 
   // One env step with everything that follows it (updates, evaluation, checkpoint).
+  //
+  // The transition is all-or-nothing: if acting, the environment's step or the transition's check
+  // throws (e.g. std::domain_error for a reward or observation that is not finite in Scalar), the
+  // trainer is exactly as before the call: the RSNorm statistics, the trainer's, the agent's and
+  // the reset engines, the held action, the buffer, the counters, the episode and the training
+  // environment (restored from a copy taken before the step; see kEnvRollback). The updates that
+  // follow a committed transition work on validated data (Sac::update has the strong guarantee).
   void step() {
     if (env_steps_ == 0 && config_.eval_at_start && config_.eval_every > 0 && !started_) report();
     started_ = true;
-    const Index warmup = agent_.config().warmup_steps;
-    const bool warm = env_steps_ < warmup;
-    agent_.observe(obs_);
-    if (warm) {
-      // Between multiples of warmup_action_repeat, action_ still holds the last draw.
-      if (env_steps_ % agent_.config().warmup_action_repeat == 0)
-        for (Index i = 0; i < action_.size(); ++i) action_[i] = uniform(rng_, -1.0, 1.0);
-    } else {
-      action_ = agent_.act(obs_, false);
-    }
-    const envs::StepResult r = train_env_.step(action_);
-    buffer_.add(obs_, action_, r.reward, r.observation, r.terminated, r.truncated);
-    episode_return_ += r.reward;
-    ++episode_length_;
-    ++env_steps_;
-    if (r.terminated || r.truncated) {
-      ++episodes_;
-      if (callbacks_.on_episode)
-        callbacks_.on_episode(
-            {env_steps_, episodes_, episode_return_, episode_length_, r.terminated});
-      episode_return_ = 0;
-      episode_length_ = 0;
-      obs_ = train_env_.reset(env_rng_);
-    } else {
-      obs_ = r.observation;
-    }
+    const bool warm = env_steps_ < agent_.config().warmup_steps;
+    transition(warm);
     if (!warm) {
-      accumulator_ += agent_.config().replay_ratio;
-      while (accumulator_ >= 1.0) {
-        accumulator_ -= 1.0;
-        update_once();
-      }
+      const std::int64_t n = replay_updates_for_step(agent_.config().replay_ratio, accumulator_);
+      for (std::int64_t i = 0; i < n; ++i) update_once();
     }
     if (config_.eval_every > 0 && env_steps_ % config_.eval_every == 0) report();
     if constexpr (has_env_checkpoint_v<Env>) {
@@ -182,12 +192,19 @@ class Trainer {
     }
   }
 
+  // Whether a refused step also restores the training environment: true for copy-constructible and
+  // copy-assignable environment types (the trainer assigns a copy before each step; for the toy
+  // tasks and AnyEnv that copies a few vectors and allocates nothing). For other types a refused
+  // step leaves the environment advanced while the rest of the trainer is unchanged.
+  static constexpr bool kEnvRollback =
+      std::is_copy_constructible_v<Env> && std::is_copy_assignable_v<Env>;
+
   // Runs eval_episodes deterministic episodes on the evaluation env. Changes nothing the training
   // depends on.
   EvalResult evaluate() {
     Rng rng(derive_seed(agent_.config().seed, 3));
     EvalResult result;
-    for (int e = 0; e < config_.eval_episodes; ++e) {
+    for (std::int64_t e = 0; e < config_.eval_episodes; ++e) {
       Eigen::VectorXd obs = eval_env_.reset(rng);
       double total = 0;
       for (;;) {
@@ -391,6 +408,85 @@ class Trainer {
                 " environment's observation/action dimensions differ from the agent's");
   }
 
+  // Steps 1-3 of the class comment, all-or-nothing (see step()).
+  void transition(bool warm) {
+    save_for_rollback();
+    bool committed = false;
+    try {
+      agent_.observe(obs_);
+      if (warm) {
+        // Between multiples of warmup_action_repeat, action_ still holds the last draw.
+        if (env_steps_ % agent_.config().warmup_action_repeat == 0)
+          for (Index i = 0; i < action_.size(); ++i) action_[i] = uniform(rng_, -1.0, 1.0);
+      } else {
+        action_ = agent_.act(obs_, false);
+      }
+      const envs::StepResult r = train_env_.step(action_);
+      check_transition(r);
+      // Commit: nothing below can fail on the checked values.
+      buffer_.add(obs_, action_, r.reward, r.observation, r.terminated, r.truncated);
+      committed = true;
+      episode_return_ += r.reward;
+      ++episode_length_;
+      ++env_steps_;
+      if (r.terminated || r.truncated) {
+        ++episodes_;
+        const EpisodeReport done{env_steps_, episodes_, episode_return_, episode_length_,
+                                 r.terminated};
+        episode_return_ = 0;
+        episode_length_ = 0;
+        obs_ = train_env_.reset(env_rng_);
+        if (callbacks_.on_episode) callbacks_.on_episode(done);
+      } else {
+        obs_ = r.observation;
+      }
+    } catch (...) {
+      if (!committed) rollback();
+      throw;
+    }
+  }
+
+  // The reward and next observation must be finite in Scalar (what the buffer stores).
+  void check_transition(const envs::StepResult& r) const {
+    const auto refuse = [&](const std::string& what) {
+      throw std::domain_error("Trainer::step: the training environment returned " + what +
+                              " at env step " + std::to_string(env_steps_ + 1) +
+                              "; the trainer, its agent and (if kEnvRollback) the environment "
+                              "are unchanged");
+    };
+    if (!std::isfinite(static_cast<Scalar>(r.reward)))
+      refuse("a reward that is not finite in the agent's scalar (" + std::to_string(r.reward) +
+             ")");
+    if (r.observation.size() != agent_.observation_dim())
+      refuse("an observation of " + std::to_string(r.observation.size()) + " values, expected " +
+             std::to_string(agent_.observation_dim()));
+    for (Index i = 0; i < r.observation.size(); ++i)
+      if (!std::isfinite(static_cast<Scalar>(r.observation[i])))
+        refuse("an observation whose entry " + std::to_string(i) +
+               " is not finite in the agent's scalar (" + std::to_string(r.observation[i]) + ")");
+  }
+
+  // Everything transition() may change before its commit point. The copies reuse their storage
+  // after the first step.
+  void save_for_rollback() {
+    const RunningNorm<Scalar>& norm = agent_.rsnorm();
+    backup_mean_ = norm.mean();
+    backup_var_ = norm.var();
+    backup_count_ = norm.count();
+    backup_agent_rng_ = agent_.rng();
+    backup_rng_ = rng_;
+    backup_action_ = action_;
+    if constexpr (kEnvRollback) *env_backup_ = train_env_;
+  }
+
+  void rollback() {
+    agent_.rsnorm().set_statistics(backup_mean_, backup_var_, backup_count_);
+    agent_.rng() = backup_agent_rng_;
+    rng_ = backup_rng_;
+    action_ = backup_action_;
+    if constexpr (kEnvRollback) train_env_ = *env_backup_;
+  }
+
   void update_once() {
     buffer_.sample(agent_.config().batch_size, rng_, batch_);
     const SacUpdateStats s = agent_.update(batch_);
@@ -451,6 +547,10 @@ class Trainer {
 
   Sac<Scalar>& agent_;
   Env train_env_, eval_env_;
+  std::optional<Env> env_backup_;  // set when kEnvRollback
+  Eigen::VectorXd backup_mean_, backup_var_, backup_action_;
+  double backup_count_ = 0;
+  Rng backup_agent_rng_, backup_rng_;
   TrainerConfig config_;
   TrainerCallbacks callbacks_;
   Rng rng_, env_rng_;
