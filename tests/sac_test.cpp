@@ -780,6 +780,80 @@ TEST(SacErrors, ConfigBoundsAreCheckedNamingTheFieldAndTheLimit) {
   rejected(c, {"buffer_capacity"});
 }
 
+// --- Batched acting (issue 10 item 7).
+
+// act_batch draws what N single calls draw (column by column), leaves the engine where they would,
+// equals the actor's batched products on those draws bit for bit, agrees with the single calls to
+// rounding (bit for bit for one column) and changes no RSNorm statistic.
+template <typename Scalar>
+void check_act_batch(double single_call_tolerance) {
+  Sac<Scalar> agent(kObs, kAct, tiny_config(2));
+  Rng rng(31);
+  for (int i = 0; i < 20; ++i) agent.observe(random_batch(rng, 1).obs.col(0));
+  const Eigen::VectorXd mean = agent.rsnorm().mean();
+  const double count = agent.rsnorm().count();
+  for (const Index n : {1, 2, 7, 33}) {
+    const Mat obs = random_batch(rng, n).obs;
+    const Matrix<Scalar> obs_n = agent.rsnorm().predict(obs.cast<Scalar>());
+    for (const bool deterministic : {true, false}) {
+      const Rng start = agent.rng();
+      const Mat batch = agent.act_batch(obs, deterministic);
+      ASSERT_EQ(batch.rows(), kAct);
+      ASSERT_EQ(batch.cols(), n);
+      const Rng after_batch = agent.rng();
+
+      Rng draws = start;
+      Matrix<Scalar> noise(kAct, n);
+      fill_standard_normal(noise, draws);
+      const Matrix<Scalar> by_actor =
+          deterministic ? agent.actor().deterministic(obs_n) : agent.actor().sample(obs_n, noise);
+      EXPECT_TRUE(same_bits(batch, by_actor.template cast<double>())) << n;
+      EXPECT_TRUE(after_batch == (deterministic ? start : draws)) << n;
+
+      agent.rng() = start;
+      Mat single(kAct, n);
+      for (Index j = 0; j < n; ++j) single.col(j) = agent.act(obs.col(j), deterministic);
+      EXPECT_TRUE(agent.rng() == after_batch) << n;
+      if (n == 1)
+        EXPECT_TRUE(same_bits(batch, single));
+      else
+        EXPECT_LE((batch - single).cwiseAbs().maxCoeff(), single_call_tolerance) << n;
+      EXPECT_TRUE((batch.array().abs() <= 1.0).all());
+    }
+  }
+  EXPECT_TRUE(same_bits(agent.rsnorm().mean(), mean));
+  EXPECT_EQ(agent.rsnorm().count(), count);
+}
+
+TEST(SacActBatch, DrawsWhatSingleCallsDrawAndAgreesWithThemInDouble) {
+  check_act_batch<double>(1e-12);
+}
+
+TEST(SacActBatch, DrawsWhatSingleCallsDrawAndAgreesWithThemInFloat) {
+  check_act_batch<float>(1e-5);
+}
+
+TEST(SacActBatch, RefusesBadBatchesChangingNothing) {
+  Sac<float> agent(kObs, kAct, tiny_config(1));
+  const Rng before = agent.rng();
+  Mat obs = Mat::Ones(kObs, 4);
+  obs(2, 3) = 1e39;  // beyond float
+  for (const bool deterministic : {true, false})
+    testing::expect_invalid_argument([&] { agent.act_batch(obs, deterministic); },
+                                     {"Sac::act", "scalar"});
+  obs(2, 3) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(agent.act_batch(obs, false), std::invalid_argument);
+  obs(2, 3) = 1;
+  obs(0, 3) = 3e38;  // finite in float, overflows the actor (as in ActRefuses... above)
+  for (const bool deterministic : {true, false})
+    EXPECT_THROW(agent.act_batch(obs, deterministic), std::domain_error);
+  testing::expect_invalid_argument([&] { agent.act_batch(Mat::Ones(kObs + 1, 4), true); },
+                                   {"Sac::act_batch", "observations", "4x4", "3xB"});
+  testing::expect_invalid_argument([&] { agent.act_batch(Mat(kObs, 0), true); },
+                                   {"Sac::act_batch", "0 columns"});
+  EXPECT_TRUE(agent.rng() == before);
+}
+
 // --- 8. RSNorm.
 
 TEST(SacRsnorm, OnlyObserveChangesStatistics) {

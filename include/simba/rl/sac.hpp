@@ -85,6 +85,23 @@ class Sac {
     return act_checked(obs, deterministic).col(0);
   }
 
+  // Actions for N raw observations at once (a vectorised environment): obs_dim x N -> act_dim x N,
+  // column j for observation j, in one pass through the actor. Same checks and guarantees as
+  // act(). The stochastic path draws act_dim x N standard normals column by column from the
+  // agent's engine: exactly the draws of N calls act(obs.col(0)), ..., act(obs.col(N - 1)) in
+  // that order, and the engine ends where they would leave it. Does not change the RSNorm
+  // statistics.
+  // Bits: with N = 1 the result is act()'s bit for bit. For N > 1 each column is bit-identical to
+  // what the actor's batched products give for those draws (actor().deterministic / sample on the
+  // normalised batch), and agrees with the single calls only to rounding: Eigen evaluates one
+  // column with matrix-vector and several with matrix-matrix kernels, which sum in different
+  // orders (measured: within 4e-6 in float at the paper's sizes, obs 17, actor h128).
+  Eigen::MatrixXd act_batch(const Eigen::Ref<const Eigen::MatrixXd>& obs, bool deterministic) {
+    require_shape("Sac::act_batch", "observations", obs, obs_dim_, kAnyDim);
+    require(obs.cols() > 0, "Sac::act_batch", "no observations (0 columns)");
+    return act_checked(obs, deterministic);
+  }
+
   // One SAC update on one batch of raw transitions, in the paper's order: (1) actor with the
   // pre-update critic, (2) temperature, (3) critic with targets from the updated actor and
   // temperature, (4) Polyak update of the target critic. Columns are samples; reward and
