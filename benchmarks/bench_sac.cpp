@@ -31,6 +31,7 @@ void run_update(benchmark::State& state, SacCase c) {
   config.actor = c.actor;
   config.critic = c.critic;
   config.num_critics = 1;
+  config.gamma = 0.99;
   simba::Sac<float> sac(c.obs_dim, c.act_dim, config);
 
   simba::Rng rng(21);

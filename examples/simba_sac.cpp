@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "presets.hpp"
 #include "simba/analysis/lqr_policy_report.hpp"
 #include "simba/rl/agent_checkpoint.hpp"
 #include "simba/rl/critic_plasticity.hpp"
@@ -222,15 +223,15 @@ Options parse_options(int argc, char** argv, bool& help) {
 
 // The run's full configuration: the preset with the flags applied.
 struct RunConfig {
-  simba::EnvPreset preset;
+  simba_examples::EnvPreset preset;
   simba::TrainerConfig trainer;
   int threads = 1;
 };
 
 RunConfig make_config(const Options& o) {
   RunConfig rc;
-  rc.preset = simba::env_preset(o.env, o.paper_sizes);
-  simba::EnvPreset& p = rc.preset;
+  rc.preset = simba_examples::env_preset(o.env, o.paper_sizes);
+  simba_examples::EnvPreset& p = rc.preset;
   simba::SacConfig& c = p.sac;
   if (o.steps) p.steps = *o.steps;
   if (o.seed) c.seed = static_cast<std::uint64_t>(*o.seed);
@@ -344,7 +345,7 @@ void prepare_csv(const std::filesystem::path& path, const char* header,
 std::string summary_json(const RunConfig& rc, const simba::Sac<float>& agent,
                          const simba::TrainingReport& last, std::int64_t env_steps,
                          double wall_seconds, const std::optional<simba::LqrPolicyReport>& lqr) {
-  const simba::EnvPreset& p = rc.preset;
+  const simba_examples::EnvPreset& p = rc.preset;
   const double updates = static_cast<double>(agent.updates());
   const double normalized =
       (last.eval_return_mean - p.zero_action_return) / (p.reference_return - p.zero_action_return);
@@ -403,7 +404,7 @@ extern "C" void on_interrupt(int) { g_interrupted = 1; }
 
 int run(const Options& o) {
   const RunConfig rc = make_config(o);
-  const simba::EnvPreset& p = rc.preset;
+  const simba_examples::EnvPreset& p = rc.preset;
   Eigen::setNbThreads(rc.threads);
 
   namespace fs = std::filesystem;

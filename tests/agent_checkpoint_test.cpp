@@ -33,6 +33,7 @@ SacConfig small_config(int num_critics = 1) {
   c.actor = {"simba", 8, 1};
   c.critic = {"mlp", 16, 2};
   c.num_critics = num_critics;
+  c.gamma = 0.99;
   c.batch_size = 16;
   c.buffer_capacity = 120;  // smaller than the runs below: the ring wraps around
   c.warmup_steps = 40;

@@ -1,4 +1,4 @@
-// Tests of include/simba/rl/env_registry.hpp (AnyEnv, make_env, presets) and
+// Tests of include/simba/rl/env_registry.hpp (AnyEnv, make_env) and
 // include/simba/rl/env_checkpoint.hpp (saving and restoring a running environment).
 #include "simba/rl/env_registry.hpp"
 
@@ -10,6 +10,7 @@
 
 #include "simba/core/checkpoint.hpp"
 #include "simba/rl/env_checkpoint.hpp"
+#include "simba/rl/envs/lqr_distractor.hpp"
 #include "simba/rl/envs/pendulum.hpp"
 
 namespace simba {
@@ -46,7 +47,6 @@ TEST(EnvRegistry, UnknownNamesAreRefusedListingTheValidOnes) {
     EXPECT_NE(what.find("cartpole"), std::string::npos);
     EXPECT_NE(what.find("reacher16"), std::string::npos);
   }
-  EXPECT_THROW((void)env_preset("cartpole"), std::invalid_argument);
 }
 
 TEST(EnvRegistry, AnyEnvStepsExactlyLikeTheWrappedTask) {
@@ -142,32 +142,36 @@ TEST(EnvCheckpoint, RefusesAnotherTaskOrShape) {
   std::remove(lqr.c_str());
 }
 
-TEST(EnvPreset, EveryPresetIsAValidConfigurationWithTheHeuristicDiscount) {
-  for (const auto& name : env_names()) {
-    for (const bool paper : {false, true}) {
-      const EnvPreset p = env_preset(name, paper);
-      EXPECT_NO_THROW(validate(p.sac)) << name;
-      EXPECT_EQ(p.env, name);
-      EXPECT_GT(p.steps, p.sac.warmup_steps) << name;
-      EXPECT_GT(p.eval_every, 0) << name;
-      const AnyEnv env = make_env(name);
-      EXPECT_EQ(p.sac.gamma, discount_heuristic(env.max_episode_steps())) << name;
-      // Clipped double Q: the task that can terminate (the paper's rule) and LQR-D (measured).
-      const bool lqr = name == "lqr64" || name == "lqr256";
-      EXPECT_EQ(p.sac.num_critics, name == "mountaincar" || lqr ? 2 : 1) << name;
-      // The buffer holds every step, except on LQR-D, whose 20k-step buffer forgets the runaway
-      // transitions of the first policies.
-      EXPECT_EQ(p.sac.buffer_capacity, lqr ? 20'000 : p.steps) << name;
-      if (paper) {
-        EXPECT_EQ(p.sac.actor.hidden, 128);
-        EXPECT_EQ(p.sac.actor.depth, 1);
-        EXPECT_EQ(p.sac.critic.hidden, 512);
-        EXPECT_EQ(p.sac.critic.depth, 2);
-        EXPECT_EQ(p.sac.critic_lr, 1e-4);
-      }
-    }
-  }
-  EXPECT_DOUBLE_EQ(env_preset("pendulum").sac.gamma, 0.975);
+// The task facts are forwarded (they choose the agent's defaults).
+TEST(EnvRegistry, AnyEnvTellsWhetherTheWrappedTaskCanTerminate) {
+  for (const auto& name : env_names())
+    EXPECT_EQ(make_env(name).can_terminate(), name == "mountaincar") << name;
+}
+
+// A copy is an independent value (Trainer restores a refused step from one); assigning a copy of
+// the same task back restores the state exactly.
+TEST(EnvRegistry, AnyEnvCopiesAreDeepAndAssignmentRestoresTheState) {
+  AnyEnv env = make_env("lqr64");
+  Rng rng(3);
+  env.reset(rng);
+  Eigen::VectorXd action = Eigen::VectorXd::Constant(env.action_dim(), 0.5);
+  for (int t = 0; t < 5; ++t) env.step(action);
+  const AnyEnv saved = env;
+  const envs::StepResult first = env.step(action);
+  const Eigen::VectorXd obs_after = first.observation;
+  const double reward_after = first.reward;
+  env.step(action);
+  ASSERT_NE(env.get<envs::LqrDistractor>()->elapsed_steps(),
+            saved.get<envs::LqrDistractor>()->elapsed_steps());
+  const envs::LqrDistractor* before_assign = env.get<envs::LqrDistractor>();
+  env = saved;
+  EXPECT_EQ(env.get<envs::LqrDistractor>(), before_assign) << "same type: assigned in place";
+  const envs::StepResult again = env.step(action);
+  EXPECT_EQ(again.observation, obs_after);
+  EXPECT_EQ(again.reward, reward_after);
+  env = make_env("pendulum");  // another type: replaced
+  EXPECT_NE(env.get<envs::Pendulum>(), nullptr);
+  EXPECT_EQ(env.name(), "pendulum");
 }
 
 }  // namespace

@@ -15,6 +15,7 @@ struct Minimal {
   Index observation_dim() const { return 1; }
   Index action_dim() const { return 1; }
   int max_episode_steps() const { return 1; }
+  bool can_terminate() const { return false; }
   const Eigen::VectorXd& reset(Rng&) { return obs; }
   StepResult step(const Eigen::Ref<const Eigen::VectorXd>&) { return {obs, 0.0, false, true}; }
 };
@@ -22,12 +23,14 @@ struct NoStep {
   Index observation_dim() const { return 1; }
   Index action_dim() const { return 1; }
   int max_episode_steps() const { return 1; }
+  bool can_terminate() const { return false; }
   const Eigen::VectorXd& reset(Rng&);
 };
 struct ResetByValue {
   Index observation_dim() const { return 1; }
   Index action_dim() const { return 1; }
   int max_episode_steps() const { return 1; }
+  bool can_terminate() const { return false; }
   Eigen::VectorXd reset(Rng&);
   StepResult step(const Eigen::Ref<const Eigen::VectorXd>&);
 };
@@ -36,6 +39,16 @@ static_assert(is_environment_v<Minimal>);
 static_assert(!is_environment_v<NoStep>);
 static_assert(!is_environment_v<ResetByValue>);
 static_assert(!is_environment_v<int>);
+// A type that does not say whether it can terminate is not an environment.
+struct NoTerminationFact {
+  Eigen::VectorXd obs = Eigen::VectorXd::Zero(1);
+  Index observation_dim() const { return 1; }
+  Index action_dim() const { return 1; }
+  int max_episode_steps() const { return 1; }
+  const Eigen::VectorXd& reset(Rng&) { return obs; }
+  StepResult step(const Eigen::Ref<const Eigen::VectorXd>&) { return {obs, 0.0, false, true}; }
+};
+static_assert(!is_environment_v<NoTerminationFact>);
 
 TEST(EpisodeClock, CountsStepsAndTruncatesAtTheLimit) {
   EpisodeClock clock("Test", 3);

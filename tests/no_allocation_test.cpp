@@ -230,6 +230,7 @@ class SacUpdate {
     c.actor = actor;
     c.critic = critic;
     c.num_critics = critics;
+    c.gamma = 0.99;
     c.batch_size = batch;
     agent_.emplace(obs_dim, action_dim, c);
     simba::Rng rng(5);

@@ -9,7 +9,7 @@
 #include <Eigen/Core>
 #include <cstdio>
 
-#include "simba/rl/env_registry.hpp"
+#include "../examples/presets.hpp"
 #include "simba/rl/envs/pendulum.hpp"
 #include "simba/rl/sac.hpp"
 #include "simba/rl/trainer.hpp"
@@ -26,7 +26,7 @@ Outcome train_pendulum(const SacConfig& config, std::int64_t steps, int eval_epi
   // One thread: at these sizes a second one gains little, and OpenMP's spinning on a loaded CI
   // machine can cost far more than it gains.
   Eigen::setNbThreads(1);
-  Sac<float> agent(3, 1, config);
+  Sac<float> agent(envs::Pendulum(), config);
   TrainerConfig tc;
   tc.eval_every = 0;
   tc.eval_episodes = eval_episodes;
@@ -65,7 +65,7 @@ TEST(SacSmoke, PendulumSmallNetworksLearnInFiveThousandSteps) {
 }
 
 TEST(SacSmoke, DISABLED_PendulumPresetReachesMinus200) {
-  const EnvPreset p = env_preset("pendulum");
+  const simba_examples::EnvPreset p = simba_examples::env_preset("pendulum");
   const Outcome o = train_pendulum(p.sac, p.steps, 10);
   EXPECT_GT(o.trained, -250);
 }

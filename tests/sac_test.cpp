@@ -6,10 +6,13 @@
 #include <cmath>
 #include <initializer_list>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "simba/rl/envs/mountain_car_continuous.hpp"
+#include "simba/rl/envs/pendulum.hpp"
 #include "support/gradient_check.hpp"
 #include "support/shape_error.hpp"
 
@@ -180,7 +183,7 @@ Mat expected_target(Agent& agent, const Mat& reward, const Mat& next_n, const Ma
   Mat a, log_prob;
   next_action(agent, next_n, next_noise, a, log_prob);
   const Mat soft_q = min_q(agent, concat(next_n, a), true) - agent.alpha() * log_prob;
-  return (reward.array() + agent.config().gamma * (1.0 - terminated.array()) * soft_q.array())
+  return (reward.array() + *agent.config().gamma * (1.0 - terminated.array()) * soft_q.array())
       .matrix();
 }
 
@@ -852,6 +855,82 @@ TEST(SacActBatch, RefusesBadBatchesChangingNothing) {
   testing::expect_invalid_argument([&] { agent.act_batch(Mat(kObs, 0), true); },
                                    {"Sac::act_batch", "0 columns"});
   EXPECT_TRUE(agent.rng() == before);
+}
+
+// --- Task-dependent defaults resolved from the environment (issue 10 item 7). Before, a user's
+// own SacConfig silently got gamma = 0.99 and one critic.
+
+SacConfig unset_task_fields() {
+  SacConfig c = tiny_config(1);
+  c.num_critics.reset();
+  c.gamma.reset();
+  return c;
+}
+
+TEST(SacTaskDefaults, ATerminatingEnvironmentGetsTwoCriticsANonTerminatingOneOne) {
+  ASSERT_TRUE(envs::MountainCarContinuous().can_terminate());
+  ASSERT_FALSE(envs::Pendulum().can_terminate());
+  const Sac<float> terminating(envs::MountainCarContinuous(), unset_task_fields());
+  EXPECT_EQ(terminating.config().num_critics, std::optional<int>(2));
+  EXPECT_EQ(terminating.num_critics(), 2);
+  const Sac<float> endless(envs::Pendulum(), unset_task_fields());
+  EXPECT_EQ(endless.config().num_critics, std::optional<int>(1));
+  EXPECT_EQ(endless.num_critics(), 1);
+  EXPECT_EQ(endless.observation_dim(), 3);
+  EXPECT_EQ(endless.action_dim(), 1);
+}
+
+TEST(SacTaskDefaults, GammaFollowsTheEpisodeLengthByTheDiscountHeuristic) {
+  const Sac<float> long_task(TaskSpec{kObs, kAct, 1000, false}, unset_task_fields());
+  ASSERT_TRUE(long_task.config().gamma.has_value());
+  EXPECT_EQ(*long_task.config().gamma, discount_heuristic(1000));
+  EXPECT_EQ(*long_task.config().gamma, 0.995);
+  const Sac<float> short_task(TaskSpec{kObs, kAct, 200, false}, unset_task_fields());
+  EXPECT_EQ(*short_task.config().gamma, discount_heuristic(200));
+  EXPECT_DOUBLE_EQ(*short_task.config().gamma, 0.975);
+  // From an environment: Pendulum's 200 steps, MountainCar's 999.
+  EXPECT_EQ(*Sac<float>(envs::Pendulum(), unset_task_fields()).config().gamma,
+            discount_heuristic(200));
+  EXPECT_EQ(*Sac<float>(envs::MountainCarContinuous(), unset_task_fields()).config().gamma,
+            discount_heuristic(envs::mountain_car::kMaxEpisodeSteps));
+  // The resolved discount is the one the critic's target uses.
+  Agent agent(TaskSpec{kObs, kAct, 200, true}, unset_task_fields());
+  Rng rng(41);
+  warm_up(agent, rng, 1);
+  const Batch b = random_batch(rng, 4);
+  agent.update(b);
+  EXPECT_EQ(*agent.config().gamma, discount_heuristic(200));
+}
+
+TEST(SacTaskDefaults, AnExplicitUserValueWins) {
+  SacConfig c = unset_task_fields();
+  c.num_critics = 1;
+  c.gamma = 0.9;
+  const Sac<float> agent(envs::MountainCarContinuous(), c);
+  EXPECT_EQ(agent.num_critics(), 1);
+  EXPECT_EQ(*agent.config().gamma, 0.9);
+  c = unset_task_fields();
+  c.num_critics = 2;
+  const SacConfig r = resolve(c, TaskSpec{kObs, kAct, 1000, false});
+  EXPECT_EQ(r.num_critics, std::optional<int>(2));
+  EXPECT_EQ(r.gamma, std::optional<double>(0.995));
+}
+
+TEST(SacTaskDefaults, BareDimensionsNeedBothChoicesSet) {
+  testing::expect_invalid_argument([] { Sac<float> a(kObs, kAct, unset_task_fields()); },
+                                   {"SacConfig.num_critics is unset", "Sac(env, config)"});
+  SacConfig c = unset_task_fields();
+  c.num_critics = 2;
+  testing::expect_invalid_argument([&] { Sac<float> a(kObs, kAct, c); },
+                                   {"SacConfig.gamma is unset"});
+  c.gamma = 0.99;
+  EXPECT_NO_THROW(Sac<float>(kObs, kAct, c));
+  // A task without a positive episode length cannot give a discount.
+  testing::expect_invalid_argument(
+      [] {
+        Sac<float> a(TaskSpec{kObs, kAct, 0, false}, unset_task_fields());
+      },
+      {"max_episode_steps must be positive"});
 }
 
 // --- 8. RSNorm.

@@ -33,6 +33,7 @@ class ScriptedEnv {
   Index observation_dim() const { return 2; }
   Index action_dim() const { return 1; }
   int max_episode_steps() const { return 5; }
+  bool can_terminate() const { return true; }
   const Eigen::VectorXd& reset(Rng&) {
     ++episode_;
     step_ = 0;
@@ -442,6 +443,7 @@ class FaultyEnv {
   Index observation_dim() const { return 2; }
   Index action_dim() const { return 1; }
   int max_episode_steps() const { return 7; }
+  bool can_terminate() const { return false; }
   const Eigen::VectorXd& reset(Rng& rng) {
     t_ = 0;
     x_ = uniform(rng, -1.0, 1.0);

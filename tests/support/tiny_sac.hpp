@@ -9,7 +9,8 @@
 namespace simba_test {
 
 // SimBa actor h8 and critic h16 (1 block each), batch 16, 20 warm-up steps, one update per step,
-// lr 1e-3: cheap enough to train a few hundred steps in a test.
+// lr 1e-3, one critic, gamma 0.99 (set, so that agents can be built from bare dimensions): cheap
+// enough to train a few hundred steps in a test.
 inline simba::SacConfig tiny_sac_config(std::uint64_t seed = 7) {
   simba::SacConfig c;
   c.actor = {"simba", 8, 1};
@@ -19,6 +20,8 @@ inline simba::SacConfig tiny_sac_config(std::uint64_t seed = 7) {
   c.warmup_steps = 20;
   c.replay_ratio = 1.0;
   c.actor_lr = c.critic_lr = c.temperature_lr = 1e-3;
+  c.num_critics = 1;
+  c.gamma = 0.99;
   c.seed = seed;
   return c;
 }

@@ -51,7 +51,7 @@ inline std::vector<std::pair<std::string, std::string>> sac_config_fields(const 
   };
   net("actor", c.actor);
   net("critic", c.critic);
-  f.emplace_back("num_critics", std::to_string(c.num_critics));
+  f.emplace_back("num_critics", c.num_critics ? std::to_string(*c.num_critics) : "unset");
   f.emplace_back("actor_lr", exact_text(c.actor_lr));
   f.emplace_back("critic_lr", exact_text(c.critic_lr));
   f.emplace_back("temperature_lr", exact_text(c.temperature_lr));
@@ -63,7 +63,7 @@ inline std::vector<std::pair<std::string, std::string>> sac_config_fields(const 
   f.emplace_back("initial_temperature", exact_text(c.initial_temperature));
   f.emplace_back("target_entropy_scale", exact_text(c.target_entropy_scale));
   f.emplace_back("tau", exact_text(c.tau));
-  f.emplace_back("gamma", exact_text(c.gamma));
+  f.emplace_back("gamma", c.gamma ? exact_text(*c.gamma) : "unset");
   f.emplace_back("batch_size", std::to_string(c.batch_size));
   f.emplace_back("buffer_capacity", std::to_string(c.buffer_capacity));
   f.emplace_back("warmup_steps", std::to_string(c.warmup_steps));

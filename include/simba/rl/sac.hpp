@@ -5,6 +5,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "simba/core/error.hpp"
@@ -33,9 +34,21 @@ struct SacUpdateStats {
 // (once per environment step), act() and update() normalise with the current statistics.
 // Neither copyable nor movable (the networks own their parameter stores); hold it by value or in a
 // unique_ptr.
+//
+// Construction resolves the configuration (sac_config.hpp): from an environment or a TaskSpec,
+// unset fields take the paper's task-dependent values; from bare dimensions, num_critics and gamma
+// must be set. config() returns the resolved configuration, every field set.
 template <typename Scalar = float>
 class Sac {
  public:
+  // For any type of the environment concept (only its sizes and task facts are read).
+  template <typename Env, typename = decltype(std::declval<const Env&>().can_terminate())>
+  Sac(const Env& env, const SacConfig& config) : Sac(task_spec(env), config) {}
+
+  Sac(const TaskSpec& task, const SacConfig& config)
+      : Sac(task.observation_dim, task.action_dim, resolve(config, task)) {}
+
+  // Without a task: throws std::invalid_argument if num_critics or gamma is unset.
   Sac(Index obs_dim, Index act_dim, const SacConfig& config)
       : config_(checked(config, obs_dim, act_dim)),
         obs_dim_(obs_dim),
@@ -44,7 +57,7 @@ class Sac {
         rsnorm_(obs_dim),
         actor_(obs_dim, act_dim, config.actor, rng_),
         actor_opt_(actor_.params(), adamw(config.actor_lr, config.actor_weight_decay)) {
-    for (int i = 0; i < config.num_critics; ++i) {
+    for (int i = 0; i < *config_.num_critics; ++i) {
       critics_.push_back(std::make_unique<Critic<Scalar>>(obs_dim, act_dim, config.critic, rng_));
       targets_.push_back(std::make_unique<Critic<Scalar>>(obs_dim, act_dim, config.critic, rng_));
       targets_.back()->params().copy_values_from(critics_.back()->params());
@@ -200,7 +213,7 @@ class Sac {
     critic_in_.bottomRows(act_dim_) = next_a;
     min_q_from(targets_, critic_in_);
     const auto alpha_s = static_cast<Scalar>(alpha());
-    const auto gamma = static_cast<Scalar>(config_.gamma);
+    const auto gamma = static_cast<Scalar>(*config_.gamma);
     target_.resize(1, batch);
     target_.array() = reward.array() + gamma * (Scalar(1) - terminated.array()) *
                                            (min_q_.array() - alpha_s * actor_.log_prob().array());
@@ -271,6 +284,16 @@ class Sac {
     validate(c);
     require(obs_dim > 0 && act_dim > 0, "Sac",
             "observation and action dimensions must be positive");
+    const auto require_set = [](bool set, const char* field, const char* rule) {
+      require(set, "Sac",
+              std::string("SacConfig.") + field +
+                  " is unset and no task is given: construct the agent from its environment, "
+                  "Sac(env, config), for the paper's choice (" +
+                  rule + "), or set it");
+    };
+    require_set(c.num_critics.has_value(), "num_critics",
+                "2 critics where the task can terminate, else 1");
+    require_set(c.gamma.has_value(), "gamma", "discount_heuristic of the episode length");
     return c;
   }
   AdamWConfig adamw(double lr, double wd) const {

@@ -1,5 +1,9 @@
 // Every hyperparameter of SAC with SimBa in one struct; the defaults are the paper's table
-// (REFERENCE.md section 3, the authors' sac_simba.yaml).
+// (REFERENCE.md section 3, the authors' sac_simba.yaml). Two of the paper's choices depend on the
+// task: the discount (from the episode length) and the number of critics (two where the task can
+// terminate). They are std::optional: left unset, the agent built from its environment
+// (Sac(env, config), or resolve(config, task_spec(env))) fills them in, and Sac::config() shows
+// the values used.
 #pragma once
 
 #include <algorithm>
@@ -7,6 +11,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <string>
 
 #include "simba/core/error.hpp"
@@ -29,7 +34,8 @@ inline std::string number_text(double v) {
 struct SacConfig {
   NetworkConfig actor{"simba", 128, 1};
   NetworkConfig critic{"simba", 512, 2};
-  int num_critics = 1;  // 2 = clipped double Q (the paper turns it on for tasks that can terminate)
+  // 1 or 2 (clipped double Q). Unset: 2 exactly when the task can terminate, else 1.
+  std::optional<int> num_critics;
 
   double actor_lr = 1e-4;
   double critic_lr = 1e-4;
@@ -43,7 +49,8 @@ struct SacConfig {
   double initial_temperature = 0.01;  // alpha_0
   double target_entropy_scale = 0.5;  // target entropy = -scale * |A|
   double tau = 5e-3;                  // Polyak rate of the target critic
-  double gamma = 0.99;                // see discount_heuristic()
+  // Discount in [0, 1]. Unset: discount_heuristic(the task's max_episode_steps).
+  std::optional<double> gamma;
 
   Index batch_size = 256;
   Index buffer_capacity = 1'000'000;
@@ -74,12 +81,46 @@ inline double discount_heuristic(double max_episode_steps, double action_repeat 
   return std::clamp((horizon - 1.0) / horizon, 0.95, 0.995);
 }
 
-// Throws std::invalid_argument naming the first field out of range.
+// What the agent needs to know of its task: its sizes and the two facts that choose the paper's
+// defaults (see the environment concept in rl/envs/environment.hpp).
+struct TaskSpec {
+  Index observation_dim = 0;
+  Index action_dim = 0;
+  int max_episode_steps = 0;
+  bool can_terminate = false;
+};
+
+// The TaskSpec of any type of the environment concept.
+template <typename Env>
+TaskSpec task_spec(const Env& env) {
+  return {static_cast<Index>(env.observation_dim()), static_cast<Index>(env.action_dim()),
+          static_cast<int>(env.max_episode_steps()), static_cast<bool>(env.can_terminate())};
+}
+
+// The configuration with its unset task-dependent fields chosen for `task` as the paper does:
+// gamma = discount_heuristic(task.max_episode_steps), num_critics = task.can_terminate ? 2 : 1.
+// Fields the user set are kept. Throws std::invalid_argument for a non-positive episode length
+// when gamma must be derived from it.
+inline SacConfig resolve(SacConfig c, const TaskSpec& task) {
+  if (!c.num_critics) c.num_critics = task.can_terminate ? 2 : 1;
+  if (!c.gamma) {
+    require(task.max_episode_steps > 0, "resolve(SacConfig)",
+            "the task's max_episode_steps must be positive to derive gamma, got " +
+                std::to_string(task.max_episode_steps));
+    c.gamma = discount_heuristic(task.max_episode_steps);
+  }
+  return c;
+}
+
+// Throws std::invalid_argument naming the first field out of range. Unset optional fields are
+// valid here (resolve() fills them in).
 inline void validate(const SacConfig& c) {
   const std::string where = "SacConfig";
   validate(c.actor, where + ".actor");
   validate(c.critic, where + ".critic");
-  require(c.num_critics == 1 || c.num_critics == 2, where, "num_critics must be 1 or 2");
+  if (c.num_critics)
+    require(*c.num_critics == 1 || *c.num_critics == 2, where,
+            "num_critics must be 1 or 2, got " + std::to_string(*c.num_critics));
   const auto finite_nonneg = [&](double v, const char* name) {
     require(std::isfinite(v) && v >= 0, where, std::string(name) + " must be finite and >= 0");
   };
@@ -97,7 +138,7 @@ inline void validate(const SacConfig& c) {
   require(c.initial_temperature > 0 && std::isfinite(c.initial_temperature), where,
           "initial_temperature must be positive");
   require(c.tau >= 0 && c.tau <= 1, where, "tau must be in [0, 1]");
-  require(c.gamma >= 0 && c.gamma <= 1, where, "gamma must be in [0, 1]");
+  if (c.gamma) require(*c.gamma >= 0 && *c.gamma <= 1, where, "gamma must be in [0, 1]");
   const auto in_range = [&](Index v, Index max, const char* name) {
     require(v > 0 && v <= max, where,
             std::string(name) + " must be in [1, " + std::to_string(max) + "], got " +

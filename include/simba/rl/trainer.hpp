@@ -117,15 +117,16 @@ inline std::int64_t replay_updates_for_step(double ratio, double& accumulator) {
 //   3. the transition (raw observations, both flags) goes into the replay buffer; updates use only
 //      `terminated`, so a time-limit truncation never stops bootstrapping; after either flag the
 //      env is reset (reset engine) and the next step acts from the new episode's observation;
-//   4. after warm-up, the accumulator gains replay_ratio and one update runs per whole unit in it,
-//      each on a batch sampled uniformly with replacement (trainer engine) into a preallocated
-//      batch;
+//   4. after warm-up, the accumulator gains replay_ratio and one update runs per whole unit in it
+//      (exactly, see replay_updates_for_step), each on a batch sampled uniformly with replacement
+//      (trainer engine) into a preallocated batch;
 //   5. every eval_every steps, eval_episodes episodes with deterministic actions run on the
 //      separate evaluation env, reset from an engine re-seeded identically for every evaluation
 //      (so each evaluation sees the same start states); evaluation changes neither the RSNorm
 //      statistics nor any engine of training; then on_report is called;
 //   6. every checkpoint_every steps, save_checkpoint(checkpoint_path).
-// The agent must outlive the trainer; it is not owned. Neither copyable nor movable.
+// Steps 1-3 are all-or-nothing (see step()). The agent must outlive the trainer; it is not owned.
+// Neither copyable nor movable.
 template <typename Env, typename Scalar = float>
 class Trainer {
   static_assert(envs::is_environment_v<Env>, "Trainer needs a type of the environment concept");

@@ -4,7 +4,8 @@
 // An environment is any type E with
 //   Index observation_dim() const;
 //   Index action_dim() const;
-//   int max_episode_steps() const;
+//   int max_episode_steps() const;   // the time limit T of an episode, > 0
+//   bool can_terminate() const;      // whether a step can ever return terminated == true
 //   const Eigen::VectorXd& reset(Rng& rng);  // starts an episode; returns the first observation
 //   StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action);
 // (is_environment_v<E> below checks these). The action lies in the agent's space
@@ -18,6 +19,15 @@
 // max_episode_steps() was reached (SAC keeps bootstrapping). Both may be true on the same step, as
 // with Gymnasium's TimeLimit. After either, the episode has ended and step() throws
 // std::logic_error until the next reset(); step() before the first reset() throws too.
+//
+// The two task facts configure the agent when it is built from the environment (Sac(env, config),
+// resolve() in sac_config.hpp): an unset discount becomes discount_heuristic(max_episode_steps())
+// and an unset critic count becomes 2 (clipped double Q) exactly when can_terminate(), as in the
+// SimBa paper. Both must be constant for the lifetime of the object.
+//
+// A copyable environment (copy-constructible and copy-assignable) lets Trainer::step undo a
+// refused transition by restoring a copy taken before the step (Trainer::kEnvRollback); a copy
+// must be a full, independent value of the task's state (including its own random engines).
 // A wrong action size throws std::invalid_argument; a NaN or infinite action throws
 // std::domain_error.
 //
@@ -132,12 +142,14 @@ struct is_environment<
     E, std::void_t<decltype(std::declval<const E&>().observation_dim()),
                    decltype(std::declval<const E&>().action_dim()),
                    decltype(std::declval<const E&>().max_episode_steps()),
+                   decltype(std::declval<const E&>().can_terminate()),
                    decltype(std::declval<E&>().reset(std::declval<Rng&>())),
                    decltype(std::declval<E&>().step(std::declval<const Eigen::VectorXd&>()))>>
     : std::bool_constant<
           std::is_convertible_v<decltype(std::declval<const E&>().observation_dim()), Index> &&
           std::is_convertible_v<decltype(std::declval<const E&>().action_dim()), Index> &&
           std::is_convertible_v<decltype(std::declval<const E&>().max_episode_steps()), int> &&
+          std::is_same_v<decltype(std::declval<const E&>().can_terminate()), bool> &&
           std::is_same_v<decltype(std::declval<E&>().reset(std::declval<Rng&>())),
                          const Eigen::VectorXd&> &&
           std::is_same_v<decltype(std::declval<E&>().step(std::declval<const Eigen::VectorXd&>())),

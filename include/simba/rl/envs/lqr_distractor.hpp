@@ -112,6 +112,8 @@ class LqrDistractor {
   Index num_integrators() const { return j_; }
   Index num_distractors() const { return k_; }
   int max_episode_steps() const { return clock_.max_steps(); }
+  // Only the time limit ends an episode.
+  bool can_terminate() const { return false; }
   int elapsed_steps() const { return clock_.elapsed(); }
 
   // Draws p (J uniforms), then d (k normals), then the seed of the episode's noise engine.

@@ -79,6 +79,8 @@ class MountainCarContinuous {
   Index observation_dim() const { return 2; }
   Index action_dim() const { return 1; }
   int max_episode_steps() const { return clock_.max_steps(); }
+  // Reaching the goal terminates the episode.
+  bool can_terminate() const { return true; }
   int elapsed_steps() const { return clock_.elapsed(); }
   bool float32_state() const { return float32_state_; }
 

@@ -35,6 +35,8 @@ class MultiPendulum {
   Index action_dim() const { return k_; }
   Index num_pendulums() const { return k_; }
   int max_episode_steps() const { return clock_.max_steps(); }
+  // Only the time limit ends an episode.
+  bool can_terminate() const { return false; }
   int elapsed_steps() const { return clock_.elapsed(); }
 
   const Eigen::VectorXd& reset(Rng& rng) {

@@ -91,6 +91,8 @@ class Pendulum {
   Index observation_dim() const { return 3; }
   Index action_dim() const { return 1; }
   int max_episode_steps() const { return clock_.max_steps(); }
+  // Only the time limit ends an episode.
+  bool can_terminate() const { return false; }
   // Steps taken in the current (or last) episode.
   int elapsed_steps() const { return clock_.elapsed(); }
 

@@ -70,6 +70,8 @@ class ReacherN {
   Index action_dim() const { return j_; }
   Index num_joints() const { return j_; }
   int max_episode_steps() const { return clock_.max_steps(); }
+  // Only the time limit ends an episode.
+  bool can_terminate() const { return false; }
   int elapsed_steps() const { return clock_.elapsed(); }
 
   const Eigen::VectorXd& reset(Rng& rng) {
