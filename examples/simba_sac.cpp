@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "presets.hpp"
 #include "simba/core/atomic_file.hpp"
 #include "simba/rl/agent_checkpoint.hpp"
 #include "simba/rl/critic_plasticity.hpp"
@@ -310,7 +311,7 @@ void add_flags(CLI::App& app, Options& o) {
 
 // The run's full configuration: the preset with the flags applied.
 struct RunConfig {
-  simba::EnvPreset preset;
+  simba_examples::EnvPreset preset;
   simba::TrainerConfig trainer;
   int threads = 1;
 };
@@ -318,8 +319,8 @@ struct RunConfig {
 // Every value is within its flag's range (the checks above), so the narrowing casts are exact.
 RunConfig make_config(const Options& o) {
   RunConfig rc;
-  rc.preset = simba::env_preset(o.env, o.paper_sizes);
-  simba::EnvPreset& p = rc.preset;
+  rc.preset = simba_examples::env_preset(o.env, o.paper_sizes);
+  simba_examples::EnvPreset& p = rc.preset;
   simba::SacConfig& c = p.sac;
   if (o.steps) p.steps = *o.steps;
   if (o.seed) c.seed = static_cast<std::uint64_t>(*o.seed);
@@ -454,7 +455,7 @@ nlohmann::ordered_json config_value(const std::string& key, const std::string& t
 std::string summary_json(const RunConfig& rc, const simba::Sac<float>& agent,
                          const simba::TrainingReport& last, std::int64_t env_steps,
                          double wall_seconds, const std::optional<simba::LqrPolicyReport>& lqr) {
-  const simba::EnvPreset& p = rc.preset;
+  const simba_examples::EnvPreset& p = rc.preset;
   const double updates = static_cast<double>(agent.updates());
   const double normalized =
       (last.eval_return_mean - p.zero_action_return) / (p.reference_return - p.zero_action_return);
@@ -516,7 +517,7 @@ bool same_directory(const fs::path& a, const fs::path& b) {
 
 int run(const Options& o) {
   const RunConfig rc = make_config(o);
-  const simba::EnvPreset& p = rc.preset;
+  const simba_examples::EnvPreset& p = rc.preset;
   Eigen::setNbThreads(rc.threads);
 
   const fs::path out = !o.out.empty() ? fs::path(o.out)

@@ -4,10 +4,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
+#include "simba/rl/envs/mountain_car_continuous.hpp"
+#include "simba/rl/envs/pendulum.hpp"
 #include "support/gradient_check.hpp"
 #include "support/shape_error.hpp"
 
@@ -178,7 +183,7 @@ Mat expected_target(Agent& agent, const Mat& reward, const Mat& next_n, const Ma
   Mat a, log_prob;
   next_action(agent, next_n, next_noise, a, log_prob);
   const Mat soft_q = min_q(agent, concat(next_n, a), true) - agent.alpha() * log_prob;
-  return (reward.array() + agent.config().gamma * (1.0 - terminated.array()) * soft_q.array())
+  return (reward.array() + *agent.config().gamma * (1.0 - terminated.array()) * soft_q.array())
       .matrix();
 }
 
@@ -652,6 +657,280 @@ TEST(SacErrors, InvalidConfigThrows) {
   expect_rejected(c, "initial_temperature");
   testing::expect_invalid_argument([] { Agent agent(0, kAct, tiny_config(1)); }, {"dimension"});
   EXPECT_NO_THROW(validate(SacConfig{}));
+}
+
+// Everything an update may change: parameters (actor, critics, targets, log_alpha), the three
+// optimisers' moments and step counts, the random engine and the update count.
+struct AgentSnapshot {
+  Eigen::VectorXd values;
+  std::vector<Eigen::VectorXd> moments;
+  std::vector<std::int64_t> steps;
+  Rng rng;
+  std::int64_t updates = 0;
+  double alpha = 0;
+};
+
+AgentSnapshot snapshot(Agent& agent) {
+  AgentSnapshot s;
+  s.values = all_values(agent);
+  const auto add = [&](const AdamW<double>& opt) {
+    s.moments.push_back(opt.exp_avg());
+    s.moments.push_back(opt.exp_avg_sq());
+    s.steps.push_back(opt.step_count());
+  };
+  add(agent.actor_optimizer());
+  for (int i = 0; i < agent.num_critics(); ++i) add(agent.critic_optimizer(i));
+  add(agent.temperature_optimizer());
+  s.rng = agent.rng();
+  s.updates = agent.updates();
+  s.alpha = agent.alpha();
+  return s;
+}
+
+void expect_same(const AgentSnapshot& a, const AgentSnapshot& b) {
+  EXPECT_TRUE(same_bits(a.values, b.values));
+  ASSERT_EQ(a.moments.size(), b.moments.size());
+  for (std::size_t i = 0; i < a.moments.size(); ++i)
+    EXPECT_TRUE(same_bits(a.moments[i], b.moments[i])) << "moment " << i;
+  EXPECT_EQ(a.steps, b.steps);
+  EXPECT_TRUE(a.rng == b.rng);
+  EXPECT_EQ(a.updates, b.updates);
+  EXPECT_EQ(a.alpha, b.alpha);
+}
+
+// Issue 9: an update on a batch with a NaN observation or reward turned every parameter NaN.
+TEST(SacErrors, UpdateRefusesNonFiniteBatchesAndLeavesTheAgentExactlyAsBefore) {
+  Agent agent(kObs, kAct, tiny_config(2));
+  Rng rng(21);
+  warm_up(agent, rng);
+  const AgentSnapshot before = snapshot(agent);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  const auto refused = [&](Batch b, const std::string& what) {
+    try {
+      agent.update(b);
+      ADD_FAILURE() << "no exception for a non-finite " << what;
+    } catch (const std::domain_error& e) {
+      EXPECT_NE(std::string(e.what()).find("Sac::update: " + what), std::string::npos) << e.what();
+    }
+    expect_same(snapshot(agent), before);
+  };
+  Batch b = random_batch(rng, 5);
+  b.obs(1, 3) = nan;
+  refused(b, "obs(1, 3)");
+  b = random_batch(rng, 5);
+  b.reward(0, 2) = nan;
+  refused(b, "reward(0, 2)");
+  b = random_batch(rng, 5);
+  b.next_obs(0, 4) = -inf;
+  refused(b, "next_obs(0, 4)");
+  b = random_batch(rng, 5);
+  b.action(1, 0) = inf;
+  refused(b, "action(1, 0)");
+  b = random_batch(rng, 5);
+  b.terminated(0, 1) = nan;
+  refused(b, "terminated(0, 1)");
+  b = random_batch(rng, 5);
+  b.terminated(0, 1) = 2;
+  refused(b, "terminated(0, 1)");
+  // The agent still trains on a good batch afterwards.
+  agent.update(random_batch(rng, 5));
+  EXPECT_TRUE(all_values(agent).allFinite());
+  EXPECT_EQ(agent.updates(), before.updates + 1);
+}
+
+// Issue 9: act checked finiteness in double and then cast to float, so 1e39 gave a NaN action.
+TEST(SacErrors, ActRefusesObservationsBeyondTheScalarsRange) {
+  Sac<float> agent(kObs, kAct, tiny_config(1));
+  const Rng rng_before = agent.rng();
+  Eigen::VectorXd obs = Eigen::VectorXd::Ones(kObs);
+  obs(0) = 1e39;
+  for (const bool deterministic : {true, false})
+    testing::expect_invalid_argument([&] { agent.act(obs, deterministic); },
+                                     {"Sac::act", "scalar"});
+  EXPECT_TRUE(agent.rng() == rng_before);
+  // Finite in float, but the first Linear layer overflows: refused too, and the engine is as
+  // before.
+  obs(0) = 3e38;
+  for (const bool deterministic : {true, false})
+    EXPECT_THROW(agent.act(obs, deterministic), std::domain_error);
+  EXPECT_TRUE(agent.rng() == rng_before);
+  obs(0) = 1e6;
+  EXPECT_TRUE(agent.act(obs, true).allFinite());
+}
+
+// Issue 9: replay_ratio 1e17 hung the loop; batch sizes and capacities >= 2^31 ended in a bare
+// std::bad_alloc.
+TEST(SacErrors, ConfigBoundsAreCheckedNamingTheFieldAndTheLimit) {
+  const auto rejected = [](const SacConfig& c, std::initializer_list<std::string> fragments) {
+    testing::expect_invalid_argument([&] { validate(c); }, fragments);
+    testing::expect_invalid_argument([&] { Sac<float> agent(kObs, kAct, c); }, fragments);
+  };
+  SacConfig c = tiny_config(1);
+  c.replay_ratio = 1e17;
+  rejected(c, {"replay_ratio", "[0, 1024]", "1e+17"});
+  c.replay_ratio = std::numeric_limits<double>::infinity();
+  rejected(c, {"replay_ratio"});
+  c.replay_ratio = SacConfig::kMaxReplayRatio;
+  EXPECT_NO_THROW(validate(c));
+  c = tiny_config(1);
+  c.batch_size = Index{1} << 31;
+  rejected(c, {"batch_size", "[1, 1048576]", "2147483648"});
+  c = tiny_config(1);
+  c.buffer_capacity = Index{1} << 31;
+  rejected(c, {"buffer_capacity", "[1, 1073741824]", "2147483648"});
+  c.buffer_capacity = std::numeric_limits<Index>::max();
+  rejected(c, {"buffer_capacity"});
+}
+
+// --- Batched acting (issue 10 item 7).
+
+// act_batch draws what N single calls draw (column by column), leaves the engine where they would,
+// equals the actor's batched products on those draws bit for bit, agrees with the single calls to
+// rounding (bit for bit for one column) and changes no RSNorm statistic.
+template <typename Scalar>
+void check_act_batch(double single_call_tolerance) {
+  Sac<Scalar> agent(kObs, kAct, tiny_config(2));
+  Rng rng(31);
+  for (int i = 0; i < 20; ++i) agent.observe(random_batch(rng, 1).obs.col(0));
+  const Eigen::VectorXd mean = agent.rsnorm().mean();
+  const double count = agent.rsnorm().count();
+  for (const Index n : {1, 2, 7, 33}) {
+    const Mat obs = random_batch(rng, n).obs;
+    const Matrix<Scalar> obs_n = agent.rsnorm().predict(obs.cast<Scalar>());
+    for (const bool deterministic : {true, false}) {
+      const Rng start = agent.rng();
+      const Mat batch = agent.act_batch(obs, deterministic);
+      ASSERT_EQ(batch.rows(), kAct);
+      ASSERT_EQ(batch.cols(), n);
+      const Rng after_batch = agent.rng();
+
+      Rng draws = start;
+      Matrix<Scalar> noise(kAct, n);
+      fill_standard_normal(noise, draws);
+      const Matrix<Scalar> by_actor =
+          deterministic ? agent.actor().deterministic(obs_n) : agent.actor().sample(obs_n, noise);
+      EXPECT_TRUE(same_bits(batch, by_actor.template cast<double>())) << n;
+      EXPECT_TRUE(after_batch == (deterministic ? start : draws)) << n;
+
+      agent.rng() = start;
+      Mat single(kAct, n);
+      for (Index j = 0; j < n; ++j) single.col(j) = agent.act(obs.col(j), deterministic);
+      EXPECT_TRUE(agent.rng() == after_batch) << n;
+      if (n == 1)
+        EXPECT_TRUE(same_bits(batch, single));
+      else
+        EXPECT_LE((batch - single).cwiseAbs().maxCoeff(), single_call_tolerance) << n;
+      EXPECT_TRUE((batch.array().abs() <= 1.0).all());
+    }
+  }
+  EXPECT_TRUE(same_bits(agent.rsnorm().mean(), mean));
+  EXPECT_EQ(agent.rsnorm().count(), count);
+}
+
+TEST(SacActBatch, DrawsWhatSingleCallsDrawAndAgreesWithThemInDouble) {
+  check_act_batch<double>(1e-12);
+}
+
+TEST(SacActBatch, DrawsWhatSingleCallsDrawAndAgreesWithThemInFloat) {
+  check_act_batch<float>(1e-5);
+}
+
+TEST(SacActBatch, RefusesBadBatchesChangingNothing) {
+  Sac<float> agent(kObs, kAct, tiny_config(1));
+  const Rng before = agent.rng();
+  Mat obs = Mat::Ones(kObs, 4);
+  obs(2, 3) = 1e39;  // beyond float
+  for (const bool deterministic : {true, false})
+    testing::expect_invalid_argument([&] { agent.act_batch(obs, deterministic); },
+                                     {"Sac::act", "scalar"});
+  obs(2, 3) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(agent.act_batch(obs, false), std::invalid_argument);
+  obs(2, 3) = 1;
+  obs(0, 3) = 3e38;  // finite in float, overflows the actor (as in ActRefuses... above)
+  for (const bool deterministic : {true, false})
+    EXPECT_THROW(agent.act_batch(obs, deterministic), std::domain_error);
+  testing::expect_invalid_argument([&] { agent.act_batch(Mat::Ones(kObs + 1, 4), true); },
+                                   {"Sac::act_batch", "observations", "4x4", "3xB"});
+  testing::expect_invalid_argument([&] { agent.act_batch(Mat(kObs, 0), true); },
+                                   {"Sac::act_batch", "0 columns"});
+  EXPECT_TRUE(agent.rng() == before);
+}
+
+// --- Task-dependent defaults resolved from the environment (issue 10 item 7). Before, a user's
+// own SacConfig silently got gamma = 0.99 and one critic.
+
+SacConfig unset_task_fields() {
+  SacConfig c = tiny_config(1);
+  c.num_critics.reset();
+  c.gamma.reset();
+  return c;
+}
+
+TEST(SacTaskDefaults, ATerminatingEnvironmentGetsTwoCriticsANonTerminatingOneOne) {
+  ASSERT_TRUE(envs::MountainCarContinuous().can_terminate());
+  ASSERT_FALSE(envs::Pendulum().can_terminate());
+  const Sac<float> terminating(envs::MountainCarContinuous(), unset_task_fields());
+  EXPECT_EQ(terminating.config().num_critics, std::optional<int>(2));
+  EXPECT_EQ(terminating.num_critics(), 2);
+  const Sac<float> endless(envs::Pendulum(), unset_task_fields());
+  EXPECT_EQ(endless.config().num_critics, std::optional<int>(1));
+  EXPECT_EQ(endless.num_critics(), 1);
+  EXPECT_EQ(endless.observation_dim(), 3);
+  EXPECT_EQ(endless.action_dim(), 1);
+}
+
+TEST(SacTaskDefaults, GammaFollowsTheEpisodeLengthByTheDiscountHeuristic) {
+  const Sac<float> long_task(TaskSpec{kObs, kAct, 1000, false}, unset_task_fields());
+  ASSERT_TRUE(long_task.config().gamma.has_value());
+  EXPECT_EQ(*long_task.config().gamma, discount_heuristic(1000));
+  EXPECT_EQ(*long_task.config().gamma, 0.995);
+  const Sac<float> short_task(TaskSpec{kObs, kAct, 200, false}, unset_task_fields());
+  EXPECT_EQ(*short_task.config().gamma, discount_heuristic(200));
+  EXPECT_DOUBLE_EQ(*short_task.config().gamma, 0.975);
+  // From an environment: Pendulum's 200 steps, MountainCar's 999.
+  EXPECT_EQ(*Sac<float>(envs::Pendulum(), unset_task_fields()).config().gamma,
+            discount_heuristic(200));
+  EXPECT_EQ(*Sac<float>(envs::MountainCarContinuous(), unset_task_fields()).config().gamma,
+            discount_heuristic(envs::mountain_car::kMaxEpisodeSteps));
+  // The resolved discount is the one the critic's target uses.
+  Agent agent(TaskSpec{kObs, kAct, 200, true}, unset_task_fields());
+  Rng rng(41);
+  warm_up(agent, rng, 1);
+  const Batch b = random_batch(rng, 4);
+  agent.update(b);
+  EXPECT_EQ(*agent.config().gamma, discount_heuristic(200));
+}
+
+TEST(SacTaskDefaults, AnExplicitUserValueWins) {
+  SacConfig c = unset_task_fields();
+  c.num_critics = 1;
+  c.gamma = 0.9;
+  const Sac<float> agent(envs::MountainCarContinuous(), c);
+  EXPECT_EQ(agent.num_critics(), 1);
+  EXPECT_EQ(*agent.config().gamma, 0.9);
+  c = unset_task_fields();
+  c.num_critics = 2;
+  const SacConfig r = resolve(c, TaskSpec{kObs, kAct, 1000, false});
+  EXPECT_EQ(r.num_critics, std::optional<int>(2));
+  EXPECT_EQ(r.gamma, std::optional<double>(0.995));
+}
+
+TEST(SacTaskDefaults, BareDimensionsNeedBothChoicesSet) {
+  testing::expect_invalid_argument([] { Sac<float> a(kObs, kAct, unset_task_fields()); },
+                                   {"SacConfig.num_critics is unset", "Sac(env, config)"});
+  SacConfig c = unset_task_fields();
+  c.num_critics = 2;
+  testing::expect_invalid_argument([&] { Sac<float> a(kObs, kAct, c); },
+                                   {"SacConfig.gamma is unset"});
+  c.gamma = 0.99;
+  EXPECT_NO_THROW(Sac<float>(kObs, kAct, c));
+  // A task without a positive episode length cannot give a discount.
+  testing::expect_invalid_argument(
+      [] {
+        Sac<float> a(TaskSpec{kObs, kAct, 0, false}, unset_task_fields());
+      },
+      {"max_episode_steps must be positive"});
 }
 
 // --- 8. RSNorm.

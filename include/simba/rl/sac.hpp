@@ -3,7 +3,9 @@
 
 #include <cmath>
 #include <memory>
+#include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "simba/core/error.hpp"
@@ -32,9 +34,21 @@ struct SacUpdateStats {
 // (once per environment step), act() and update() normalise with the current statistics.
 // Neither copyable nor movable (the networks own their parameter stores); hold it by value or in a
 // unique_ptr.
+//
+// Construction resolves the configuration (sac_config.hpp): from an environment or a TaskSpec,
+// unset fields take the paper's task-dependent values; from bare dimensions, num_critics and gamma
+// must be set. config() returns the resolved configuration, every field set.
 template <typename Scalar = float>
 class Sac {
  public:
+  // For any type of the environment concept (only its sizes and task facts are read).
+  template <typename Env, typename = decltype(std::declval<const Env&>().can_terminate())>
+  Sac(const Env& env, const SacConfig& config) : Sac(task_spec(env), config) {}
+
+  Sac(const TaskSpec& task, const SacConfig& config)
+      : Sac(task.observation_dim, task.action_dim, resolve(config, task)) {}
+
+  // Without a task: throws std::invalid_argument if num_critics or gamma is unset.
   Sac(Index obs_dim, Index act_dim, const SacConfig& config)
       : config_(checked(config, obs_dim, act_dim)),
         obs_dim_(obs_dim),
@@ -43,7 +57,7 @@ class Sac {
         rsnorm_("rsnorm", obs_dim),
         actor_(obs_dim, act_dim, config.actor, rng_),
         actor_opt_(actor_.params(), adamw(config.actor_lr, config.actor_weight_decay)) {
-    for (int i = 0; i < config.num_critics; ++i) {
+    for (int i = 0; i < *config_.num_critics; ++i) {
       critics_.push_back(std::make_unique<Critic<Scalar>>(obs_dim, act_dim, config.critic, rng_));
       targets_.push_back(std::make_unique<Critic<Scalar>>(critics_.back()->clone()));
       critic_opts_.push_back(std::make_unique<AdamW<Scalar>>(
@@ -74,21 +88,40 @@ class Sac {
   }
 
   // An action in [-1, 1]^A for one raw observation: tanh(mean) when deterministic, else a sample
-  // drawn with the agent's random engine. Does not change the RSNorm statistics.
+  // drawn with the agent's random engine (act_dim standard normal draws). Does not change the
+  // RSNorm statistics. The observation must be finite after conversion to Scalar (for float,
+  // |x| <= FLT_MAX), else std::invalid_argument; an observation so large that the networks
+  // overflow (a non-finite action) throws std::domain_error. Nothing changes when it throws.
   Eigen::VectorXd act(const Eigen::Ref<const Eigen::VectorXd>& obs, bool deterministic) {
     require_shape("Sac::act", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
-    require(obs.allFinite(), "Sac::act", "observation contains NaN or infinite values");
-    const Matrix<Scalar> normalized = rsnorm_.predict(obs.cast<Scalar>());
-    if (deterministic) return actor_.deterministic(normalized).template cast<double>();
-    Matrix<Scalar> noise(act_dim_, 1);
-    fill_standard_normal(noise, rng_);
-    return actor_.sample(normalized, noise).template cast<double>();
+    return act_checked(obs, deterministic).col(0);
+  }
+
+  // Actions for N raw observations at once (a vectorised environment): obs_dim x N -> act_dim x N,
+  // column j for observation j, in one pass through the actor. Same checks and guarantees as
+  // act(). The stochastic path draws act_dim x N standard normals column by column from the
+  // agent's engine: exactly the draws of N calls act(obs.col(0)), ..., act(obs.col(N - 1)) in
+  // that order, and the engine ends where they would leave it. Does not change the RSNorm
+  // statistics.
+  // Bits: with N = 1 the result is act()'s bit for bit. For N > 1 each column is bit-identical to
+  // what the actor's batched products give for those draws (actor().deterministic / sample on the
+  // normalised batch), and agrees with the single calls only to rounding: Eigen evaluates one
+  // column with matrix-vector and several with matrix-matrix kernels, which sum in different
+  // orders (measured: within 4e-6 in float at the paper's sizes, obs 17, actor h128).
+  Eigen::MatrixXd act_batch(const Eigen::Ref<const Eigen::MatrixXd>& obs, bool deterministic) {
+    require_shape("Sac::act_batch", "observations", obs, obs_dim_, kAnyDim);
+    require(obs.cols() > 0, "Sac::act_batch", "no observations (0 columns)");
+    return act_checked(obs, deterministic);
   }
 
   // One SAC update on one batch of raw transitions, in the paper's order: (1) actor with the
   // pre-update critic, (2) temperature, (3) critic with targets from the updated actor and
   // temperature, (4) Polyak update of the target critic. Columns are samples; reward and
   // terminated are 1 x B. Only `terminated` stops bootstrapping.
+  // Every input is checked before anything changes: a wrong shape throws std::invalid_argument, a
+  // NaN or infinite value (or a `terminated` outside [0, 1]) std::domain_error naming the input,
+  // and the agent is then exactly as before (parameters, optimiser states, temperature, random
+  // engine, update count). Finite inputs so large that the losses overflow Scalar are not caught.
   SacUpdateStats update(const ConstMatrixRef<Scalar>& obs, const ConstMatrixRef<Scalar>& action,
                         const ConstMatrixRef<Scalar>& reward,
                         const ConstMatrixRef<Scalar>& next_obs,
@@ -179,7 +212,7 @@ class Sac {
     critic_in_.bottomRows(act_dim_) = next_a;
     min_q_from(targets_, critic_in_);
     const auto alpha_s = static_cast<Scalar>(alpha());
-    const auto gamma = static_cast<Scalar>(config_.gamma);
+    const auto gamma = static_cast<Scalar>(*config_.gamma);
     target_.resize(1, batch);
     target_.array() = reward.array() + gamma * (Scalar(1) - terminated.array()) *
                                            (min_q_.array() - alpha_s * actor_.log_prob().array());
@@ -250,6 +283,16 @@ class Sac {
     validate(c);
     require(obs_dim > 0 && act_dim > 0, "Sac",
             "observation and action dimensions must be positive");
+    const auto require_set = [](bool set, const char* field, const char* rule) {
+      require(set, "Sac",
+              std::string("SacConfig.") + field +
+                  " is unset and no task is given: construct the agent from its environment, "
+                  "Sac(env, config), for the paper's choice (" +
+                  rule + "), or set it");
+    };
+    require_set(c.num_critics.has_value(), "num_critics",
+                "2 critics where the task can terminate, else 1");
+    require_set(c.gamma.has_value(), "gamma", "discount_heuristic of the episode length");
     return c;
   }
   AdamWConfig adamw(double lr, double wd) const {
@@ -262,6 +305,32 @@ class Sac {
     return c;
   }
 
+  // The shared part of act and act_batch: converts to Scalar and checks, normalises, draws one
+  // noise column per observation (column by column) and checks the actions.
+  Eigen::MatrixXd act_checked(const Eigen::Ref<const Eigen::MatrixXd>& obs, bool deterministic) {
+    const Matrix<Scalar> x = obs.cast<Scalar>();
+    require(x.allFinite(), "Sac::act",
+            "observation contains NaN or infinite values (or values beyond the range of the "
+            "agent's scalar)");
+    const Matrix<Scalar> normalized = rsnorm_.predict(x);
+    Eigen::MatrixXd action;
+    const Rng before = rng_;
+    if (deterministic) {
+      action = actor_.deterministic(normalized).template cast<double>();
+    } else {
+      Matrix<Scalar> noise(act_dim_, x.cols());
+      fill_standard_normal(noise, rng_);
+      action = actor_.sample(normalized, noise).template cast<double>();
+    }
+    if (!action.allFinite()) {
+      rng_ = before;
+      throw std::domain_error(
+          "Sac::act: the action is not finite (the observation is so large that the networks "
+          "overflow the agent's scalar); nothing changed");
+    }
+    return action;
+  }
+
   void check_batch(const ConstMatrixRef<Scalar>& obs, const ConstMatrixRef<Scalar>& action,
                    const ConstMatrixRef<Scalar>& reward, const ConstMatrixRef<Scalar>& next_obs,
                    const ConstMatrixRef<Scalar>& terminated) const {
@@ -272,6 +341,26 @@ class Sac {
     require_shape("Sac::update", "reward", reward, 1, b);
     require_shape("Sac::update", "next_obs", next_obs, obs_dim_, b);
     require_shape("Sac::update", "terminated", terminated, 1, b);
+    require_finite("obs", obs);
+    require_finite("action", action);
+    require_finite("reward", reward);
+    require_finite("next_obs", next_obs);
+    require_finite("terminated", terminated);
+    for (Index j = 0; j < b; ++j)
+      if (!(terminated(0, j) >= 0 && terminated(0, j) <= 1))
+        throw std::domain_error("Sac::update: terminated(0, " + std::to_string(j) +
+                                ") is outside [0, 1]; the agent is unchanged");
+  }
+
+  static void require_finite(const char* what, const ConstMatrixRef<Scalar>& m) {
+    if (m.allFinite()) return;
+    for (Index j = 0; j < m.cols(); ++j)
+      for (Index i = 0; i < m.rows(); ++i)
+        if (!std::isfinite(m(i, j)))
+          throw std::domain_error(std::string("Sac::update: ") + what + "(" + std::to_string(i) +
+                                  ", " + std::to_string(j) + ") is not finite (" +
+                                  std::to_string(static_cast<double>(m(i, j))) +
+                                  "); the agent is unchanged");
   }
 
   // min_q_ (1 x B) = min over networks of their forward on x; argmin_ records which one.
