@@ -59,16 +59,23 @@ if(SIMBA_NATIVE)
   target_compile_options(simba_project_options INTERFACE -march=native)
 endif()
 
-# What the project's own programs link: the options above and, where the compiled mode is built,
-# a compiled-mode library of their own (tests build in a fraction of the time; a few stay
-# header-only so that both modes are tested, see tests/CMakeLists.txt). It is compiled with the
-# programs' flags (-march=native, EIGEN_USE_BLAS, sanitizers) so that its kernels are the ones
-# being tested; the installed simba::compiled is built with the user's flags only.
+# What the project's own programs link: the options above and, where it is built, the compiled
+# mode's library (tests build in a fraction of the time; a few stay header-only so that both modes
+# are tested, see tests/CMakeLists.txt). When simba is the top-level project, simba::compiled is
+# compiled with the programs' flags (-march=native, -ffp-contract=off, EIGEN_USE_BLAS, sanitizers)
+# so that its kernels are the ones being tested and one library serves both; it takes them as
+# PRIVATE properties (the options target itself is not exported). Build with SIMBA_NATIVE=OFF for
+# a library that runs on other machines.
 add_library(simba_project_programs INTERFACE)
 target_link_libraries(simba_project_programs INTERFACE simba_project_options)
-if(SIMBA_BUILD_COMPILED)
-  add_library(simba_project_compiled STATIC ${PROJECT_SOURCE_DIR}/src/compiled.cpp)
-  target_link_libraries(simba_project_compiled PRIVATE simba_project_options PUBLIC simba)
-  target_compile_definitions(simba_project_compiled PUBLIC SIMBA_COMPILED_LIBRARY)
-  target_link_libraries(simba_project_programs INTERFACE simba_project_compiled)
+if(TARGET simba_compiled)
+  target_compile_options(simba_compiled PRIVATE
+    $<TARGET_PROPERTY:simba_project_options,INTERFACE_COMPILE_OPTIONS>)
+  target_compile_definitions(simba_compiled PRIVATE
+    $<TARGET_PROPERTY:simba_project_options,INTERFACE_COMPILE_DEFINITIONS>)
+  if(SIMBA_USE_BLAS)
+    # Its products call BLAS (EIGEN_USE_BLAS), so whoever links it links BLAS.
+    target_link_libraries(simba_compiled PUBLIC $<BUILD_INTERFACE:BLAS::BLAS>)
+  endif()
+  target_link_libraries(simba_project_programs INTERFACE simba_compiled)
 endif()

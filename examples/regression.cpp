@@ -8,7 +8,7 @@
 #include <cstring>
 #include <string>
 
-#include "simba/simba.hpp"
+#include "simba/nn.hpp"
 
 namespace {
 

@@ -95,7 +95,7 @@ void multiply_transposed_lhs(ConstOperand<Scalar> a, ConstOperand<Scalar> b, Ope
 }
 
 #ifdef SIMBA_COMPILED_LIBRARY
-// Built once into the simba::compiled library (src/compiled.cpp).
+// Built once into the simba::compiled library (src/instantiate.hpp).
 extern template void multiply<float>(ConstOperand<float>, ConstOperand<float>, Operand<float>);
 extern template void multiply<double>(ConstOperand<double>, ConstOperand<double>, Operand<double>);
 extern template void multiply_add_transposed_rhs<float>(ConstOperand<float>, ConstOperand<float>,

@@ -154,7 +154,7 @@ void LayerNorm<Scalar>::apply(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y
 }
 
 #ifdef SIMBA_COMPILED_LIBRARY
-// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+// Built once into simba::compiled (src/instantiate.hpp); see core/gemm.hpp.
 extern template class LayerNorm<float>;
 extern template class LayerNorm<double>;
 #endif

@@ -113,7 +113,7 @@ void Linear<Scalar>::affine(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) 
 }
 
 #ifdef SIMBA_COMPILED_LIBRARY
-// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+// Built once into simba::compiled (src/instantiate.hpp); see core/gemm.hpp.
 extern template class Linear<float>;
 extern template class Linear<double>;
 #endif

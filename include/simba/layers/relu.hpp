@@ -78,7 +78,7 @@ void ReLU<Scalar>::rectify(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) {
 }
 
 #ifdef SIMBA_COMPILED_LIBRARY
-// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+// Built once into simba::compiled (src/instantiate.hpp); see core/gemm.hpp.
 extern template class ReLU<float>;
 extern template class ReLU<double>;
 #endif

@@ -113,7 +113,7 @@ const Matrix<Scalar>& ResidualBlock<Scalar>::backward(const ConstMatrixRef<Scala
 }
 
 #ifdef SIMBA_COMPILED_LIBRARY
-// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+// Built once into simba::compiled (src/instantiate.hpp); see core/gemm.hpp.
 extern template class ResidualBlock<float>;
 extern template class ResidualBlock<double>;
 #endif

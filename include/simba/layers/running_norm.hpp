@@ -199,7 +199,7 @@ void RunningNorm<Scalar>::refresh() {
 }
 
 #ifdef SIMBA_COMPILED_LIBRARY
-// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+// Built once into simba::compiled (src/instantiate.hpp); see core/gemm.hpp.
 extern template class RunningNorm<float>;
 extern template class RunningNorm<double>;
 #endif

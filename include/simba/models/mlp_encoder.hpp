@@ -84,7 +84,7 @@ const Matrix<Scalar>& MlpEncoder<Scalar>::backward_impl(const ConstMatrixRef<Sca
 }
 
 #ifdef SIMBA_COMPILED_LIBRARY
-// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+// Built once into simba::compiled (src/instantiate.hpp); see core/gemm.hpp.
 extern template class MlpEncoder<float>;
 extern template class MlpEncoder<double>;
 #endif

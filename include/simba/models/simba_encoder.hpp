@@ -99,7 +99,7 @@ const Matrix<Scalar>& SimbaEncoder<Scalar>::backward_impl(const ConstMatrixRef<S
 }
 
 #ifdef SIMBA_COMPILED_LIBRARY
-// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+// Built once into simba::compiled (src/instantiate.hpp); see core/gemm.hpp.
 extern template class SimbaEncoder<float>;
 extern template class SimbaEncoder<double>;
 #endif

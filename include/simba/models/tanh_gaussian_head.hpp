@@ -177,7 +177,7 @@ void TanhGaussianHead<Scalar>::squash(const ConstMatrixRef<Scalar>& mean,
 }
 
 #ifdef SIMBA_COMPILED_LIBRARY
-// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+// Built once into simba::compiled (src/instantiate.hpp); see core/gemm.hpp.
 extern template class TanhGaussianHead<float>;
 extern template class TanhGaussianHead<double>;
 #endif

@@ -67,7 +67,7 @@ const Matrix<Scalar>& ValueHead<Scalar>::backward(const ConstMatrixRef<Scalar>& 
 }
 
 #ifdef SIMBA_COMPILED_LIBRARY
-// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+// Built once into simba::compiled (src/instantiate.hpp); see core/gemm.hpp.
 extern template class ValueHead<float>;
 extern template class ValueHead<double>;
 #endif

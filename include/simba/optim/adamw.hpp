@@ -245,7 +245,7 @@ void AdamW<Scalar>::set_state(const Vector<Scalar>& exp_avg, const Vector<Scalar
 }
 
 #ifdef SIMBA_COMPILED_LIBRARY
-// Built once into simba::compiled (src/compiled.cpp); see core/gemm.hpp.
+// Built once into simba::compiled (src/instantiate.hpp); see core/gemm.hpp.
 extern template class AdamW<float>;
 extern template class AdamW<double>;
 #endif
