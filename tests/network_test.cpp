@@ -14,6 +14,7 @@
 #include "simba/layers/sequential.hpp"
 #include "simba/models/mlp_encoder.hpp"
 #include "simba/models/simba_encoder.hpp"
+#include "simba/optim/adamw.hpp"
 #include "simba/rl/networks.hpp"
 #include "support/gradient_check.hpp"
 #include "support/shape_error.hpp"
@@ -134,6 +135,22 @@ TEST(Network, AVectorGrownPastItsCapacityStillWorks) {
   }
   nets.erase(nets.begin());  // shifts every element by move assignment
   EXPECT_EQ(nets[0].predict(x), outputs[1]);
+}
+
+// AdamW keeps the store's heap-held table, not the store: before, it kept a ParameterStore*, and a
+// step after the store moved used the moved-from handle (std::logic_error).
+TEST(Network, AnOptimiserFollowsItsStoreThroughAMove) {
+  ParameterStore<double> store;
+  Linear<double> layer(store, "fc", 3, 2);
+  store.allocate();
+  AdamW<double> optimizer(store, {/*lr=*/0.1});
+  ParameterStore<double> moved = std::move(store);
+  moved.grads().setOnes();
+  const Vector<double> before = moved.values();
+  optimizer.step();
+  EXPECT_EQ(&optimizer.store(), &moved.table());
+  EXPECT_GT((moved.values() - before).cwiseAbs().minCoeff(), 0.0);
+  EXPECT_EQ(layer.weight().data(), moved.values().data());
 }
 
 TEST(Network, ASequentialOfYourOwnListing) {

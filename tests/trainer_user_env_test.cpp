@@ -19,6 +19,7 @@ class Drift {
   simba::Index observation_dim() const { return 2; }
   simba::Index action_dim() const { return 1; }
   int max_episode_steps() const { return 25; }
+  bool can_terminate() const { return false; }
   const Eigen::VectorXd& reset(simba::Rng& rng) {
     x_ = simba::uniform(rng, -1.0, 1.0);
     t_ = 0;
@@ -91,6 +92,8 @@ SacConfig tiny_config() {
   c.batch_size = 8;
   c.buffer_capacity = 64;
   c.warmup_steps = 20;
+  c.num_critics = 1;
+  c.gamma = 0.99;
   c.seed = 3;
   return c;
 }

@@ -50,6 +50,8 @@ inline SacConfig agent_config() {
   c.batch_size = 4;
   c.buffer_capacity = 16;
   c.warmup_steps = 8;
+  c.num_critics = 1;
+  c.gamma = 0.99;
   c.seed = 5;
   return c;
 }

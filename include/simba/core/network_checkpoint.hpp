@@ -39,8 +39,9 @@ void require_allocated_store(const ParameterStore<Scalar>& store, const char* wh
     throw std::logic_error(std::string(where) + ": the parameter store is not allocated");
 }
 
-template <typename Scalar>
-void write_scalar_type_and_layout(CheckpointWriter& w, const ParameterStore<Scalar>& store) {
+// StoreLike: ParameterStore or the ParameterTable it holds (what an optimiser keeps).
+template <template <typename> class StoreLike, typename Scalar>
+void write_scalar_type_and_layout(CheckpointWriter& w, const StoreLike<Scalar>& store) {
   w.write_string(scalar_type_name<Scalar>());
   w.write_u64(store.groups().size());
   for (const auto& g : store.groups()) {
@@ -56,8 +57,8 @@ inline std::string describe_group(const std::string& name, std::uint64_t rows, s
 
 // Reads what write_scalar_type_and_layout wrote and throws kLayout, naming the first mismatching
 // group, unless it is the target's scalar type and layout.
-template <typename Scalar>
-void check_scalar_type_and_layout(SectionReader& r, const ParameterStore<Scalar>& target) {
+template <template <typename> class StoreLike, typename Scalar>
+void check_scalar_type_and_layout(SectionReader& r, const StoreLike<Scalar>& target) {
   const std::string type = r.read_string();
   if (type != scalar_type_name<Scalar>())
     r.fail("scalar type " + type + " in the file, " + scalar_type_name<Scalar>() + " expected");

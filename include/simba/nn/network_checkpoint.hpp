@@ -75,7 +75,7 @@ std::vector<unsigned char> network_bytes(const ParameterStore<Scalar>& params,
 template <typename Scalar>
 void read_network(const CheckpointReader& reader, ParameterStore<Scalar>& params,
                   RunningNorm<Scalar>* norm = nullptr, AdamW<Scalar>* optimizer = nullptr) {
-  if (optimizer != nullptr && &optimizer->store() != &params)
+  if (optimizer != nullptr && &optimizer->store() != &params.table())
     throw std::invalid_argument("load_network: the optimiser is not the one over these parameters");
   Vector<Scalar> values = read_parameters(reader, kParametersSection, params);
   RunningNormStatistics stats;
@@ -94,7 +94,7 @@ void read_network(const CheckpointReader& reader, ParameterStore<Scalar>& params
 template <typename Scalar>
 void load_network(const std::string& path, ParameterStore<Scalar>& params,
                   RunningNorm<Scalar>* norm = nullptr, AdamW<Scalar>* optimizer = nullptr) {
-  if (optimizer != nullptr && &optimizer->store() != &params)
+  if (optimizer != nullptr && &optimizer->store() != &params.table())
     throw std::invalid_argument("load_network: the optimiser is not the one over these parameters");
   read_network(CheckpointReader(path), params, norm, optimizer);
 }
@@ -103,7 +103,7 @@ void load_network(const std::string& path, ParameterStore<Scalar>& params,
 template <typename Scalar>
 void load_network(std::istream& in, ParameterStore<Scalar>& params,
                   RunningNorm<Scalar>* norm = nullptr, AdamW<Scalar>* optimizer = nullptr) {
-  if (optimizer != nullptr && &optimizer->store() != &params)
+  if (optimizer != nullptr && &optimizer->store() != &params.table())
     throw std::invalid_argument("load_network: the optimiser is not the one over these parameters");
   read_network(CheckpointReader::from_stream(in), params, norm, optimizer);
 }
@@ -112,7 +112,7 @@ void load_network(std::istream& in, ParameterStore<Scalar>& params,
 template <typename Scalar>
 void load_network(const std::vector<unsigned char>& bytes, ParameterStore<Scalar>& params,
                   RunningNorm<Scalar>* norm = nullptr, AdamW<Scalar>* optimizer = nullptr) {
-  if (optimizer != nullptr && &optimizer->store() != &params)
+  if (optimizer != nullptr && &optimizer->store() != &params.table())
     throw std::invalid_argument("load_network: the optimiser is not the one over these parameters");
   read_network(CheckpointReader::from_memory(bytes), params, norm, optimizer);
 }

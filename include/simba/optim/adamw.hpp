@@ -91,7 +91,8 @@ inline void validate(const AdamWConfig& c) {
 template <typename Scalar>
 class AdamW {
  public:
-  AdamW(ParameterStore<Scalar>& store, AdamWConfig config = {}) : store_(&store), config_(config) {
+  AdamW(ParameterStore<Scalar>& store, AdamWConfig config = {})
+      : store_(&store.table()), config_(config) {
     validate(config_);
     require(store.allocated(), "AdamW", "the parameter store must be allocated first");
     exp_avg_ = Vector<Scalar>::Zero(store.size());
@@ -107,7 +108,9 @@ class AdamW {
   const Vector<Scalar>& exp_avg() const { return exp_avg_; }
   const Vector<Scalar>& exp_avg_sq() const { return exp_avg_sq_; }
   const AdamWConfig& config() const { return config_; }
-  const ParameterStore<Scalar>& store() const { return *store_; }
+  // The parameters it updates: the store's heap-held table, which stays put when the store (or the
+  // network owning it) moves, so an optimiser follows its network through a move.
+  const ParameterTable<Scalar>& store() const { return *store_; }
 
   double lr() const { return config_.lr; }
   void set_lr(double lr) {
@@ -152,7 +155,7 @@ class AdamW {
     throw std::invalid_argument("AdamW: no parameter group named '" + group_name + "'");
   }
 
-  ParameterStore<Scalar>* store_;
+  ParameterTable<Scalar>* store_;
   AdamWConfig config_;
   Vector<Scalar> exp_avg_, exp_avg_sq_;
   std::vector<unsigned char> decay_;  // per group, in store order
