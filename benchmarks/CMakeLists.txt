@@ -1,10 +1,15 @@
 find_package(benchmark REQUIRED)
 # Every benchmarks/bench_<name>.cpp is one Google Benchmark program (see benchmarks/README.md).
+# They are not part of the default build (`cmake --build build` and the README's test command do
+# not compile them, which keeps that command within its time budget): build them with
+# `cmake --build build --target benchmarks` (CI does, in its optional-packages-hidden phase).
+add_custom_target(benchmarks)
 file(GLOB SIMBA_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
 foreach(source ${SIMBA_BENCH_SOURCES})
   get_filename_component(name ${source} NAME_WE)
-  add_executable(${name} ${source})
+  add_executable(${name} EXCLUDE_FROM_ALL ${source})
   target_link_libraries(${name} PRIVATE simba_project_programs benchmark::benchmark)
+  add_dependencies(benchmarks ${name})
 endforeach()
 
 # These time OpenBLAS's cblas_sgemm next to Eigen's products (gemm_sets.hpp), so they link OpenBLAS

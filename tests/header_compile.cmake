@@ -27,6 +27,9 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/support/header_compile_main.cpp.in
 add_executable(simba_header_compile ${CMAKE_CURRENT_BINARY_DIR}/header_compile/main.cpp
                                     ${simba_header_sources})
 target_link_libraries(simba_header_compile PRIVATE simba_project_options)
+# Whether a header compiles alone does not depend on optimisation, and these files only include:
+# -O0 (after the configuration's flags, so it wins) compiles them in a fraction of the time.
+target_compile_options(simba_header_compile PRIVATE -O0)
 add_test(NAME simba_headers_compile_alone COMMAND simba_header_compile)
 set_tests_properties(simba_headers_compile_alone PROPERTIES LABELS unit)
 

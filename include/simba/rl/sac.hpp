@@ -60,6 +60,11 @@ class Sac {
     for (int i = 0; i < *config_.num_critics; ++i) {
       critics_.push_back(std::make_unique<Critic<Scalar>>(obs_dim, act_dim, config.critic, rng_));
       targets_.push_back(std::make_unique<Critic<Scalar>>(critics_.back()->clone()));
+      // Earlier versions built each target as a second, freshly initialised critic before copying
+      // the values in; drawing that initialisation (and dropping it) keeps the agent's random
+      // stream, hence every published run and seed, exactly as it was.
+      const Critic<Scalar> previous_target_draws(obs_dim, act_dim, config.critic, rng_);
+      static_cast<void>(previous_target_draws);
       critic_opts_.push_back(std::make_unique<AdamW<Scalar>>(
           critics_.back()->params(), adamw(config.critic_lr, config.critic_weight_decay)));
     }
