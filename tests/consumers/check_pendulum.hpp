@@ -46,7 +46,8 @@ inline int check_pendulum_against_gymnasium() {
     const auto at = [&](const char* name) {
       return std::strtod(f.at(column.at(name)).c_str(), nullptr);
     };
-    env.set_state(simba::envs::PendulumState{at("theta"), at("thetadot")}, static_cast<int>(at("step")));
+    env.set_state(simba::envs::PendulumState{at("theta"), at("thetadot")},
+                  static_cast<int>(at("step")));
     const auto r = env.step_raw(at("action"));
     const double got[] = {r.reward,         env.state().theta, env.state().thetadot,
                           r.observation[0], r.observation[1],  r.observation[2]};
