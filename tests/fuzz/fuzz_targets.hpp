@@ -23,7 +23,7 @@
 namespace simba::fuzz {
 
 struct Network {
-  Network() : fc1(store, "fc1", 3, 4), fc2(store, "fc2", 4, 2), norm(3) {
+  Network() : fc1(store, "fc1", 3, 4), fc2(store, "fc2", 4, 2), norm("norm", 3) {
     store.allocate();
     opt = std::make_unique<AdamW<float>>(store, AdamWConfig{1e-2, 0.9, 0.999, 1e-8, 1e-2});
     Rng rng(1);
