@@ -1,16 +1,7 @@
 // ReplayBuffer: ring semantics, sampling, checks on input, checkpoint restore, no allocation.
 
-// Eigen heap allocations are detected at run time: with EIGEN_RUNTIME_NO_MALLOC and allocation
-// switched off, Eigen's allocation check fails its assertion, which throws here in every build type
-// (see count_eigen_allocations below). Must precede every other include.
-#include <stdexcept>
-#define EIGEN_RUNTIME_NO_MALLOC
-#define eigen_assert(x)                                                \
-  do {                                                                 \
-    if (!(x)) throw std::runtime_error("Eigen assertion failed: " #x); \
-  } while (false)
-#include <Eigen/Core>
-// (the comment keeps clang-format from sorting the lines above below the others)
+#include "support/eigen_allocation_check.hpp"  // first: it configures Eigen
+// (the comment keeps clang-format from sorting the line above below the others)
 
 #include <gtest/gtest.h>
 
@@ -25,20 +16,7 @@
 namespace simba {
 namespace {
 
-// Runs f() with Eigen's heap allocation forbidden; returns 1 if f allocated (the first allocation
-// throws out of f), 0 otherwise.
-template <typename F>
-int count_eigen_allocations(F&& f) {
-  Eigen::internal::set_is_malloc_allowed(false);
-  int allocations = 0;
-  try {
-    f();
-  } catch (const std::runtime_error&) {
-    allocations = 1;
-  }
-  Eigen::internal::set_is_malloc_allowed(true);
-  return allocations;
-}
+using simba_test::count_eigen_allocations;
 
 using Buffer = ReplayBuffer<float>;
 
