@@ -35,7 +35,8 @@ target_link_libraries(simba INTERFACE Eigen3::Eigen)
 # simba::compiled gets SIMBA_COMPILED_LIBRARY, under which the heavy kernels are declared
 # `extern template` and taken from this library instead of being compiled in every file.
 if(SIMBA_BUILD_COMPILED)
-  add_library(simba_compiled STATIC src/compiled_float.cpp src/compiled_double.cpp)
+  add_library(simba_compiled STATIC src/compiled_float.cpp src/compiled_double.cpp
+                                    src/compiled_svd.cpp)
   add_library(simba::compiled ALIAS simba_compiled)
   set_target_properties(simba_compiled PROPERTIES EXPORT_NAME compiled POSITION_INDEPENDENT_CODE ON)
   target_link_libraries(simba_compiled PUBLIC simba)

@@ -1,18 +1,57 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# One executable per test file (tests/<name>_test.cpp), so a test can be
-# built and run alone: cmake --build build --target <name>_test
+# Test files are tests/<name>_test.cpp. Files that test related code are compiled together, as one
+# translation unit (CMake's unity build), into one program per group below: they share the
+# instantiations of Eigen, the layers and SAC that separate files would each compile again, which
+# is most of a test file's compile time (five SAC test files: 125 s of CPU apart, 62 s together at
+# -O3). A file in no group is a program of its own, named after it. Test names (Suite.Case) are the
+# same either way, so `ctest -R` and `--gtest_filter` pick tests as before; -DSIMBA_TEST_UNITY=OFF
+# compiles each file separately (faster to rebuild one file while working on it).
 set(SIMBA_TEST_PROGRAMS "" CACHE STRING
-    "Test programs to build, e.g. linear_test;sac_test (empty: every tests/*_test.cpp)")
-# These stay header-only (they link the options target without the compiled library), so that the
-# header-only mode's kernels are tested too; every other test uses the compiled mode where it is
-# built. Both modes run the same code from the same headers; only where it is instantiated differs.
-# Tests that redefine eigen_assert to count allocations (support/allocation_counter.hpp,
-# support/eigen_allocation_check.hpp) are header-only too: Eigen's inline functions must be the same
-# in every file of a program, and the library's are compiled with Eigen's own eigen_assert.
-set(SIMBA_HEADER_ONLY_TESTS linear_test simba_encoder_test)
+    "Test files to build, e.g. linear_test;sac_test (empty: every tests/*_test.cpp)")
+option(SIMBA_TEST_UNITY "Compile each test group as one translation unit" ON)
+# Tests are compiled at -O1 in optimised builds: a third less compile time than -O3, and they spend
+# little time running. The code they test is the library's: simba::compiled (the layers'
+# kernels, GEMM, AdamW) is compiled with the build type's flags, and the examples too. Set it
+# empty to compile the tests with the build type's flags as well.
+set(SIMBA_TEST_OPTIMIZATION "-O1" CACHE STRING
+    "Optimisation flag for test programs in optimised builds (empty: the build type's)")
+
+# Applies SIMBA_TEST_OPTIMIZATION to a test program (after the configuration's flags, so it wins).
+function(simba_test_optimization target)
+  if(SIMBA_TEST_OPTIMIZATION)
+    target_compile_options(${target} PRIVATE
+      "$<$<CONFIG:Release,RelWithDebInfo,MinSizeRel>:${SIMBA_TEST_OPTIMIZATION}>")
+  endif()
+endfunction()
+
+# Compiled-mode groups: they link simba::compiled where it is built.
+set(SIMBA_TEST_GROUP_nn_tests
+    init_test parameter_store_test layer_test layer_norm_test relu_test residual_block_test
+    running_norm_test sequential_test heads_test mlp_encoder_test network_test)
+set(SIMBA_TEST_GROUP_checkpoint_tests checkpoint_test atomic_file_test agent_checkpoint_test)
+set(SIMBA_TEST_GROUP_rl_tests
+    sac_test trainer_test trainer_user_env_test sac_smoke_test critic_plasticity_test)
+set(SIMBA_TEST_GROUP_env_registry_tests
+    env_registry_test examples_presets_test envs_environment_test envs_lqr_policy_report_test)
+set(SIMBA_TEST_GROUP_analysis_tests analysis_plasticity_test analysis_simplicity_test)
+# Header-only group: these files count Eigen's allocations (support/eigen_allocation_check.hpp
+# redefines eigen_assert), so Eigen's inline functions in their program must all be compiled with
+# that definition, not the library's.
+set(SIMBA_TEST_GROUP_envs_tests
+    envs_pendulum_test envs_mountain_car_continuous_test envs_multi_pendulum_test
+    envs_reacher_n_test envs_lqr_distractor_test replay_buffer_test)
+set(SIMBA_TEST_GROUPS nn_tests checkpoint_tests rl_tests env_registry_tests analysis_tests
+    envs_tests)
+# Header-only programs, so that the header-only mode's kernels are tested too (both modes run the
+# same code from the same headers; only where it is instantiated differs), and the group above.
+# Files that redefine eigen_assert or count allocations (support/allocation_counter.hpp,
+# support/eigen_allocation_check.hpp) are header-only too, for the reason given above.
+set(SIMBA_HEADER_ONLY_TESTS linear_test simba_encoder_test envs_tests)
+
 file(GLOB SIMBA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+set(simba_test_targets)
 foreach(source ${SIMBA_TEST_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   if(SIMBA_TEST_PROGRAMS AND NOT name IN_LIST SIMBA_TEST_PROGRAMS)
@@ -22,19 +61,44 @@ foreach(source ${SIMBA_TEST_SOURCES})
   if(name STREQUAL "simba_sac_cli_test" AND NOT TARGET simba_sac)
     continue()
   endif()
-  add_executable(${name} ${source})
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  file(STRINGS ${source} redefines_eigen_assert
-       REGEX "support/(allocation_counter|eigen_allocation_check)\\.hpp|define EIGEN_RUNTIME_NO_MALLOC")
-  if(name IN_LIST SIMBA_HEADER_ONLY_TESTS OR redefines_eigen_assert)
-    target_link_libraries(${name} PRIVATE simba_project_options GTest::gtest GTest::gtest_main)
-  else()
-    target_link_libraries(${name} PRIVATE simba_project_programs GTest::gtest GTest::gtest_main)
+  set(target ${name})
+  foreach(group ${SIMBA_TEST_GROUPS})
+    if(name IN_LIST SIMBA_TEST_GROUP_${group})
+      set(target ${group})
+    endif()
+  endforeach()
+  if(NOT target IN_LIST simba_test_targets)
+    list(APPEND simba_test_targets ${target})
+    set(simba_test_sources_${target})
   endif()
-  target_compile_definitions(${name} PRIVATE
+  list(APPEND simba_test_sources_${target} ${source})
+  # Where each file's tests are, for the extra registrations (tests/*.cmake).
+  set(SIMBA_TEST_TARGET_${name} ${target})
+endforeach()
+
+foreach(target ${simba_test_targets})
+  add_executable(${target} ${simba_test_sources_${target}})
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  set(redefines_eigen_assert OFF)
+  foreach(source ${simba_test_sources_${target}})
+    file(STRINGS ${source} match
+         REGEX "support/(allocation_counter|eigen_allocation_check)\\.hpp|define EIGEN_RUNTIME_NO_MALLOC")
+    if(match)
+      set(redefines_eigen_assert ON)
+    endif()
+  endforeach()
+  if(target IN_LIST SIMBA_HEADER_ONLY_TESTS OR redefines_eigen_assert)
+    target_link_libraries(${target} PRIVATE simba_project_options GTest::gtest GTest::gtest_main)
+  else()
+    target_link_libraries(${target} PRIVATE simba_project_programs GTest::gtest GTest::gtest_main)
+  endif()
+  target_compile_definitions(${target} PRIVATE
     SIMBA_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
     SIMBA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
+  simba_test_optimization(${target})
+  set_target_properties(${target} PROPERTIES UNITY_BUILD ${SIMBA_TEST_UNITY}
+                                             UNITY_BUILD_BATCH_SIZE 0)
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
 endforeach()
 
 # Extra test registrations (packaging, slow checks) live in their own files.

@@ -21,6 +21,7 @@
 #include "simba/optim/adamw.hpp"
 
 namespace simba {
+namespace adamw_test {
 namespace {
 
 // Two Linear layers, 3 -> 4 -> 2: groups fc1.weight (4x3), fc1.bias, fc2.weight (2x4), fc2.bias.
@@ -485,4 +486,5 @@ TEST(AdamWTest, StepDoesNotAllocate) {
 }
 
 }  // namespace
+}  // namespace adamw_test
 }  // namespace simba

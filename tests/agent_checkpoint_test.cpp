@@ -23,6 +23,7 @@
 #include "simba/rl/trainer.hpp"
 
 namespace simba {
+namespace agent_checkpoint_test {
 namespace {
 
 using envs::LqrDistractor;
@@ -631,4 +632,5 @@ TEST(AgentCheckpoint, TrainerAndAgentRoundTripThroughAStreamInsideOtherData) {
 }
 
 }  // namespace
+}  // namespace agent_checkpoint_test
 }  // namespace simba

@@ -9,6 +9,7 @@
 #include "simba/core/random.hpp"
 
 namespace simba {
+namespace analysis_plasticity_test {
 namespace {
 
 // A rows x cols matrix U diag(sigma) V^T with orthonormal U, V: its singular values are sigma.
@@ -121,4 +122,5 @@ TEST(PlasticityMetrics, RejectsEmptyAndNonFiniteInputAndBadThresholds) {
 }
 
 }  // namespace
+}  // namespace analysis_plasticity_test
 }  // namespace simba

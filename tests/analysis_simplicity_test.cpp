@@ -12,6 +12,7 @@
 #include "simba/models/value_head.hpp"
 
 namespace simba {
+namespace analysis_simplicity_test {
 namespace {
 
 constexpr double kTwoPi = 6.283185307179586476925286766559;
@@ -332,4 +333,5 @@ TEST(SimplicityEstimate, WorksOnLibraryNetworksReinitialisedInPlace) {
 }
 
 }  // namespace
+}  // namespace analysis_simplicity_test
 }  // namespace simba

@@ -14,6 +14,7 @@
 #include <vector>
 
 namespace simba {
+namespace atomic_file_test {
 namespace {
 
 namespace fs = std::filesystem;
@@ -112,4 +113,5 @@ TEST_F(AtomicFileTest, FailuresNameThePathAndLeaveNothingBehind) {
 }
 
 }  // namespace
+}  // namespace atomic_file_test
 }  // namespace simba

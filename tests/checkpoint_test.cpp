@@ -33,6 +33,7 @@
 #include "simba/optim/adamw.hpp"
 
 namespace simba {
+namespace checkpoint_test {
 namespace {
 
 namespace fs = std::filesystem;
@@ -934,4 +935,5 @@ TEST_F(CheckpointTest, AgentStyleSectionsCoexist) {
 }
 
 }  // namespace
+}  // namespace checkpoint_test
 }  // namespace simba

@@ -14,6 +14,7 @@
 #include "support/tiny_sac.hpp"
 
 namespace simba {
+namespace critic_plasticity_test {
 namespace {
 
 using envs::Pendulum;
@@ -97,4 +98,5 @@ TEST(CriticPlasticity, RefusesAnEmptyBufferBadOptionsAndOtherDimensions) {
 }
 
 }  // namespace
+}  // namespace critic_plasticity_test
 }  // namespace simba

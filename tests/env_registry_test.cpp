@@ -14,6 +14,7 @@
 #include "simba/rl/envs/pendulum.hpp"
 
 namespace simba {
+namespace env_registry_test {
 namespace {
 
 TEST(EnvRegistry, MakesEveryTaskByName) {
@@ -175,4 +176,5 @@ TEST(EnvRegistry, AnyEnvCopiesAreDeepAndAssignmentRestoresTheState) {
 }
 
 }  // namespace
+}  // namespace env_registry_test
 }  // namespace simba

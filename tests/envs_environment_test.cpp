@@ -7,6 +7,7 @@
 #include "simba/rl/envs/environment.hpp"
 
 namespace simba::envs {
+namespace envs_environment_test {
 namespace {
 
 // A minimal type that satisfies the concept, and near misses that do not.
@@ -120,4 +121,5 @@ TEST(Clip, ClampsToTheBounds) {
 }
 
 }  // namespace
+}  // namespace envs_environment_test
 }  // namespace simba::envs

@@ -12,6 +12,7 @@
 #include "simba/rl/envs/lqr_distractor.hpp"
 
 namespace simba::envs {
+namespace envs_lqr_distractor_test {
 namespace {
 
 using simba_test::count_eigen_allocations;
@@ -280,4 +281,5 @@ TEST(LqrDistractor, StepDoesNotAllocate) {
 }
 
 }  // namespace
+}  // namespace envs_lqr_distractor_test
 }  // namespace simba::envs

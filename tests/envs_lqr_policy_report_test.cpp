@@ -10,6 +10,7 @@
 #include "simba/rl/envs/lqr_policy_report.hpp"
 
 namespace simba {
+namespace envs_lqr_policy_report_test {
 namespace {
 
 using envs::LqrDistractor;
@@ -113,4 +114,5 @@ TEST(LqrPolicyReport, RefusesBadCountsAndBadActions) {
 }
 
 }  // namespace
+}  // namespace envs_lqr_policy_report_test
 }  // namespace simba

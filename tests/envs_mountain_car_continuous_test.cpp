@@ -18,6 +18,7 @@
 #include "support/golden_csv.hpp"
 
 namespace simba::envs {
+namespace envs_mountain_car_continuous_test {
 namespace {
 
 using simba_test::count_eigen_allocations;
@@ -243,4 +244,5 @@ TEST(MountainCar, StepDoesNotAllocate) {
 }
 
 }  // namespace
+}  // namespace envs_mountain_car_continuous_test
 }  // namespace simba::envs

@@ -12,6 +12,7 @@
 #include "simba/rl/envs/multi_pendulum.hpp"
 
 namespace simba::envs {
+namespace envs_multi_pendulum_test {
 namespace {
 
 using simba_test::count_eigen_allocations;
@@ -168,4 +169,5 @@ TEST(MultiPendulum, StepDoesNotAllocate) {
 }
 
 }  // namespace
+}  // namespace envs_multi_pendulum_test
 }  // namespace simba::envs

@@ -18,6 +18,7 @@
 #include "support/golden_csv.hpp"
 
 namespace simba::envs {
+namespace envs_pendulum_test {
 namespace {
 
 using simba_test::count_eigen_allocations;
@@ -255,4 +256,5 @@ TEST(Pendulum, StepDoesNotAllocate) {
 }
 
 }  // namespace
+}  // namespace envs_pendulum_test
 }  // namespace simba::envs

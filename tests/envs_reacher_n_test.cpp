@@ -12,6 +12,7 @@
 #include "simba/rl/envs/reacher_n.hpp"
 
 namespace simba::envs {
+namespace envs_reacher_n_test {
 namespace {
 
 using simba_test::count_eigen_allocations;
@@ -214,4 +215,5 @@ TEST(ReacherN, StepDoesNotAllocate) {
 }
 
 }  // namespace
+}  // namespace envs_reacher_n_test
 }  // namespace simba::envs

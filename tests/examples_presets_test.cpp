@@ -8,6 +8,7 @@
 #include "../examples/presets.hpp"
 
 namespace simba_examples {
+namespace examples_presets_test {
 namespace {
 
 using simba::AnyEnv;
@@ -51,4 +52,5 @@ TEST(EnvPreset, EveryPresetIsAValidConfigurationWithTheHeuristicDiscount) {
 }
 
 }  // namespace
+}  // namespace examples_presets_test
 }  // namespace simba_examples

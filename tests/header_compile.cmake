@@ -1,7 +1,10 @@
 # Each public header compiles on its own: one generated translation unit per header under
-# include/simba/ (found again whenever a header is added), all linked into one program that the
-# default build makes, so a header that lacks an include, or defines a non-inline function, breaks
-# the build. The program links simba_project_options, so the headers are held to -Werror as well.
+# include/simba/ (found again whenever a header is added), all linked into one program, so a header
+# that lacks an include, or defines a non-inline function, fails. The program links
+# simba_project_options, so the headers are held to -Werror as well.
+# About 55 files of 3-9 s of CPU each: outside the default build, built by the test
+# simba_headers_build (labels "slow" and "headers", so the README's test command skips it; CI runs
+# `ctest -L headers` in its own phase). Run it with `ctest --test-dir build -L headers`.
 # A property of the headers alone: the sanitizer and BLAS builds (CI phases 2 and 3) skip it.
 if(SIMBA_SANITIZE OR SIMBA_USE_BLAS OR SIMBA_TEST_PROGRAMS)
   return()
@@ -24,14 +27,21 @@ endforeach()
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/support/header_compile_main.cpp.in
                ${CMAKE_CURRENT_BINARY_DIR}/header_compile/main.cpp @ONLY)
 
-add_executable(simba_header_compile ${CMAKE_CURRENT_BINARY_DIR}/header_compile/main.cpp
+add_executable(simba_header_compile EXCLUDE_FROM_ALL
+                                    ${CMAKE_CURRENT_BINARY_DIR}/header_compile/main.cpp
                                     ${simba_header_sources})
 target_link_libraries(simba_header_compile PRIVATE simba_project_options)
 # Whether a header compiles alone does not depend on optimisation, and these files only include:
 # -O0 (after the configuration's flags, so it wins) compiles them in a fraction of the time.
 target_compile_options(simba_header_compile PRIVATE -O0)
+add_test(NAME simba_headers_build
+  COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target simba_header_compile
+          --config $<CONFIG> --parallel 2)
+set_tests_properties(simba_headers_build PROPERTIES
+  FIXTURES_SETUP simba_headers_built LABELS "slow;headers" TIMEOUT 1200)
 add_test(NAME simba_headers_compile_alone COMMAND simba_header_compile)
-set_tests_properties(simba_headers_compile_alone PROPERTIES LABELS unit)
+set_tests_properties(simba_headers_compile_alone PROPERTIES
+  FIXTURES_REQUIRED simba_headers_built LABELS "slow;headers")
 
 add_test(NAME simba_umbrella_includes_all_headers
   COMMAND ${CMAKE_COMMAND} -DINCLUDE_DIR=${PROJECT_SOURCE_DIR}/include

@@ -15,6 +15,7 @@ template class simba::TanhGaussianHead<float>;
 template class simba::TanhGaussianHead<double>;
 
 namespace simba {
+namespace heads_test {
 namespace {
 
 using testing::random_matrix;
@@ -299,4 +300,5 @@ TEST(TanhGaussianHead, FloatMatchesDouble) {
 }
 
 }  // namespace
+}  // namespace heads_test
 }  // namespace simba

@@ -6,6 +6,7 @@
 #include <cmath>
 
 namespace simba {
+namespace init_test {
 namespace {
 
 // Largest |entry| of the Gram matrix minus gain^2 I, on the side that must be orthonormal.
@@ -130,4 +131,5 @@ TEST(Init, ApplyInitDispatches) {
 }
 
 }  // namespace
+}  // namespace init_test
 }  // namespace simba

@@ -10,6 +10,7 @@ template class simba::LayerNorm<float>;
 template class simba::LayerNorm<double>;
 
 namespace simba {
+namespace layer_norm_test {
 namespace {
 
 using testing::random_matrix;
@@ -138,4 +139,5 @@ TEST(LayerNorm, ShapeErrorsNameLayerAndShapes) {
 }
 
 }  // namespace
+}  // namespace layer_norm_test
 }  // namespace simba

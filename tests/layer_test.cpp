@@ -19,6 +19,7 @@
 #include "support/gradient_check.hpp"
 
 namespace simba {
+namespace layer_test {
 namespace {
 
 using example::ScaledTanh;
@@ -150,4 +151,5 @@ TEST(Layer, UserDefinedLayerInASequentialByNamingItOnce) {
 }
 
 }  // namespace
+}  // namespace layer_test
 }  // namespace simba

@@ -10,6 +10,7 @@ template class simba::Linear<float>;
 template class simba::Linear<double>;
 
 namespace simba {
+namespace linear_test {
 namespace {
 
 using testing::check_layer_gradients;
@@ -110,4 +111,5 @@ TEST(Linear, FloatMatchesDouble) {
 }
 
 }  // namespace
+}  // namespace linear_test
 }  // namespace simba

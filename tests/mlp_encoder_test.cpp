@@ -13,6 +13,7 @@ template class simba::MlpEncoder<float>;
 template class simba::MlpEncoder<double>;
 
 namespace simba {
+namespace mlp_encoder_test {
 namespace {
 
 using testing::random_matrix;
@@ -134,4 +135,5 @@ TEST(MlpEncoder, FloatMatchesDouble) {
 }
 
 }  // namespace
+}  // namespace mlp_encoder_test
 }  // namespace simba

@@ -24,6 +24,7 @@ template class simba::Network<simba::SimbaEncoder<float>>;
 template class simba::Network<simba::Sequential<double>>;
 
 namespace simba {
+namespace network_test {
 namespace {
 
 using testing::random_matrix;
@@ -250,4 +251,5 @@ TEST(Networks, RefusesHiddenWidthsPastTheParameterLimit) {
 }
 
 }  // namespace
+}  // namespace network_test
 }  // namespace simba

@@ -15,6 +15,7 @@ elseif(NOT SIMBA_SANITIZE)
   # not a setting to recommend, as one product then puts up to twice the limit on the stack.
   set(SIMBA_TEST_STACK_LIMIT 3145728)
   add_executable(no_allocation_stack_limit_test no_allocation_test.cpp)
+  simba_test_optimization(no_allocation_stack_limit_test)
   target_include_directories(no_allocation_stack_limit_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(no_allocation_stack_limit_test PRIVATE simba_project_options
                         GTest::gtest GTest::gtest_main)
@@ -30,6 +31,7 @@ elseif(NOT SIMBA_SANITIZE)
   endif()
   if(BLAS_FOUND)
     add_executable(no_allocation_blas_test no_allocation_test.cpp)
+    simba_test_optimization(no_allocation_blas_test)
     target_include_directories(no_allocation_blas_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_link_libraries(no_allocation_blas_test PRIVATE simba_project_options BLAS::BLAS
                           GTest::gtest GTest::gtest_main)

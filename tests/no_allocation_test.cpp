@@ -26,6 +26,7 @@
 #include "simba/optim/adamw.hpp"
 #include "simba/rl/sac.hpp"
 
+namespace no_allocation_test {
 namespace {
 
 using simba::Index;
@@ -280,3 +281,4 @@ TEST(AllocationReport, SacUpdatePaperSize) {
 }
 
 }  // namespace
+}  // namespace no_allocation_test

@@ -15,6 +15,7 @@ template class simba::ParameterStore<float>;
 template class simba::ParameterStore<double>;
 
 namespace simba {
+namespace parameter_store_test {
 namespace {
 
 using testing::expect_invalid_argument;
@@ -196,4 +197,5 @@ TEST(ParameterStore, CheckedSizeProductRefusesOverflow) {
 }
 
 }  // namespace
+}  // namespace parameter_store_test
 }  // namespace simba

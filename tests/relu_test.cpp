@@ -10,6 +10,7 @@ template class simba::ReLU<float>;
 template class simba::ReLU<double>;
 
 namespace simba {
+namespace relu_test {
 namespace {
 
 using testing::random_matrix;
@@ -64,4 +65,5 @@ TEST(ReLU, FloatRuns) {
 }
 
 }  // namespace
+}  // namespace relu_test
 }  // namespace simba

@@ -14,6 +14,7 @@
 #include "simba/rl/replay_buffer.hpp"
 
 namespace simba {
+namespace replay_buffer_test {
 namespace {
 
 using simba_test::count_eigen_allocations;
@@ -311,4 +312,5 @@ TEST(ReplayBuffer, AnAllocationFailureSaysHowManyBytesWereAskedFor) {
 }
 
 }  // namespace
+}  // namespace replay_buffer_test
 }  // namespace simba

@@ -14,6 +14,7 @@ template class simba::ResidualBlock<float>;
 template class simba::ResidualBlock<double>;
 
 namespace simba {
+namespace residual_block_test {
 namespace {
 
 using testing::random_matrix;
@@ -185,4 +186,5 @@ TEST(ResidualBlock, RefusesWidthsPastTheParameterLimit) {
 }
 
 }  // namespace
+}  // namespace residual_block_test
 }  // namespace simba

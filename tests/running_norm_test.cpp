@@ -13,6 +13,7 @@ template class simba::RunningNorm<float>;
 template class simba::RunningNorm<double>;
 
 namespace simba {
+namespace running_norm_test {
 namespace {
 
 using testing::random_matrix;
@@ -216,4 +217,5 @@ TEST(RunningNorm, FloatKeepsDoubleStatistics) {
 }
 
 }  // namespace
+}  // namespace running_norm_test
 }  // namespace simba

@@ -15,6 +15,7 @@
 #include "simba/rl/trainer.hpp"
 
 namespace simba {
+namespace sac_smoke_test {
 namespace {
 
 struct Outcome {
@@ -71,4 +72,5 @@ TEST(SacSmoke, DISABLED_PendulumPresetReachesMinus200) {
 }
 
 }  // namespace
+}  // namespace sac_smoke_test
 }  // namespace simba

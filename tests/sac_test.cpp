@@ -21,6 +21,7 @@ template class simba::Sac<float>;
 template class simba::Sac<double>;
 
 namespace simba {
+namespace sac_test {
 namespace {
 
 using Agent = Sac<double>;
@@ -998,4 +999,5 @@ TEST(SacFloat, UpdateAndActStayFinite) {
 }
 
 }  // namespace
+}  // namespace sac_test
 }  // namespace simba

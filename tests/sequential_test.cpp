@@ -17,6 +17,7 @@ template class simba::Sequential<float>;
 template class simba::Sequential<double>;
 
 namespace simba {
+namespace sequential_test {
 namespace {
 
 using testing::random_matrix;
@@ -98,4 +99,5 @@ TEST(Sequential, PushBackTakesALayerBuiltOnTheStore) {
 }
 
 }  // namespace
+}  // namespace sequential_test
 }  // namespace simba

@@ -13,6 +13,7 @@ template class simba::SimbaEncoder<float>;
 template class simba::SimbaEncoder<double>;
 
 namespace simba {
+namespace simba_encoder_test {
 namespace {
 
 using testing::random_matrix;
@@ -214,4 +215,5 @@ TEST(SimbaEncoder, FloatMatchesDouble) {
 }
 
 }  // namespace
+}  // namespace simba_encoder_test
 }  // namespace simba

@@ -17,6 +17,7 @@
 
 #include "simba/core/checkpoint.hpp"
 
+namespace simba_sac_cli_test {
 namespace {
 
 namespace fs = std::filesystem;
@@ -505,3 +506,4 @@ TEST_F(SimbaSacCli, PlotScriptDrawsRunsAndAveragesSeedsOfOneLabel) {
 }
 
 }  // namespace
+}  // namespace simba_sac_cli_test

@@ -19,6 +19,7 @@
 #include "support/tiny_sac.hpp"
 
 namespace simba {
+namespace trainer_test {
 namespace {
 
 using envs::Pendulum;
@@ -576,4 +577,5 @@ TEST(TrainerBounds, ARefusedStepLeavesTheTrainerItsAgentAndTheEnvironmentUnchang
 }
 
 }  // namespace
+}  // namespace trainer_test
 }  // namespace simba

@@ -83,6 +83,7 @@ struct simba::EnvCheckpoint<user::Drift> {
 };
 
 namespace simba {
+namespace trainer_user_env_test {
 namespace {
 
 SacConfig tiny_config() {
@@ -148,4 +149,5 @@ TEST(TrainerUserEnv, AnEnvironmentWithoutAHookTrainsButRefusesCheckpoints) {
 }
 
 }  // namespace
+}  // namespace trainer_user_env_test
 }  // namespace simba

@@ -6,6 +6,7 @@
 #include <Eigen/SVD>
 #include <cmath>
 #include <string>
+#include <type_traits>
 
 #include "simba/core/error.hpp"
 #include "simba/core/types.hpp"
@@ -48,12 +49,29 @@ double dormant_ratio(const Eigen::MatrixBase<Derived>& features, double tau = 0.
   return static_cast<double>(dormant_count(features, tau)) / static_cast<double>(features.rows());
 }
 
+namespace detail {
+
+// Singular values of f, largest first (Eigen's BDCSVD, values only). The costliest code of the
+// library to compile (about 30 s of CPU at -O3): a template, so that header-only users compile it
+// only where it is called, declared `extern template` in the compiled mode, which builds it once
+// (src/compiled_svd.cpp). Plain is always Matrix<double>.
+template <typename Plain>
+Vector<double> singular_values_of(const Plain& f) {
+  static_assert(std::is_same<Plain, Matrix<double>>::value, "singular_values_of: Matrix<double>");
+  Eigen::BDCSVD<Plain> svd(f);
+  return svd.singularValues();
+}
+
+#ifdef SIMBA_COMPILED_LIBRARY
+extern template Vector<double> singular_values_of<Matrix<double>>(const Matrix<double>&);
+#endif
+
+}  // namespace detail
+
 // Singular values of the feature matrix, largest first.
 template <typename Derived>
 Vector<double> feature_singular_values(const Eigen::MatrixBase<Derived>& features) {
-  const Matrix<double> f = detail::checked_features(features, "feature_singular_values");
-  Eigen::BDCSVD<Matrix<double>> svd(f);
-  return svd.singularValues();
+  return detail::singular_values_of(detail::checked_features(features, "feature_singular_values"));
 }
 
 // The paper's stable rank, as appendix D writes it: the number of singular values of the feature
