@@ -214,10 +214,10 @@ class Trainer {
         eval_env_(std::move(eval_env)),
         config_(std::move(config)),
         callbacks_(std::move(callbacks)),
-        rng_(derive_seed(agent.config().seed, 1)),
-        env_rng_(derive_seed(agent.config().seed, 2)),
-        buffer_(agent.config().buffer_capacity, agent.observation_dim(), agent.action_dim()),
-        action_(agent.action_dim()) {
+        buffer_(agent.config().buffer_capacity, agent.observation_dim(), agent.action_dim()) {
+    loop_.rng = Rng(derive_seed(agent.config().seed, 1));
+    loop_.env_rng = Rng(derive_seed(agent.config().seed, 2));
+    loop_.action = Eigen::VectorXd::Zero(agent.action_dim());
     check_env(train_env_, "training");
     check_env(eval_env_, "evaluation");
     require(config_.eval_every >= 0 && config_.checkpoint_every >= 0, "Trainer",
@@ -230,7 +230,7 @@ class Trainer {
             "checkpoint_every needs a checkpoint_path");
     require(config_.checkpoint_every == 0 || has_env_checkpoint_v<Env>, "Trainer",
             "checkpoints need an EnvCheckpoint specialisation for the environment type");
-    obs_ = train_env_.reset(env_rng_);
+    loop_.obs = train_env_.reset(loop_.env_rng);
     if constexpr (kEnvRollback) env_backup_.emplace(train_env_);
     session_start_ = Clock::now();
     start_rate_window();
@@ -241,7 +241,7 @@ class Trainer {
   // Runs env steps until env_steps() == total_env_steps (a total, so a resumed run given the same
   // number continues to the same end). Does nothing if already there.
   void train(std::int64_t total_env_steps) {
-    while (env_steps_ < total_env_steps) step();
+    while (loop_.env_steps < total_env_steps) step();
   }
 
   // One env step with everything that follows it (updates, evaluation, checkpoint).
@@ -253,17 +253,19 @@ class Trainer {
   // environment (restored from a copy taken before the step; see kEnvRollback). The updates that
   // follow a committed transition work on validated data (Sac::update has the strong guarantee).
   void step() {
-    if (env_steps_ == 0 && config_.eval_at_start && config_.eval_every > 0 && !started_) report();
-    started_ = true;
-    const bool warm = env_steps_ < agent_.config().warmup_steps;
+    if (loop_.env_steps == 0 && config_.eval_at_start && config_.eval_every > 0 && !loop_.started)
+      report();
+    loop_.started = true;
+    const bool warm = loop_.env_steps < agent_.config().warmup_steps;
     transition(warm);
     if (!warm) {
-      const std::int64_t n = replay_updates_for_step(agent_.config().replay_ratio, accumulator_);
+      const std::int64_t n =
+          replay_updates_for_step(agent_.config().replay_ratio, loop_.accumulator);
       for (std::int64_t i = 0; i < n; ++i) update_once();
     }
-    if (config_.eval_every > 0 && env_steps_ % config_.eval_every == 0) report();
+    if (config_.eval_every > 0 && loop_.env_steps % config_.eval_every == 0) report();
     if constexpr (has_env_checkpoint_v<Env>) {
-      if (config_.checkpoint_every > 0 && env_steps_ % config_.checkpoint_every == 0)
+      if (config_.checkpoint_every > 0 && loop_.env_steps % config_.checkpoint_every == 0)
         save_checkpoint(config_.checkpoint_path);
     }
   }
@@ -306,25 +308,25 @@ class Trainer {
     const auto now = Clock::now();
     const double window_s = seconds(window_start_, now);
     TrainingReport rep;
-    rep.env_step = env_steps_;
+    rep.env_step = loop_.env_steps;
     rep.updates = agent_.updates();
     rep.wall_seconds = wall_seconds();
     rep.eval_return_mean = eval.mean;
     rep.eval_return_std = eval.std;
     const double nan = std::numeric_limits<double>::quiet_NaN();
-    const double n = static_cast<double>(window_.count);
-    rep.critic_loss = window_.count ? window_.critic_loss / n : nan;
-    rep.actor_loss = window_.count ? window_.actor_loss / n : nan;
-    rep.alpha = window_.count ? window_.alpha / n : agent_.alpha();
-    rep.entropy = window_.count ? window_.entropy / n : nan;
-    rep.q_mean = window_.count ? window_.q_mean / n : nan;
+    const double n = static_cast<double>(loop_.window.count);
+    rep.critic_loss = loop_.window.count ? loop_.window.critic_loss / n : nan;
+    rep.actor_loss = loop_.window.count ? loop_.window.actor_loss / n : nan;
+    rep.alpha = loop_.window.count ? loop_.window.alpha / n : agent_.alpha();
+    rep.entropy = loop_.window.count ? loop_.window.entropy / n : nan;
+    rep.q_mean = loop_.window.count ? loop_.window.q_mean / n : nan;
     rep.env_steps_per_s =
-        window_s > 0 ? static_cast<double>(env_steps_ - rate_start_steps_) / window_s : 0;
+        window_s > 0 ? static_cast<double>(loop_.env_steps - rate_start_steps_) / window_s : 0;
     rep.updates_per_s =
         window_s > 0 ? static_cast<double>(agent_.updates() - rate_start_updates_) / window_s : 0;
-    last_report_ = rep;
-    has_report_ = true;
-    window_ = Window{};
+    loop_.last_report = rep;
+    loop_.has_report = true;
+    loop_.window = Window{};
     start_rate_window();
     if (callbacks_.on_report) callbacks_.on_report(rep);
     return rep;
@@ -400,21 +402,8 @@ class Trainer {
   // --- State.
   // The loop's own state as saved in checkpoints.
   TrainerLoopState loop_state() const {
-    TrainerLoopState s;
-    s.env_steps = env_steps_;
-    s.episodes = episodes_;
-    s.accumulator = accumulator_;
-    s.rng = rng_;
-    s.env_rng = env_rng_;
-    s.obs = obs_;
-    s.episode_return = episode_return_;
-    s.episode_length = episode_length_;
+    TrainerLoopState s = loop_;
     s.wall_seconds = wall_seconds();
-    s.started = started_;
-    s.window = window_;
-    s.has_report = has_report_;
-    s.last_report = last_report_;
-    s.action = action_;
     return s;
   }
   TrainerStateShape state_shape() const {
@@ -424,21 +413,21 @@ class Trainer {
   const Sac<Scalar>& agent() const { return agent_; }
   const TrainerConfig& config() const { return config_; }
   TrainerCallbacks& callbacks() { return callbacks_; }
-  std::int64_t env_steps() const { return env_steps_; }
-  std::int64_t episodes() const { return episodes_; }
+  std::int64_t env_steps() const { return loop_.env_steps; }
+  std::int64_t episodes() const { return loop_.episodes; }
   std::int64_t updates() const { return agent_.updates(); }
-  double replay_accumulator() const { return accumulator_; }
-  const Eigen::VectorXd& observation() const { return obs_; }
+  double replay_accumulator() const { return loop_.accumulator; }
+  const Eigen::VectorXd& observation() const { return loop_.obs; }
   Env& train_env() { return train_env_; }
   Env& eval_env() { return eval_env_; }
   ReplayBuffer<Scalar>& buffer() { return buffer_; }
   const ReplayBuffer<Scalar>& buffer() const { return buffer_; }
-  Rng& rng() { return rng_; }
-  Rng& env_rng() { return env_rng_; }
-  bool has_report() const { return has_report_; }
-  const TrainingReport& last_report() const { return last_report_; }
+  Rng& rng() { return loop_.rng; }
+  Rng& env_rng() { return loop_.env_rng; }
+  bool has_report() const { return loop_.has_report; }
+  const TrainingReport& last_report() const { return loop_.last_report; }
   // Training time so far, including the sessions before a resume.
-  double wall_seconds() const { return wall_offset_ + seconds(session_start_, Clock::now()); }
+  double wall_seconds() const { return loop_.wall_seconds + seconds(session_start_, Clock::now()); }
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -448,7 +437,7 @@ class Trainer {
   // The rates of a report are measured from here: the previous report or this session's start.
   void start_rate_window() {
     window_start_ = Clock::now();
-    rate_start_steps_ = env_steps_;
+    rate_start_steps_ = loop_.env_steps;
     rate_start_updates_ = agent_.updates();
   }
 
@@ -457,22 +446,7 @@ class Trainer {
   }
 
   // Assigns a state describe() accepted for state_shape(); does not throw.
-  void set_loop_state(TrainerLoopState&& loop) {
-    env_steps_ = loop.env_steps;
-    episodes_ = loop.episodes;
-    accumulator_ = loop.accumulator;
-    rng_ = loop.rng;
-    env_rng_ = loop.env_rng;
-    obs_ = std::move(loop.obs);
-    action_ = std::move(loop.action);
-    episode_return_ = loop.episode_return;
-    episode_length_ = loop.episode_length;
-    wall_offset_ = loop.wall_seconds;
-    started_ = loop.started;
-    window_ = loop.window;
-    has_report_ = loop.has_report;
-    last_report_ = loop.last_report;
-  }
+  void set_loop_state(TrainerLoopState&& loop) { loop_ = std::move(loop); }
 
   void check_env(const Env& env, const char* which) const {
     require(env.observation_dim() == agent_.observation_dim() &&
@@ -487,32 +461,33 @@ class Trainer {
     save_for_rollback();
     bool committed = false;
     try {
-      agent_.observe(obs_);
+      agent_.observe(loop_.obs);
       if (warm) {
-        // Between multiples of warmup_action_repeat, action_ still holds the last draw.
-        if (env_steps_ % agent_.config().warmup_action_repeat == 0)
-          for (Index i = 0; i < action_.size(); ++i) action_[i] = uniform(rng_, -1.0, 1.0);
+        // Between multiples of warmup_action_repeat, loop_.action still holds the last draw.
+        if (loop_.env_steps % agent_.config().warmup_action_repeat == 0)
+          for (Index i = 0; i < loop_.action.size(); ++i)
+            loop_.action[i] = uniform(loop_.rng, -1.0, 1.0);
       } else {
-        action_ = agent_.act(obs_, false);
+        loop_.action = agent_.act(loop_.obs, false);
       }
-      const envs::StepResult r = train_env_.step(action_);
+      const envs::StepResult r = train_env_.step(loop_.action);
       check_transition(r);
       // Commit: nothing below can fail on the checked values.
-      buffer_.add(obs_, action_, r.reward, r.observation, r.terminated, r.truncated);
+      buffer_.add(loop_.obs, loop_.action, r.reward, r.observation, r.terminated, r.truncated);
       committed = true;
-      episode_return_ += r.reward;
-      ++episode_length_;
-      ++env_steps_;
+      loop_.episode_return += r.reward;
+      ++loop_.episode_length;
+      ++loop_.env_steps;
       if (r.terminated || r.truncated) {
-        ++episodes_;
-        const EpisodeReport done{env_steps_, episodes_, episode_return_, episode_length_,
-                                 r.terminated};
-        episode_return_ = 0;
-        episode_length_ = 0;
-        obs_ = train_env_.reset(env_rng_);
+        ++loop_.episodes;
+        const EpisodeReport done{loop_.env_steps, loop_.episodes, loop_.episode_return,
+                                 loop_.episode_length, r.terminated};
+        loop_.episode_return = 0;
+        loop_.episode_length = 0;
+        loop_.obs = train_env_.reset(loop_.env_rng);
         if (callbacks_.on_episode) callbacks_.on_episode(done);
       } else {
-        obs_ = r.observation;
+        loop_.obs = r.observation;
       }
     } catch (...) {
       if (!committed) rollback();
@@ -524,7 +499,7 @@ class Trainer {
   void check_transition(const envs::StepResult& r) const {
     const auto refuse = [&](const std::string& what) {
       throw std::domain_error("Trainer::step: the training environment returned " + what +
-                              " at env step " + std::to_string(env_steps_ + 1) +
+                              " at env step " + std::to_string(loop_.env_steps + 1) +
                               "; the trainer, its agent and (if kEnvRollback) the environment "
                               "are unchanged");
     };
@@ -548,28 +523,28 @@ class Trainer {
     backup_var_ = norm.var();
     backup_count_ = norm.count();
     backup_agent_rng_ = agent_.rng();
-    backup_rng_ = rng_;
-    backup_action_ = action_;
+    backup_rng_ = loop_.rng;
+    backup_action_ = loop_.action;
     if constexpr (kEnvRollback) *env_backup_ = train_env_;
   }
 
   void rollback() {
     agent_.rsnorm().set_statistics(backup_mean_, backup_var_, backup_count_);
     agent_.rng() = backup_agent_rng_;
-    rng_ = backup_rng_;
-    action_ = backup_action_;
+    loop_.rng = backup_rng_;
+    loop_.action = backup_action_;
     if constexpr (kEnvRollback) train_env_ = *env_backup_;
   }
 
   void update_once() {
-    buffer_.sample(agent_.config().batch_size, rng_, batch_);
+    buffer_.sample(agent_.config().batch_size, loop_.rng, batch_);
     const SacUpdateStats s = agent_.update(batch_);
-    ++window_.count;
-    window_.critic_loss += s.critic_loss;
-    window_.actor_loss += s.actor_loss;
-    window_.alpha += s.alpha;
-    window_.entropy += s.entropy;
-    window_.q_mean += s.q_mean;
+    ++loop_.window.count;
+    loop_.window.critic_loss += s.critic_loss;
+    loop_.window.actor_loss += s.actor_loss;
+    loop_.window.alpha += s.alpha;
+    loop_.window.entropy += s.entropy;
+    loop_.window.q_mean += s.q_mean;
   }
 
   Sac<Scalar>& agent_;
@@ -580,19 +555,11 @@ class Trainer {
   Rng backup_agent_rng_, backup_rng_;
   TrainerConfig config_;
   TrainerCallbacks callbacks_;
-  Rng rng_, env_rng_;
+  // The loop's state, held as checkpoints hold it, so that saving and loading copy it whole
+  // (loop_.wall_seconds counts the sessions before this one; wall_seconds() adds this one's).
+  TrainerLoopState loop_;
   ReplayBuffer<Scalar> buffer_;
   typename ReplayBuffer<Scalar>::Batch batch_;
-  Eigen::VectorXd obs_, action_;
-  std::int64_t env_steps_ = 0, episodes_ = 0;
-  double accumulator_ = 0;
-  double episode_return_ = 0;
-  int episode_length_ = 0;
-  bool started_ = false;
-  Window window_;
-  bool has_report_ = false;
-  TrainingReport last_report_;
-  double wall_offset_ = 0;
   Clock::time_point session_start_, window_start_;
   std::int64_t rate_start_steps_ = 0, rate_start_updates_ = 0;
 };
