@@ -13,9 +13,12 @@ set(SIMBA_CONSUMER_OPTIONS
 add_test(NAME simba_packaging_install
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DPREFIX=${SIMBA_PACKAGING_PREFIX}
           -P ${SIMBA_CONSUMERS_DIR}/install_fresh.cmake)
+# The longest tests of the suite (a consumer build each): a high COST makes `ctest -j` start them
+# first, beside the unit tests, and MAKEFLAGS lets each consumer build its programs in parallel.
+set(SIMBA_PACKAGING_TEST_PROPERTIES COST 1000 ENVIRONMENT MAKEFLAGS=-j2)
 set_tests_properties(simba_packaging_install PROPERTIES
   FIXTURES_SETUP simba_installed
-  LABELS packaging)
+  LABELS packaging ${SIMBA_PACKAGING_TEST_PROPERTIES})
 
 add_test(NAME simba_packaging_find_package
   COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test
@@ -30,7 +33,7 @@ add_test(NAME simba_packaging_find_package
           --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
 set_tests_properties(simba_packaging_find_package PROPERTIES
   FIXTURES_REQUIRED simba_installed
-  LABELS packaging)
+  LABELS packaging ${SIMBA_PACKAGING_TEST_PROPERTIES})
 
 add_test(NAME simba_packaging_add_subdirectory
   COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test
@@ -41,4 +44,5 @@ add_test(NAME simba_packaging_add_subdirectory
           --build-options ${SIMBA_CONSUMER_OPTIONS}
                           -DSIMBA_SOURCE_DIR=${PROJECT_SOURCE_DIR}
           --test-command add_subdirectory_consumer)
-set_tests_properties(simba_packaging_add_subdirectory PROPERTIES LABELS packaging)
+set_tests_properties(simba_packaging_add_subdirectory PROPERTIES
+  LABELS packaging ${SIMBA_PACKAGING_TEST_PROPERTIES})
