@@ -42,8 +42,10 @@ set(SIMBA_TEST_GROUP_analysis_tests analysis_plasticity_test analysis_simplicity
 set(SIMBA_TEST_GROUP_envs_tests
     envs_pendulum_test envs_mountain_car_continuous_test envs_multi_pendulum_test
     envs_reacher_n_test envs_lqr_distractor_test replay_buffer_test)
-set(SIMBA_TEST_GROUPS nn_tests checkpoint_tests rl_tests env_registry_tests analysis_tests
-    envs_tests)
+# Largest first: programs are defined in this order, before the single-file ones, so that
+# `make -j` starts the longest compiles first and ends on short ones.
+set(SIMBA_TEST_GROUPS nn_tests rl_tests envs_tests checkpoint_tests analysis_tests
+    env_registry_tests)
 # Header-only programs, so that the header-only mode's kernels are tested too (both modes run the
 # same code from the same headers; only where it is instantiated differs), and the group above.
 # Files that redefine eigen_assert or count allocations (support/allocation_counter.hpp,
@@ -76,7 +78,13 @@ foreach(source ${SIMBA_TEST_SOURCES})
   set(SIMBA_TEST_TARGET_${name} ${target})
 endforeach()
 
-foreach(target ${simba_test_targets})
+set(simba_ordered_targets)
+foreach(target ${SIMBA_TEST_GROUPS} ${simba_test_targets})
+  if(target IN_LIST simba_test_targets AND NOT target IN_LIST simba_ordered_targets)
+    list(APPEND simba_ordered_targets ${target})
+  endif()
+endforeach()
+foreach(target ${simba_ordered_targets})
   add_executable(${target} ${simba_test_sources_${target}})
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   set(redefines_eigen_assert OFF)
