@@ -47,10 +47,11 @@ set(SIMBA_TEST_GROUP_envs_tests
 set(SIMBA_TEST_GROUPS nn_tests rl_tests envs_tests checkpoint_tests analysis_tests
     env_registry_tests)
 # Header-only programs, so that the header-only mode's kernels are tested too (both modes run the
-# same code from the same headers; only where it is instantiated differs), and the group above.
-# Files that redefine eigen_assert or count allocations (support/allocation_counter.hpp,
-# support/eigen_allocation_check.hpp) are header-only too, for the reason given above.
-set(SIMBA_HEADER_ONLY_TESTS linear_test simba_encoder_test envs_tests)
+# same code from the same headers; only where it is instantiated differs). Programs with a file
+# that redefines eigen_assert or counts allocations (support/allocation_counter.hpp,
+# support/eigen_allocation_check.hpp), such as envs_tests, are header-only too, for the reason
+# given above: found below by reading the files.
+set(SIMBA_HEADER_ONLY_TESTS linear_test simba_encoder_test)
 
 file(GLOB SIMBA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 set(simba_test_targets)

@@ -14,8 +14,8 @@ add_test(NAME simba_packaging_install
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DPREFIX=${SIMBA_PACKAGING_PREFIX}
           -P ${SIMBA_CONSUMERS_DIR}/install_fresh.cmake)
 # The longest tests of the suite (a consumer build each): a high COST makes `ctest -j` start them
-# first, beside the unit tests, and MAKEFLAGS lets each consumer build its programs in parallel.
-set(SIMBA_PACKAGING_TEST_PROPERTIES COST 1000 ENVIRONMENT MAKEFLAGS=-j2)
+# first, beside the unit tests.
+set(SIMBA_PACKAGING_TEST_PROPERTIES COST 1000)
 set_tests_properties(simba_packaging_install PROPERTIES
   FIXTURES_SETUP simba_installed
   LABELS packaging ${SIMBA_PACKAGING_TEST_PROPERTIES})

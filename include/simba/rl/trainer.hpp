@@ -326,7 +326,7 @@ class Trainer {
         window_s > 0 ? static_cast<double>(agent_.updates() - rate_start_updates_) / window_s : 0;
     loop_.last_report = rep;
     loop_.has_report = true;
-    loop_.window = Window{};
+    loop_.window = TrainerWindowSums{};
     start_rate_window();
     if (callbacks_.on_report) callbacks_.on_report(rep);
     return rep;
@@ -431,8 +431,6 @@ class Trainer {
 
  private:
   using Clock = std::chrono::steady_clock;
-
-  using Window = TrainerWindowSums;
 
   // The rates of a report are measured from here: the previous report or this session's start.
   void start_rate_window() {
