@@ -29,7 +29,7 @@ endfunction()
 # Compiled-mode groups: they link simba::compiled where it is built.
 set(SIMBA_TEST_GROUP_nn_tests
     init_test parameter_store_test layer_test layer_norm_test relu_test residual_block_test
-    running_norm_test sequential_test heads_test mlp_encoder_test network_test)
+    running_norm_test sequential_test heads_test mlp_encoder_test network_test denormals_test)
 set(SIMBA_TEST_GROUP_checkpoint_tests checkpoint_test atomic_file_test agent_checkpoint_test)
 set(SIMBA_TEST_GROUP_rl_tests
     sac_test trainer_test trainer_user_env_test sac_smoke_test critic_plasticity_test)

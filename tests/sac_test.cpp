@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cfenv>
 #include <cmath>
 #include <initializer_list>
 #include <limits>
@@ -562,6 +563,18 @@ TEST(SacUpdate, SameSeedSameBatchesSameBits) {
     EXPECT_TRUE(same_bits(a.act(obs, false), b.act(obs, false)));
     EXPECT_TRUE(same_bits(a.act(obs, true), b.act(obs, true)));
   }
+}
+
+// The update flushes subnormals inside (core/denormals.hpp) and hands the caller back its own
+// floating-point state: rounding mode and subnormal handling.
+TEST(SacUpdate, RestoresTheCallersFloatingPointState) {
+  Agent agent(kObs, kAct, tiny_config(2, 5));
+  Rng data(8);
+  ASSERT_EQ(std::fesetround(FE_UPWARD), 0);
+  warm_up(agent, data, 2);
+  EXPECT_EQ(std::fegetround(), FE_UPWARD);
+  std::fesetround(FE_TONEAREST);
+  EXPECT_FALSE(flushing_denormals());
 }
 
 // --- 7. Bad input.

@@ -9,6 +9,7 @@
 #include "simba/core/checkpoint.hpp"
 #include "simba/core/checkpoint_archive.hpp"
 #include "simba/core/crc32.hpp"
+#include "simba/core/denormals.hpp"
 #include "simba/core/error.hpp"
 #include "simba/core/gemm.hpp"
 #include "simba/core/init.hpp"

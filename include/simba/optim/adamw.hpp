@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "simba/core/denormals.hpp"
 #include "simba/core/error.hpp"
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/types.hpp"
@@ -54,6 +55,10 @@ struct AdamWConfig {
   double beta1 = 0.9, beta2 = 0.999;
   double eps = 1e-8;
   double weight_decay = 1e-2;  // 0 gives plain Adam
+  // step() runs in a FlushDenormalsScope (core/denormals.hpp): moments that decay into the
+  // subnormal range become zero instead of costing microcode assists on every later step. false
+  // keeps IEEE gradual underflow, as PyTorch does by default.
+  bool flush_denormals = true;
 };
 
 // Throws std::invalid_argument unless lr >= 0, 0 <= beta1, beta2 < 1, eps > 0 and
@@ -88,6 +93,9 @@ inline void validate(const AdamWConfig& c) {
 //
 // Weight decay applies to every group by default (as in SimBa); set_decay / set_decay_if exempt
 // groups. step() makes one pass over memory (in L1-sized chunks, vectorised) and allocates nothing.
+// With flush_denormals (the default) step() flushes subnormal values to zero, in the hardware where
+// it can and in the stored moments otherwise; a result differs from PyTorch's only where PyTorch
+// would compute with a number below 1.18e-38 (float).
 template <typename Scalar>
 class AdamW {
  public:
@@ -164,6 +172,8 @@ class AdamW {
 
 template <typename Scalar>
 void AdamW<Scalar>::step() {
+  const FlushDenormalsScope flush(config_.flush_denormals);
+  const bool flush_stored_moments = config_.flush_denormals && !FlushDenormalsScope::supported;
   ++step_;
   const auto t = static_cast<double>(step_);
   const double bc1 = 1.0 - std::pow(config_.beta1, t);
@@ -212,6 +222,10 @@ void AdamW<Scalar>::step() {
           mc[i] = gc[i] - (gc[i] - mc[i]) * one_minus_w;
           vc[i] = vc[i] * beta2 + one_minus_beta2 * gc[i] * gc[i];
         }
+      }
+      if (flush_stored_moments) {
+        flush_subnormals(mc, n);
+        flush_subnormals(vc, n);
       }
       detail::exact_sqrt(vc, root, n);
       for (Index i = 0; i < n; ++i) pc[i] = pc[i] - step_size * mc[i] / (root[i] / bc2_sqrt + eps);

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "simba/core/denormals.hpp"
 #include "simba/core/error.hpp"
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
@@ -127,12 +128,16 @@ class Sac {
   // NaN or infinite value (or a `terminated` outside [0, 1]) std::domain_error naming the input,
   // and the agent is then exactly as before (parameters, optimiser states, temperature, random
   // engine, update count). Finite inputs so large that the losses overflow Scalar are not caught.
+  // Runs with subnormal numbers flushed to zero (FlushDenormalsScope, core/denormals.hpp) and
+  // restores the caller's floating-point state on return.
   SacUpdateStats update(const ConstMatrixRef<Scalar>& obs, const ConstMatrixRef<Scalar>& action,
                         const ConstMatrixRef<Scalar>& reward,
                         const ConstMatrixRef<Scalar>& next_obs,
                         const ConstMatrixRef<Scalar>& terminated) {
     const Index batch = obs.cols();
     check_batch(obs, action, reward, next_obs, terminated);
+    // The whole update (forward, backward, optimisers) flushes subnormals: see core/denormals.hpp.
+    const FlushDenormalsScope flush;
     normalize_batch(obs, next_obs);
     noise_.resize(act_dim_, batch);
     next_noise_.resize(act_dim_, batch);
