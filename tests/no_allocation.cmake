@@ -3,6 +3,18 @@
 # buffer, and the BLAS backend. In both, single-threaded steps must allocate nothing at any size
 # (SIMBA_GEMM_ALLOCATION_FREE). Built in the default configuration only: a SIMBA_USE_BLAS build's
 # no_allocation_test is itself the BLAS measurement, and sanitizer builds change stack and heap.
+# Both are slow checks (labels "slow;allocation"), outside the default build: the README's test
+# command does not compile them (about 30 s of CPU each); `ctest -L allocation` builds and runs them.
+function(simba_allocation_variant target)
+  set_target_properties(${target} PROPERTIES EXCLUDE_FROM_ALL ON)
+  add_test(NAME ${target}_build
+    COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target ${target} --config $<CONFIG>)
+  set_tests_properties(${target}_build PROPERTIES
+    FIXTURES_SETUP ${target}_built LABELS "slow;allocation" TIMEOUT 1200)
+  add_test(NAME ${target} COMMAND ${target})
+  set_tests_properties(${target} PROPERTIES
+    FIXTURES_REQUIRED ${target}_built LABELS "slow;allocation")
+endfunction()
 if(NOT TARGET no_allocation_test)  # left out by SIMBA_TEST_PROGRAMS
   return()
 endif()
@@ -21,8 +33,7 @@ elseif(NOT SIMBA_SANITIZE)
                         GTest::gtest GTest::gtest_main)
   target_compile_definitions(no_allocation_stack_limit_test PRIVATE
     EIGEN_STACK_ALLOCATION_LIMIT=${SIMBA_TEST_STACK_LIMIT} SIMBA_GEMM_ALLOCATION_FREE)
-  gtest_discover_tests(no_allocation_stack_limit_test DISCOVERY_TIMEOUT 60
-                       TEST_PREFIX "stack_limit." PROPERTIES LABELS "unit")
+  simba_allocation_variant(no_allocation_stack_limit_test)
 
   set(BLA_VENDOR OpenBLAS)
   find_package(BLAS)
@@ -37,7 +48,6 @@ elseif(NOT SIMBA_SANITIZE)
                           GTest::gtest GTest::gtest_main)
     target_compile_definitions(no_allocation_blas_test PRIVATE
       EIGEN_USE_BLAS SIMBA_GEMM_ALLOCATION_FREE)
-    gtest_discover_tests(no_allocation_blas_test DISCOVERY_TIMEOUT 60
-                         TEST_PREFIX "blas." PROPERTIES LABELS "unit")
+    simba_allocation_variant(no_allocation_blas_test)
   endif()
 endif()

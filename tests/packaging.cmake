@@ -1,4 +1,5 @@
-# Packaging tests (label "packaging"): two small user projects, configured, built and run by ctest.
+# Packaging tests (labels "slow;packaging"): two small user projects, configured, built and run by
+# ctest. Slow checks (50 s of CPU, a chain of install and consumer build): `ctest -L packaging`.
 #  - simba_packaging_install installs this build tree into <build>/install (fixture setup);
 #  - simba_packaging_find_package consumes that prefix with find_package(simba 0.1);
 #  - simba_packaging_add_subdirectory vendors the source tree with add_subdirectory.
@@ -18,7 +19,7 @@ add_test(NAME simba_packaging_install
 set(SIMBA_PACKAGING_TEST_PROPERTIES COST 1000)
 set_tests_properties(simba_packaging_install PROPERTIES
   FIXTURES_SETUP simba_installed
-  LABELS packaging ${SIMBA_PACKAGING_TEST_PROPERTIES})
+  LABELS "slow;packaging" ${SIMBA_PACKAGING_TEST_PROPERTIES})
 
 add_test(NAME simba_packaging_find_package
   COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test
@@ -33,7 +34,7 @@ add_test(NAME simba_packaging_find_package
           --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
 set_tests_properties(simba_packaging_find_package PROPERTIES
   FIXTURES_REQUIRED simba_installed
-  LABELS packaging ${SIMBA_PACKAGING_TEST_PROPERTIES})
+  LABELS "slow;packaging" ${SIMBA_PACKAGING_TEST_PROPERTIES})
 
 add_test(NAME simba_packaging_add_subdirectory
   COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test
@@ -45,4 +46,4 @@ add_test(NAME simba_packaging_add_subdirectory
                           -DSIMBA_SOURCE_DIR=${PROJECT_SOURCE_DIR}
           --test-command add_subdirectory_consumer)
 set_tests_properties(simba_packaging_add_subdirectory PROPERTIES
-  LABELS packaging ${SIMBA_PACKAGING_TEST_PROPERTIES})
+  LABELS "slow;packaging" ${SIMBA_PACKAGING_TEST_PROPERTIES})
