@@ -44,14 +44,15 @@ set(SIMBA_TEST_GROUP_envs_tests
     envs_reacher_n_test envs_lqr_distractor_test replay_buffer_test)
 # Largest first: programs are defined in this order, before the single-file ones, so that
 # `make -j` starts the longest compiles first and ends on short ones.
-set(SIMBA_TEST_GROUPS nn_tests rl_tests envs_tests checkpoint_tests analysis_tests
-    env_registry_tests)
+set(SIMBA_TEST_GROUPS nn_tests rl_tests envs_tests header_only_tests checkpoint_tests
+    analysis_tests env_registry_tests)
 # Header-only programs, so that the header-only mode's kernels are tested too (both modes run the
 # same code from the same headers; only where it is instantiated differs). Programs with a file
 # that redefines eigen_assert or counts allocations (support/allocation_counter.hpp,
 # support/eigen_allocation_check.hpp), such as envs_tests, are header-only too, for the reason
 # given above: found below by reading the files.
-set(SIMBA_HEADER_ONLY_TESTS linear_test simba_encoder_test)
+set(SIMBA_TEST_GROUP_header_only_tests linear_test simba_encoder_test)
+set(SIMBA_HEADER_ONLY_TESTS header_only_tests)
 
 file(GLOB SIMBA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 set(simba_test_targets)
