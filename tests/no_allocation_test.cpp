@@ -280,5 +280,67 @@ TEST(AllocationReport, SacUpdatePaperSize) {
   report("sac_update_paper", 1, steady_state_step_allocations(update));
 }
 
+// Acting on one observation (Sac::act into the caller's vector, deterministic and stochastic)
+// and one critic's Q(s, a) at batch 1 allocate nothing once the agent has acted, also with
+// update()s in between (their batch of 16 lives in other buffers). At the benchmarks' small and
+// paper sizes (bench_latency.cpp): at batch 1 every product is a matrix-vector product, which
+// needs no packing buffer, so the rule holds in every build. One thread, as above.
+TEST(NoAllocation, SacActAndCriticInferAllocateNothingAtBatchOne) {
+  EigenThreads threads(1);
+  struct Size {
+    Index obs, act;
+    simba::NetworkConfig actor, critic;
+  };
+  for (const Size& size : {Size{3, 1, {"simba", 64, 1}, {"simba", 64, 1}},
+                           Size{85, 6, {"simba", 128, 1}, {"simba", 512, 2}},
+                           Size{11, 3, {"mlp", 32, 2}, {"mlp", 32, 2}}}) {
+    SCOPED_TRACE(size.actor.arch + " h" + std::to_string(size.critic.hidden));
+    simba::SacConfig c;
+    c.actor = size.actor;
+    c.critic = size.critic;
+    c.num_critics = 2;
+    c.gamma = 0.99;
+    simba::Sac<float> agent(size.obs, size.act, c);
+    simba::Rng rng(8);
+    Eigen::VectorXd obs(size.obs), action(size.act);
+    for (int i = 0; i < 10; ++i) {
+      simba::fill_standard_normal(obs, rng);
+      agent.observe(obs);
+    }
+    const Index batch = 16;
+    Mat b_obs(size.obs, batch), b_next(size.obs, batch), b_action(size.act, batch),
+        b_reward(1, batch);
+    simba::fill_standard_normal(b_obs, rng);
+    simba::fill_standard_normal(b_next, rng);
+    simba::fill_uniform(b_action, rng, -1.0, 1.0);
+    simba::fill_standard_normal(b_reward, rng);
+    const Mat b_terminated = Mat::Zero(1, batch);
+    Mat obs_action(size.obs + size.act, 1);
+    simba::fill_standard_normal(obs_action, rng);
+
+    for (bool deterministic : {true, false}) agent.act(obs, deterministic, action);
+    agent.critic(0).infer(obs_action);
+    for (int round = 0; round < 2; ++round) {
+      for (bool deterministic : {true, false}) {
+        const Eigen::VectorXd before = action;
+        const AllocationCounts counts =
+            count_allocations([&] { agent.act(obs, deterministic, action); });
+        EXPECT_EQ(counts.total(), 0) << (deterministic ? "deterministic" : "stochastic")
+                                     << " act, round " << round << ": " << describe(counts);
+        EXPECT_TRUE(action.allFinite());
+        if (!deterministic) {
+          EXPECT_TRUE((action.array() != before.array()).any()) << "the sample is tanh(mean)";
+        }
+      }
+      float q = 0;
+      const AllocationCounts counts =
+          count_allocations([&] { q = agent.critic(0).infer(obs_action)(0, 0); });
+      EXPECT_EQ(counts.total(), 0) << "critic infer, round " << round << ": " << describe(counts);
+      EXPECT_TRUE(std::isfinite(q));
+      agent.update(b_obs, b_action, b_reward, b_next, b_terminated);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace no_allocation_test

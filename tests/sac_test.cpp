@@ -998,6 +998,73 @@ TEST(SacFloat, UpdateAndActStayFinite) {
   EXPECT_TRUE((a.array().abs() <= 1.0).all());
 }
 
+// --- 9. The allocation-free acting path: act() into the caller's vector, the networks' infer().
+
+TEST(SacActInto, SameBitsAndDrawsAsTheReturningCall) {
+  Agent a(kObs, kAct, tiny_config(2)), b(kObs, kAct, tiny_config(2));
+  Rng rng_a(13), rng_b(13);
+  warm_up(a, rng_a);
+  warm_up(b, rng_b);
+  const Batch t = random_batch(rng_a, 4);
+  Eigen::VectorXd out(kAct);
+  for (Index j = 0; j < t.obs.cols(); ++j) {
+    for (bool deterministic : {true, false, false}) {
+      b.act(t.obs.col(j), deterministic, out);
+      EXPECT_TRUE(same_bits(a.act(t.obs.col(j), deterministic), out)) << j << deterministic;
+    }
+    // An update between two acts (another batch size in the networks' training buffers) changes
+    // nothing in the acting buffers' results.
+    a.update(t);
+    b.update(t);
+  }
+  EXPECT_TRUE(a.rng() == b.rng());
+  EXPECT_TRUE(same_bits(a.act_batch(t.obs, true), b.act_batch(t.obs, true)));
+
+  Eigen::VectorXd wrong = Eigen::VectorXd::Constant(kAct + 1, 5.0);
+  const Rng before = b.rng();
+  testing::expect_invalid_argument([&] { b.act(t.obs.col(0), false, wrong); },
+                                   {"Sac::act", "action", "3x1", "2x1"});
+  EXPECT_TRUE((wrong.array() == 5.0).all());
+  EXPECT_TRUE(b.rng() == before);
+}
+
+// infer() gives predict()'s bits, at any batch size, and leaves forward's caches to backward.
+TEST(NetworksInfer, MatchesPredictAndLeavesTheTrainingCachesAlone) {
+  for (const std::string arch : {"simba", "mlp"}) {
+    SCOPED_TRACE(arch);
+    Rng rng(14);
+    Critic<double> critic(kObs, kAct, {arch, 12, 2}, rng);
+    Actor<double> actor(kObs, kAct, {arch, 8, 1}, rng);
+    Critic<double> critic_ref = critic.clone();
+    Actor<double> actor_ref = actor.clone();
+    const Mat x = random_matrix(kObs + kAct, 6, rng), s = random_matrix(kObs, 6, rng);
+    const Mat noise = random_matrix(kAct, 6, rng), dq = random_matrix(1, 6, rng);
+    const Mat d_action = random_matrix(kAct, 6, rng), d_log_prob = random_matrix(1, 6, rng);
+
+    for (Critic<double>* c : {&critic, &critic_ref}) {
+      c->params().zero_grad();
+      c->forward(x);
+    }
+    for (Actor<double>* a : {&actor, &actor_ref}) {
+      a->params().zero_grad();
+      a->forward(s, noise);
+    }
+    for (Index b : {1, 3, 1}) {
+      const Mat xb = random_matrix(kObs + kAct, b, rng), sb = random_matrix(kObs, b, rng);
+      const Mat nb = random_matrix(kAct, b, rng);
+      EXPECT_TRUE(same_bits(critic.infer(xb), critic.predict(xb))) << b;
+      EXPECT_TRUE(same_bits(actor.infer_deterministic(sb), actor.deterministic(sb))) << b;
+      EXPECT_TRUE(same_bits(actor.infer_sample(sb, nb), actor.sample(sb, nb))) << b;
+    }
+    critic.backward(dq);
+    critic_ref.backward(dq);
+    actor.backward(d_action, d_log_prob);
+    actor_ref.backward(d_action, d_log_prob);
+    EXPECT_TRUE(same_bits(critic.params().grads(), critic_ref.params().grads()));
+    EXPECT_TRUE(same_bits(actor.params().grads(), actor_ref.params().grads()));
+  }
+}
+
 }  // namespace
 }  // namespace sac_test
 }  // namespace simba

@@ -44,4 +44,10 @@ inline void require(bool condition, const std::string& where, const std::string&
   if (!condition) throw std::invalid_argument(where + ": " + message);
 }
 
+// The same for string literals: the strings are built only when the check fails, so a passing check
+// allocates nothing (the std::string overload above constructs its arguments at every call).
+inline void require(bool condition, const char* where, const char* message) {
+  if (!condition) throw std::invalid_argument(std::string(where) + ": " + message);
+}
+
 }  // namespace simba

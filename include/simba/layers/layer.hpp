@@ -31,6 +31,11 @@ namespace simba {
 //       The same function as forward, without caches: safe to call from several threads. Write the
 //       maths once in a private const function that both call (forward = predict + keeping what
 //       backward needs).
+//   const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x);          (optional)
+//       predict's result (the same bits) in a buffer owned by the layer, kept apart from
+//       forward's caches and resized only when the batch changes: acting (Sac::act at batch 1)
+//       between training steps allocates nothing. Not thread-safe; valid until the next infer().
+//       Sequential calls it where a layer has it and copies predict's result otherwise.
 //   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy, GradMode mode);
 //       After a forward on a batch of the same size: returns dL/dx in a layer-owned buffer and
 //       ADDS dL/dparameters into the store's gradients, unless mode is GradMode::kInputOnly, when

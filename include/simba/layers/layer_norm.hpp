@@ -58,6 +58,11 @@ class LayerNorm {
   // Forward without caches; safe to call from several threads.
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const;
 
+  // predict's result in a buffer owned by the layer, apart from forward's caches: resized only
+  // when the batch changes, so steady-state acting allocates nothing. Valid until the next infer();
+  // not safe to call from several threads (layer.hpp).
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x);
+
   // With g = dY .* scale and x^ the normalised input, per column:
   //   dX = (g - mean(g) - x^ * mean(g .* x^)) / std.
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
@@ -87,7 +92,7 @@ class LayerNorm {
   Index dim_;
   Scalar eps_;
   Parameter<Scalar> scale_, bias_;
-  Matrix<Scalar> normalized_, output_, input_grad_;
+  Matrix<Scalar> normalized_, output_, input_grad_, inference_;
   Vector<Scalar> inv_std_;
 };
 
@@ -112,6 +117,13 @@ Matrix<Scalar> LayerNorm<Scalar>::predict(const ConstMatrixRef<Scalar>& x) const
   Matrix<Scalar> y;
   apply(x, y, nullptr, nullptr);
   return y;
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& LayerNorm<Scalar>::infer(const ConstMatrixRef<Scalar>& x) {
+  require_shape(label_, "input", x, dim_, kAnyDim);
+  apply(x, inference_, nullptr, nullptr);
+  return inference_;
 }
 
 template <typename Scalar>

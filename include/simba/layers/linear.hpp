@@ -53,6 +53,11 @@ class Linear {
   // Forward without caches; safe to call from several threads.
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const;
 
+  // predict's result in a buffer owned by the layer, apart from forward's caches: resized only
+  // when the batch changes, so steady-state acting allocates nothing. Valid until the next infer();
+  // not safe to call from several threads (layer.hpp).
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x);
+
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
                                  GradMode mode = GradMode::kParamsAndInput);
 
@@ -65,7 +70,7 @@ class Linear {
   Index in_, out_;
   Init init_;
   Parameter<Scalar> weight_, bias_;
-  Matrix<Scalar> input_, output_, input_grad_;
+  Matrix<Scalar> input_, output_, input_grad_, inference_;
 };
 
 template <typename Scalar>
@@ -89,6 +94,13 @@ Matrix<Scalar> Linear<Scalar>::predict(const ConstMatrixRef<Scalar>& x) const {
   Matrix<Scalar> y;
   affine(x, y);
   return y;
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& Linear<Scalar>::infer(const ConstMatrixRef<Scalar>& x) {
+  require_shape(label_, "input", x, in_, kAnyDim);
+  affine(x, inference_);
+  return inference_;
 }
 
 template <typename Scalar>

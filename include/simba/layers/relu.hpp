@@ -38,6 +38,11 @@ class ReLU {
 
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const;
 
+  // predict's result in a buffer owned by the layer, apart from forward's caches: resized only
+  // when the batch changes, so steady-state acting allocates nothing. Valid until the next infer();
+  // not safe to call from several threads (layer.hpp).
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x);
+
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
                                  GradMode /*mode*/ = GradMode::kParamsAndInput);
 
@@ -47,7 +52,7 @@ class ReLU {
   Index dim_;
   std::string name_;
   std::string label_;  // built once: forward/backward must not allocate
-  Matrix<Scalar> output_, input_grad_;
+  Matrix<Scalar> output_, input_grad_, inference_;
 };
 
 template <typename Scalar>
@@ -63,6 +68,13 @@ Matrix<Scalar> ReLU<Scalar>::predict(const ConstMatrixRef<Scalar>& x) const {
   Matrix<Scalar> y;
   rectify(x, y);
   return y;
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& ReLU<Scalar>::infer(const ConstMatrixRef<Scalar>& x) {
+  require_shape(label_, "input", x, dim_, kAnyDim);
+  rectify(x, inference_);
+  return inference_;
 }
 
 template <typename Scalar>

@@ -63,6 +63,11 @@ class ResidualBlock {
   // Forward without caches; safe to call from several threads.
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const;
 
+  // predict's result in a buffer owned by the layer, apart from forward's caches: resized only
+  // when the batch changes, so steady-state acting allocates nothing. Valid until the next infer();
+  // not safe to call from several threads (layer.hpp).
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x);
+
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
                                  GradMode mode = GradMode::kParamsAndInput);
 
@@ -81,7 +86,7 @@ class ResidualBlock {
   bool residual_;
   Index batch_ = 0;            // batch size of the last forward
   Sequential<Scalar> branch_;  // [ln], fc1, relu, fc2
-  Matrix<Scalar> output_, input_grad_;
+  Matrix<Scalar> output_, input_grad_, inference_;
 };
 
 template <typename Scalar>
@@ -100,6 +105,16 @@ Matrix<Scalar> ResidualBlock<Scalar>::predict(const ConstMatrixRef<Scalar>& x) c
   Matrix<Scalar> y = branch_.predict(x);
   if (residual_) y += x;
   return y;
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& ResidualBlock<Scalar>::infer(const ConstMatrixRef<Scalar>& x) {
+  require_shape(label_, "input", x, dim_, kAnyDim);
+  const Matrix<Scalar>& branch = branch_.infer(x);
+  if (!residual_) return branch;
+  inference_.resize(dim_, x.cols());
+  inference_ = branch + x;  // predict's order: y = branch, then y += x
+  return inference_;
 }
 
 template <typename Scalar>

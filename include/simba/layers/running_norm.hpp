@@ -77,6 +77,11 @@ class RunningNorm {
   // Forward without caches; safe to call from several threads.
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const;
 
+  // predict's result in a buffer owned by the layer, apart from forward's caches: resized only
+  // when the batch changes, so steady-state acting allocates nothing. Valid until the next infer();
+  // not safe to call from several threads (layer.hpp).
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x);
+
   // The inverse map: y * sqrt(var + eps) + mean.
   Matrix<Scalar> denormalize(const ConstMatrixRef<Scalar>& y) const;
 
@@ -99,7 +104,7 @@ class RunningNorm {
   double count_ = kInitialCount;
   Eigen::VectorXd batch_mean_, batch_m2_;  // update() scratch, sized once
   Vector<Scalar> shift_, inv_std_;
-  Matrix<Scalar> output_, input_grad_;
+  Matrix<Scalar> output_, input_grad_, inference_;
 };
 
 template <typename Scalar>
@@ -166,6 +171,13 @@ Matrix<Scalar> RunningNorm<Scalar>::predict(const ConstMatrixRef<Scalar>& x) con
   Matrix<Scalar> y;
   normalize(x, y);
   return y;
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& RunningNorm<Scalar>::infer(const ConstMatrixRef<Scalar>& x) {
+  require_shape(label_, "input", x, dim_, kAnyDim);
+  normalize(x, inference_);
+  return inference_;
 }
 
 template <typename Scalar>

@@ -18,6 +18,16 @@ namespace simba {
 
 namespace detail {
 
+// Whether L has the optional allocation-free inference call `const Matrix& infer(x)` (layer.hpp).
+template <typename L, typename = void>
+struct has_infer : std::false_type {};
+template <typename L>
+struct has_infer<L, std::void_t<decltype(std::declval<L&>().infer(
+                        std::declval<const ConstMatrixRef<typename L::scalar_type>&>()))>>
+    : std::is_same<decltype(std::declval<L&>().infer(
+                       std::declval<const ConstMatrixRef<typename L::scalar_type>&>())),
+                   const Matrix<typename L::scalar_type>&> {};
+
 // Type erasure for Sequential: one virtual call per layer per pass (negligible next to a GEMM).
 template <typename Scalar>
 class AnyLayer {
@@ -29,6 +39,7 @@ class AnyLayer {
   virtual void reset_parameters(Rng& rng) = 0;
   virtual const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) = 0;
   virtual Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const = 0;
+  virtual const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x) = 0;
   virtual const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy, GradMode mode) = 0;
 };
 
@@ -53,12 +64,23 @@ class LayerHolder final : public AnyLayer<typename L::scalar_type> {
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const override {
     return layer_.predict(x);
   }
+  // A layer without infer() (a user's) gets predict() copied into a buffer: correct, but it
+  // allocates predict's result at every call.
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x) override {
+    if constexpr (has_infer<L>::value) {
+      return layer_.infer(x);
+    } else {
+      inference_ = layer_.predict(x);
+      return inference_;
+    }
+  }
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy, GradMode mode) override {
     return layer_.backward(dy, mode);
   }
 
  private:
   L layer_;
+  Matrix<Scalar> inference_;  // for layers without infer()
 };
 
 }  // namespace detail
@@ -150,6 +172,15 @@ class Sequential {
     Matrix<Scalar> h = layers_.front()->predict(x);
     for (std::size_t i = 1; i < layers_.size(); ++i) h = layers_[i]->predict(h);
     return h;
+  }
+
+  // predict's result in the last layer's inference buffer (each layer infers on the previous
+  // one's): allocation-free in steady state when every layer has infer(); not thread-safe.
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x) {
+    require_shape(label_, "input", x, input_dim(), kAnyDim);
+    const Matrix<Scalar>* h = &layers_.front()->infer(x);
+    for (std::size_t i = 1; i < layers_.size(); ++i) h = &layers_[i]->infer(*h);
+    return *h;
   }
 
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,

@@ -11,8 +11,9 @@ namespace simba {
 // A trainable map from input_dim() x B to output_dim() x B with the layer contract: forward()
 // caches what backward() needs and returns a buffer owned by the encoder (valid until the next
 // forward); predict() const keeps no cache; backward(dY) returns dX and adds parameter gradients
-// into the encoder's ParameterStore unless mode is kInputOnly. Every encoder meets the layer shape
-// (layers/layer.hpp); this base lets a network hold one chosen at run time.
+// into the encoder's ParameterStore unless mode is kInputOnly; infer() is predict into a buffer
+// owned by the encoder (apart from forward's), allocation-free in steady state. Every encoder meets
+// the layer shape (layers/layer.hpp); this base lets a network hold one chosen at run time.
 template <typename Scalar>
 class Encoder {
  public:
@@ -26,6 +27,7 @@ class Encoder {
   virtual void reset_parameters(Rng& rng) = 0;
   virtual const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) = 0;
   virtual Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const = 0;
+  virtual const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x) = 0;
 
   // Non-virtual so the default argument is the same whichever type the call names.
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,

@@ -55,6 +55,10 @@ class MlpEncoder final : public Encoder<Scalar> {
 
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const override;
 
+  // predict into the last layer's inference buffer: allocation-free in steady state, not
+  // thread-safe (layers/layer.hpp).
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x) override;
+
  private:
   const Matrix<Scalar>& backward_impl(const ConstMatrixRef<Scalar>& dy, GradMode mode) override;
 
@@ -74,6 +78,12 @@ template <typename Scalar>
 Matrix<Scalar> MlpEncoder<Scalar>::predict(const ConstMatrixRef<Scalar>& x) const {
   require_shape(label_, "input", x, input_dim(), kAnyDim);
   return layers_.predict(x);
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& MlpEncoder<Scalar>::infer(const ConstMatrixRef<Scalar>& x) {
+  require_shape(label_, "input", x, input_dim(), kAnyDim);
+  return layers_.infer(x);
 }
 
 template <typename Scalar>

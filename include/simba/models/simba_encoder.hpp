@@ -69,6 +69,10 @@ class SimbaEncoder final : public Encoder<Scalar> {
 
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const override;
 
+  // predict into the last layer's inference buffer: allocation-free in steady state, not
+  // thread-safe (layers/layer.hpp).
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x) override;
+
  private:
   const Matrix<Scalar>& backward_impl(const ConstMatrixRef<Scalar>& dy, GradMode mode) override;
 
@@ -89,6 +93,12 @@ template <typename Scalar>
 Matrix<Scalar> SimbaEncoder<Scalar>::predict(const ConstMatrixRef<Scalar>& x) const {
   require_shape(label_, "input", x, input_dim(), kAnyDim);
   return layers_.predict(x);
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& SimbaEncoder<Scalar>::infer(const ConstMatrixRef<Scalar>& x) {
+  require_shape(label_, "input", x, input_dim(), kAnyDim);
+  return layers_.infer(x);
 }
 
 template <typename Scalar>

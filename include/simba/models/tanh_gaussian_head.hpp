@@ -68,6 +68,14 @@ class TanhGaussianHead {
   TanhGaussianSample<Scalar> sample(const ConstMatrixRef<Scalar>& z,
                                     const ConstMatrixRef<Scalar>& noise) const;
 
+  // deterministic() and sample() into buffers owned by the head, apart from forward's caches:
+  // allocation-free in steady state, not thread-safe. Both return the action (A x B), valid until
+  // the next infer_*() call; inferred_log_prob() (1 x B) is infer_sample()'s log-density.
+  const Matrix<Scalar>& infer_deterministic(const ConstMatrixRef<Scalar>& z);
+  const Matrix<Scalar>& infer_sample(const ConstMatrixRef<Scalar>& z,
+                                     const ConstMatrixRef<Scalar>& noise);
+  const Matrix<Scalar>& inferred_log_prob() const { return inference_.log_prob; }
+
   // With a = tanh(x): d log_prob / dx_i = 2 a_i (the derivative of -log(1 - a_i^2)), dx/dmean = 1,
   // dx/dlog_std = std .* noise, and d log_prob / dlog_std_i has the extra -1 of -log std_i (the
   // Gaussian term's (x - mean) / std is the noise, a constant).
@@ -89,6 +97,7 @@ class TanhGaussianHead {
   std::string label_;
   Linear<Scalar> mean_layer_, log_std_layer_;
   Cache cache_;
+  Cache inference_;  // infer_*(): the same quantities, kept apart from forward's
   Matrix<Scalar> mean_, noise_, d_mean_, d_raw_, input_grad_;
 };
 
@@ -121,6 +130,23 @@ TanhGaussianSample<Scalar> TanhGaussianHead<Scalar>::sample(
   Cache c;
   squash(mean_layer_.predict(z), log_std_layer_.predict(z), noise, c);
   return {std::move(c.action), std::move(c.log_prob)};
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& TanhGaussianHead<Scalar>::infer_deterministic(
+    const ConstMatrixRef<Scalar>& z) {
+  require_shape(label_, "input", z, input_dim(), kAnyDim);
+  inference_.action.resize(action_dim(), z.cols());
+  inference_.action = mean_layer_.infer(z).array().tanh().matrix();
+  return inference_.action;
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& TanhGaussianHead<Scalar>::infer_sample(const ConstMatrixRef<Scalar>& z,
+                                                             const ConstMatrixRef<Scalar>& noise) {
+  require_inputs(z, noise);
+  squash(mean_layer_.infer(z), log_std_layer_.infer(z), noise, inference_);
+  return inference_.action;
 }
 
 template <typename Scalar>

@@ -38,6 +38,9 @@ class ValueHead {
 
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& z) const;
 
+  // predict into the layer's inference buffer: allocation-free in steady state, not thread-safe.
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& z);
+
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dq,
                                  GradMode mode = GradMode::kParamsAndInput);
 
@@ -58,6 +61,12 @@ template <typename Scalar>
 Matrix<Scalar> ValueHead<Scalar>::predict(const ConstMatrixRef<Scalar>& z) const {
   require_shape(label_, "input", z, input_dim(), kAnyDim);
   return linear_.predict(z);
+}
+
+template <typename Scalar>
+const Matrix<Scalar>& ValueHead<Scalar>::infer(const ConstMatrixRef<Scalar>& z) {
+  require_shape(label_, "input", z, input_dim(), kAnyDim);
+  return linear_.infer(z);
 }
 
 template <typename Scalar>

@@ -103,6 +103,16 @@ class Actor {
                         const ConstMatrixRef<Scalar>& noise) const {
     return head_.sample(encoder_->predict(obs), noise).action;
   }
+  // The same two into buffers owned by the network (apart from forward's caches): bit-identical
+  // to deterministic() and sample(), allocation-free once a batch size has been seen, not
+  // thread-safe. The result is valid until the next infer_*() call.
+  const Matrix<Scalar>& infer_deterministic(const ConstMatrixRef<Scalar>& obs) {
+    return head_.infer_deterministic(encoder_->infer(obs));
+  }
+  const Matrix<Scalar>& infer_sample(const ConstMatrixRef<Scalar>& obs,
+                                     const ConstMatrixRef<Scalar>& noise) {
+    return head_.infer_sample(encoder_->infer(obs), noise);
+  }
 
  private:
   // Built and allocated, parameters zero.
@@ -166,6 +176,11 @@ class Critic {
   }
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& obs_action) const {
     return head_.predict(encoder_->predict(obs_action));
+  }
+  // predict into buffers owned by the network (apart from forward's caches): bit-identical,
+  // allocation-free once a batch size has been seen, not thread-safe; valid until the next infer().
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& obs_action) {
+    return head_.infer(encoder_->infer(obs_action));
   }
   // The final features (encoder output) for obs_action, without touching the training caches.
   Matrix<Scalar> predict_features(const ConstMatrixRef<Scalar>& obs_action) const {

@@ -97,9 +97,22 @@ class Sac {
   // RSNorm statistics. The observation must be finite after conversion to Scalar (for float,
   // |x| <= FLT_MAX), else std::invalid_argument; an observation so large that the networks
   // overflow (a non-finite action) throws std::domain_error. Nothing changes when it throws.
+  // Allocates the returned vector; the overload below writes into the caller's.
   Eigen::VectorXd act(const Eigen::Ref<const Eigen::VectorXd>& obs, bool deterministic) {
+    Eigen::VectorXd action(act_dim_);
+    act(obs, deterministic, action);
+    return action;
+  }
+
+  // The same action written into `action` (act_dim values; std::invalid_argument otherwise,
+  // leaving it unchanged), bit for bit. Allocation-free once the agent has acted on one
+  // observation: the conversion, normalisation, noise and network passes reuse the agent's acting
+  // buffers (resized only when the number of observations changes, kept apart from update()'s).
+  void act(const Eigen::Ref<const Eigen::VectorXd>& obs, bool deterministic,
+           Eigen::Ref<Eigen::VectorXd> action) {
     require_shape("Sac::act", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
-    return act_checked(obs, deterministic).col(0);
+    require_shape("Sac::act", "action", action.rows(), action.cols(), act_dim_, 1);
+    action = act_checked(obs, deterministic).col(0).template cast<double>();
   }
 
   // Actions for N raw observations at once (a vectorised environment): obs_dim x N -> act_dim x N,
@@ -116,7 +129,7 @@ class Sac {
   Eigen::MatrixXd act_batch(const Eigen::Ref<const Eigen::MatrixXd>& obs, bool deterministic) {
     require_shape("Sac::act_batch", "observations", obs, obs_dim_, kAnyDim);
     require(obs.cols() > 0, "Sac::act_batch", "no observations (0 columns)");
-    return act_checked(obs, deterministic);
+    return act_checked(obs, deterministic).template cast<double>();
   }
 
   // One SAC update on one batch of raw transitions, in the paper's order: (1) actor with the
@@ -311,29 +324,37 @@ class Sac {
   }
 
   // The shared part of act and act_batch: converts to Scalar and checks, normalises, draws one
-  // noise column per observation (column by column) and checks the actions.
-  Eigen::MatrixXd act_checked(const Eigen::Ref<const Eigen::MatrixXd>& obs, bool deterministic) {
-    const Matrix<Scalar> x = obs.cast<Scalar>();
-    require(x.allFinite(), "Sac::act",
+  // noise column per observation (column by column) and checks the actions. Returns the actor's
+  // inference buffer (act_dim x N). Every step works in buffers of the agent, the RSNorm and the
+  // actor (infer()), so a steady-state call allocates nothing; a template on the observation type
+  // so that a vector binds without a copy.
+  template <typename Obs>
+  const Matrix<Scalar>& act_checked(const Eigen::MatrixBase<Obs>& obs, bool deterministic) {
+    act_obs_.resize(obs_dim_, obs.cols());
+    act_obs_ = obs.template cast<Scalar>();
+    require(act_obs_.allFinite(), "Sac::act",
             "observation contains NaN or infinite values (or values beyond the range of the "
             "agent's scalar)");
-    const Matrix<Scalar> normalized = rsnorm_.predict(x);
-    Eigen::MatrixXd action;
-    const Rng before = rng_;
+    const Matrix<Scalar>& normalized = rsnorm_.infer(act_obs_);
     if (deterministic) {
-      action = actor_.deterministic(normalized).template cast<double>();
-    } else {
-      Matrix<Scalar> noise(act_dim_, x.cols());
-      fill_standard_normal(noise, rng_);
-      action = actor_.sample(normalized, noise).template cast<double>();
+      const Matrix<Scalar>& action = actor_.infer_deterministic(normalized);
+      if (!action.allFinite()) throw_non_finite_action();
+      return action;
     }
+    act_noise_.resize(act_dim_, obs.cols());
+    const Rng before = rng_;
+    fill_standard_normal(act_noise_, rng_);
+    const Matrix<Scalar>& action = actor_.infer_sample(normalized, act_noise_);
     if (!action.allFinite()) {
       rng_ = before;
-      throw std::domain_error(
-          "Sac::act: the action is not finite (the observation is so large that the networks "
-          "overflow the agent's scalar); nothing changed");
+      throw_non_finite_action();
     }
     return action;
+  }
+  [[noreturn]] static void throw_non_finite_action() {
+    throw std::domain_error(
+        "Sac::act: the action is not finite (the observation is so large that the networks "
+        "overflow the agent's scalar); nothing changed");
   }
 
   void check_batch(const ConstMatrixRef<Scalar>& obs, const ConstMatrixRef<Scalar>& action,
@@ -396,6 +417,9 @@ class Sac {
   std::unique_ptr<AdamW<Scalar>> temperature_opt_;
   std::int64_t updates_ = 0;
 
+  // act()'s buffers (the raw observations in Scalar, the noise), resized only when the number of
+  // observations changes.
+  Matrix<Scalar> act_obs_, act_noise_;
   // Update-time buffers, resized only when the batch size changes.
   Matrix<Scalar> obs_n_, next_n_, noise_, next_noise_, critic_in_, min_q_, target_, q_, d_q_,
       d_action_, d_log_prob_;
