@@ -22,6 +22,23 @@ The SAC update follows the library's order: (1) actor loss with the pre-update c
 weights are not differentiated: torch.autograd.grad with respect to the actor's parameters only),
 (2) temperature, (3) critic with targets from the updated actor and temperature, (4) Polyak
 update of the target critic (torch._foreach_mul_ / _foreach_add_).
+
+--latency times benchmarks/bench_latency.cpp's items instead: one observation (batch 1) per call,
+  latency_paper  obs 85, act 6, actor h 128 / 1 block, critic h 512 / 2 blocks
+  latency_small  obs 3, act 1, actor and critic h 64 / 1 block
+  act_deterministic  tanh(mean(actor((obs - mean) * inv_std))), the observation normalised as
+                     RSNorm does
+  act_stochastic     the same with a tanh-Gaussian sample (torch.randn_like noise)
+  actor              the actor alone on a normalised observation: tanh(mean)
+  critic             one critic alone: Q(s, a) on one (obs, action) row
+each in four modes, named <case>/<item>/<mode>/threads:<n>:
+  eager            the modules called as they are (autograd records, as in training code)
+  eager_inference  the same under torch.inference_mode()
+  script           torch.jit.freeze(torch.jit.script(module.eval())) under inference_mode
+  trace            torch.jit.freeze(torch.jit.trace(module.eval(), example)) under inference_mode
+The inference_mode context is entered once around the timing loop, not per call (the cheapest
+way to use it); the TorchScript modules get 50 warm-up calls (the profiling executor optimises
+after the first few).
 """
 
 import argparse
@@ -249,6 +266,84 @@ def sac_items(obs_dim, act_dim, actor_hidden, actor_blocks, critic_hidden, criti
     return {"update": lambda: sac.update(obs, action, reward, next_obs, terminated)}
 
 
+class ActDeterministic(nn.Module):
+    """Sac::act(obs, deterministic=true): RSNorm-normalised observation -> tanh(mean)."""
+
+    def __init__(self, actor, obs_dim):
+        super().__init__()
+        self.encoder, self.mean = actor.encoder, actor.mean
+        self.register_buffer("obs_mean", 0.1 * torch.randn(obs_dim, generator=generator(41)))
+        self.register_buffer("obs_inv_std", 1.0 + 0.1 * torch.rand(obs_dim, generator=generator(42)))
+
+    def forward(self, obs):
+        z = self.encoder((obs - self.obs_mean) * self.obs_inv_std)
+        return torch.tanh(self.mean(z))
+
+
+class ActStochastic(nn.Module):
+    """Sac::act(obs, deterministic=false): a tanh-Gaussian sample, noise from torch's generator."""
+
+    def __init__(self, actor, obs_dim):
+        super().__init__()
+        self.encoder, self.mean, self.log_std = actor.encoder, actor.mean, actor.log_std
+        self.register_buffer("obs_mean", 0.1 * torch.randn(obs_dim, generator=generator(41)))
+        self.register_buffer("obs_inv_std", 1.0 + 0.1 * torch.rand(obs_dim, generator=generator(42)))
+
+    def forward(self, obs):
+        z = self.encoder((obs - self.obs_mean) * self.obs_inv_std)
+        mean = self.mean(z)
+        # LOG_STD_MIN + (LOG_STD_MAX - LOG_STD_MIN) / 2 * (1 + tanh(raw)), written out for TorchScript
+        log_std = -10.0 + 6.0 * (1.0 + torch.tanh(self.log_std(z)))
+        return torch.tanh(mean + log_std.exp() * torch.randn_like(mean))
+
+
+class ActorDeterministic(nn.Module):
+    """The actor alone on a normalised observation: tanh(mean)."""
+
+    def __init__(self, actor):
+        super().__init__()
+        self.encoder, self.mean = actor.encoder, actor.mean
+
+    def forward(self, obs_n):
+        return torch.tanh(self.mean(self.encoder(obs_n)))
+
+
+LATENCY_MODES = ("eager", "eager_inference", "script", "trace")
+
+
+def latency_items(obs_dim, act_dim, actor_hidden, actor_blocks, critic_hidden, critic_blocks):
+    """{item: {mode: (fn, inference)}} at batch 1; `inference`: run the loop in inference_mode."""
+    actor = Actor(obs_dim, actor_hidden, actor_blocks, act_dim)
+    critic = Critic(obs_dim + act_dim, critic_hidden, critic_blocks)
+    obs = randn(1, obs_dim, seed=43)
+    obs_action = torch.cat([randn(1, obs_dim, seed=44),
+                            torch.rand(1, act_dim, generator=generator(45)) * 2.0 - 1.0], 1)
+    modules = {"act_deterministic": (ActDeterministic(actor, obs_dim), obs),
+               "act_stochastic": (ActStochastic(actor, obs_dim), obs),
+               "actor": (ActorDeterministic(actor), obs),
+               "critic": (critic, obs_action)}
+    items = {}
+    for item, (module, x) in modules.items():
+        module.eval()
+        with torch.inference_mode():
+            script = torch.jit.freeze(torch.jit.script(module))
+            trace = torch.jit.freeze(torch.jit.trace(module, (x,), check_trace=False))
+            for compiled in (script, trace):
+                for _ in range(50):
+                    compiled(x)
+        items[item] = {"eager": (lambda m=module, x=x: m(x), False),
+                       "eager_inference": (lambda m=module, x=x: m(x), True),
+                       "script": (lambda m=script, x=x: m(x), True),
+                       "trace": (lambda m=trace, x=x: m(x), True)}
+    return items
+
+
+LATENCY_CASES = {
+    "latency_paper": lambda: latency_items(85, 6, 128, 1, 512, 2),
+    "latency_small": lambda: latency_items(3, 1, 64, 1, 64, 1),
+}
+
+
 def scaling_item(width, batch):
     """Critic fwd_bwd (d_in 91, 2 blocks) at another width and batch, for benchmarks/scaling.sh."""
     net = Critic(91, width, 2)
@@ -304,6 +399,8 @@ def main():
     parser.add_argument("--json", help="write results here (default: stdout table only)")
     parser.add_argument("--scaling", action="store_true",
                         help="time critic_fwd_bwd/width:W/batch:B instead of the cases")
+    parser.add_argument("--latency", action="store_true",
+                        help="time the batch-1 items of bench_latency.cpp instead of the cases")
     parser.add_argument("--list", action="store_true", help="print the names and exit")
     args = parser.parse_args()
 
@@ -313,20 +410,36 @@ def main():
     pattern = re.compile(args.filter)
     results = []
 
-    def record(name, fn):
+    def record(name, fn, inference=False):
         if args.list:
             print(name)
             return
-        seconds, cpu_seconds, iterations = time_item(fn, args.min_time)
+        if inference:
+            with torch.inference_mode():
+                seconds, cpu_seconds, iterations = time_item(fn, args.min_time)
+        else:
+            seconds, cpu_seconds, iterations = time_item(fn, args.min_time)
         results.append({"name": name, "real_time_ms": seconds * 1e3,
                         "cpu_time_ms": cpu_seconds * 1e3, "iterations": iterations})
         print(f"{name:40s} {seconds * 1e3:10.3f} ms {iterations:8d}", flush=True)
 
-    for width, batch in SCALING_SHAPES if args.scaling else []:
+    for case, make in (LATENCY_CASES.items() if args.latency else []):
+        items = None
+        for item in ("act_deterministic", "act_stochastic", "actor", "critic"):
+            for mode in LATENCY_MODES:
+                name = f"{case}/{item}/{mode}/threads:{args.threads}"
+                if not pattern.search(name):
+                    continue
+                if items is None:
+                    items = make()
+                fn, inference = items[item][mode]
+                record(name, fn, inference)
+
+    for width, batch in SCALING_SHAPES if args.scaling and not args.latency else []:
         name = f"critic_fwd_bwd/width:{width}/batch:{batch}/threads:{args.threads}"
         if pattern.search(name):
             record(name, scaling_item(width, batch))
-    for case, make in ([] if args.scaling else CASES.items()):
+    for case, make in ([] if args.scaling or args.latency else CASES.items()):
         items = None
         for item in ("predict", "forward", "fwd_bwd", "adamw", "fwd_bwd_adamw", "update"):
             name = f"{case}/{item}/threads:{args.threads}"
