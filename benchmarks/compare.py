@@ -7,8 +7,12 @@ Each round, for each thread count, runs (in an order that rotates from round to 
   ours         bench_networks + bench_sac of the Eigen build                (best, default env)
   ours-blas    the same programs of a -DSIMBA_USE_BLAS=ON build, if given   (best, default env)
   torch        benchmarks/pytorch/simba_torch.py under /usr/bin/python3     (best, default env)
+  latency      with --latency / --latency-only: bench_latency (batch 1, one thread) of each build
+               and simba_torch.py --latency (eager, eager + inference_mode, TorchScript script and
+               trace), best environment only
 Environments:
-  best     OPENBLAS_CORETYPE unset (OpenBLAS picks its AVX-512 kernels), OPENBLAS_NUM_THREADS =
+  best     OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE unset (OpenBLAS detects the core and its cache
+           and picks its AVX-512 kernels), OPENBLAS_NUM_THREADS =
            thread count, GLIBC_TUNABLES=glibc.malloc.mmap_threshold=33554432:
            glibc.malloc.trim_threshold=4294967295 (no mmap/munmap churn for large buffers)
   default  the environment this script was started in, untouched (on the project's machines
@@ -19,10 +23,14 @@ Only the benchmark commands started here see the best environment; nothing else 
 The tables report the median over rounds of each program's mean time per iteration, the ratio
 ours / torch (below 1: we are faster), matrix-product GFLOP/s (FLOPs counted by bench_support.hpp,
 the same count for both sides), and that rate as a percentage of the same-round ceilings: the
-network's own GEMMs through OpenBLAS (the best SGEMM on this machine) and the FMA peak.
+network's own GEMMs through OpenBLAS (the best SGEMM on this machine) and the FMA peak. The
+latency table gives us per call, ours / TorchScript (the faster of script and trace) and the heap
+allocations per call of bench_latency. Both outputs name the CPU model (/proc/cpuinfo) and the
+OpenBLAS core each environment selects (openblas_get_corename, asked in that environment).
 """
 
 import argparse
+import ctypes.util
 import datetime
 import json
 import os
@@ -55,12 +63,17 @@ ITEMS = {
     "sac_small/update": "tiny4",
 }
 QUICK_ITEMS = ["critic91/fwd_bwd", "tiny4/fwd_bwd_adamw", "sac_small/update"]
+# bench_latency.cpp's items (batch 1, one thread) and simba_torch.py --latency's modes.
+LATENCY_ITEMS = [f"{case}/{item}" for case in ("latency_paper", "latency_small")
+                 for item in ("act_deterministic", "act_stochastic", "actor", "critic")]
+TORCH_LATENCY_MODES = ["eager", "eager_inference", "script", "trace"]
 
 
 def env_for(config, threads):
     env = dict(os.environ)
     if config == "best":
         env.pop("OPENBLAS_CORETYPE", None)
+        env.pop("OPENBLAS_L2_SIZE", None)
         env["OPENBLAS_NUM_THREADS"] = str(threads)
         env["GLIBC_TUNABLES"] = BEST_TUNABLES
     return env
@@ -90,19 +103,51 @@ def run_google_benchmark(binary, names, threads, env, min_time):
     for b in data["benchmarks"]:
         name = b["name"].removesuffix("/real_time").rsplit("/threads:", 1)[0]
         scale = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[b["time_unit"]]
-        results[name] = {"ms": b[CLOCK + "_time"] * scale, "gflop": b.get("GFLOP")}
+        results[name] = {"ms": b[CLOCK + "_time"] * scale, "gflop": b.get("GFLOP"),
+                         "allocs": b.get("allocs")}
     return results
 
 
-def run_torch(names, threads, env, min_time, foreach):
+def run_torch(names, threads, env, min_time, foreach, latency=False):
     with tempfile.NamedTemporaryFile(suffix=".json") as out:
         cmd = ["/usr/bin/python3", TORCH_SCRIPT, "--threads", str(threads), "--min-time",
                str(min_time), "--foreach", foreach, "--json", out.name, "--filter",
-               regex(names, threads)]
+               regex(names, threads)] + (["--latency"] if latency else [])
         run(cmd, env)
         data = json.load(open(out.name))
     return {b["name"].rsplit("/threads:", 1)[0]: {"ms": b[CLOCK + "_time_ms"]}
             for b in data["benchmarks"]}
+
+
+def cpu_model():
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+CORENAME_SCRIPT = """
+import ctypes
+lib = ctypes.CDLL({lib!r})
+lib.openblas_get_corename.restype = ctypes.c_char_p
+lib.openblas_get_config.restype = ctypes.c_char_p
+print(lib.openblas_get_corename().decode() + " (" + lib.openblas_get_config().decode() + ")")
+"""
+
+
+def openblas_core(env):
+    """The core OpenBLAS selects in `env` (it reads OPENBLAS_CORETYPE when it is loaded, so each
+    environment is asked in a process of its own)."""
+    lib = ctypes.util.find_library("openblas")
+    if lib is None:
+        return "OpenBLAS not found"
+    done = subprocess.run(["/usr/bin/python3", "-c", CORENAME_SCRIPT.format(lib=lib)], env=env,
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return done.stdout.strip() if done.returncode == 0 else "unknown: " + done.stderr.strip()
 
 
 def load_average():
@@ -131,6 +176,11 @@ def main():
                         help="wall time (default), or CPU time when the machine is loaded: the "
                              "main thread's for simba, the process's for torch; 1 thread only")
     parser.add_argument("--quick", action="store_true", help="three items only (smoke test)")
+    parser.add_argument("--latency", action="store_true",
+                        help="also the batch-1 latency items (bench_latency, simba_torch.py "
+                             "--latency), at one thread")
+    parser.add_argument("--latency-only", action="store_true",
+                        help="only the latency items (no networks, no ceilings)")
     parser.add_argument("--markdown", help="write the tables here")
     parser.add_argument("--json", help="write every round's raw numbers here")
     args = parser.parse_args()
@@ -139,12 +189,19 @@ def main():
     if CLOCK == "cpu" and args.threads != "1":
         parser.error("--clock cpu measures one thread only: use --threads 1")
 
-    names = QUICK_ITEMS if args.quick else list(ITEMS)
+    names = [] if args.latency_only else QUICK_ITEMS if args.quick else list(ITEMS)
+    latency_names = LATENCY_ITEMS if args.latency or args.latency_only else []
+    torch_latency_names = [f"{n}/{m}" for n in latency_names for m in TORCH_LATENCY_MODES]
     ours_names = [n for n in names if not n.startswith("sac_")]
     sac_names = [n for n in names if n.startswith("sac_")]
     ceiling_names = ["fma_peak"] + [f"gemms_{b}/{n}" for b in ("openblas", "eigen")
                                     for n in sorted({ITEMS[x] for x in names if ITEMS[x]})]
     threads_list = [int(t) for t in args.threads.split(",")]
+    machine = {"cpu_model": cpu_model(), "node": platform.node(),
+               "openblas_core": {config: openblas_core(env_for(config, 1))
+                                 for config in ("best", "default")},
+               "environment": {k: os.environ.get(k) for k in
+                               ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE", "OPENBLAS_NUM_THREADS")}}
 
     builds = {"ours": args.build}
     if args.blas_build:
@@ -167,6 +224,14 @@ def main():
         return lambda: run_torch(names, threads, env_for(config, threads), args.min_time,
                                  args.foreach)
 
+    def ours_latency(build):
+        return lambda: run_google_benchmark(os.path.join(build, "benchmarks", "bench_latency"),
+                                            latency_names, 1, env_for("best", 1), args.min_time)
+
+    def torch_latency():
+        return lambda: run_torch(torch_latency_names, 1, env_for("best", 1), args.min_time,
+                                 args.foreach, latency=True)
+
     def ceilings(threads):
         return lambda: run_google_benchmark(
             os.path.join(args.build, "benchmarks", "bench_gemm"), ceiling_names, threads,
@@ -175,11 +240,17 @@ def main():
     rounds = []
     for r in range(args.rounds):
         for threads in threads_list:
-            jobs = [("ceilings", ceilings(threads))]
-            for config in ("best", "default"):
+            jobs = []
+            if names:
+                jobs.append(("ceilings", ceilings(threads)))
+                for config in ("best", "default"):
+                    for label, build in builds.items():
+                        jobs.append((f"{label}/{config}", ours(build, config, threads)))
+                    jobs.append((f"torch/{config}", torch(config, threads)))
+            if latency_names and threads == 1:
                 for label, build in builds.items():
-                    jobs.append((f"{label}/{config}", ours(build, config, threads)))
-                jobs.append((f"torch/{config}", torch(config, threads)))
+                    jobs.append((f"{label}/latency", ours_latency(build)))
+                jobs.append(("torch/latency", torch_latency()))
             shift = r % len(jobs)
             jobs = jobs[shift:] + jobs[:shift]
             record = {"round": r, "threads": threads, "load_before": load_average(), "runs": {}}
@@ -195,11 +266,17 @@ def main():
              f"load average {min(x['load_before'] for x in rounds):.1f}-"
              f"{max(x['load_after'] for x in rounds):.1f}, {args.clock} time. "
              f"torch AdamW foreach={args.foreach}.",
+             "",
+             f"CPU: {machine['cpu_model']}. OpenBLAS core: best environment "
+             f"{machine['openblas_core']['best']}, default environment "
+             f"{machine['openblas_core']['default']} (OPENBLAS_CORETYPE="
+             f"{machine['environment']['OPENBLAS_CORETYPE'] or 'unset'}, OPENBLAS_L2_SIZE="
+             f"{machine['environment']['OPENBLAS_L2_SIZE'] or 'unset'} in this session).",
              ""]
     columns = [c for c in ["ours/best", "ours/default", "ours-blas/best", "ours-blas/default",
                            "torch/best", "torch/default"]
                if c.split("/")[0] in builds or c.startswith("torch")]
-    for threads in threads_list:
+    for threads in threads_list if names else []:
         rs = [x for x in rounds if x["threads"] == threads]
 
         def med(label, name, key="ms"):
@@ -274,6 +351,43 @@ def main():
             lines.append("| " + " | ".join([name] + [fmt(v) for v in vals + ratios]) + " |")
         lines.append("")
 
+    if latency_names:
+        rs = [x for x in rounds if x["threads"] == 1]
+
+        def lat(label, name):
+            return median([x["runs"][label].get(name, {}).get("ms") for x in rs])
+
+        lines.append("### Batch-1 latency, 1 thread: median us per call, best environment")
+        lines.append("")
+        lines.append("ours: bench_latency (Sac::act into the caller's vector, Actor::"
+                     "infer_deterministic, Critic::infer); torch: simba_torch.py --latency, "
+                     "eager without and with inference_mode, TorchScript (freeze(script) and "
+                     "freeze(trace), under inference_mode). ours / TorchScript divides by the "
+                     "faster TorchScript variant; allocs: heap allocations per call of ours.")
+        lines.append("")
+        ours_labels = [label for label in builds]
+        header = (["item"] + [f"{label} us" for label in ours_labels] +
+                  [f"torch {m} us" for m in TORCH_LATENCY_MODES] +
+                  [f"{label} / TorchScript" for label in ours_labels] +
+                  [f"{ours_labels[0]} / torch eager_inference", "allocs"])
+        lines.append("| " + " | ".join(header) + " |")
+        lines.append("|" + "---|" * len(header))
+        for name in latency_names:
+            ours_us = [lat(f"{label}/latency", name) for label in ours_labels]
+            ours_us = [v * 1e3 if v is not None else None for v in ours_us]
+            torch_us = [lat("torch/latency", f"{name}/{m}") for m in TORCH_LATENCY_MODES]
+            torch_us = [v * 1e3 if v is not None else None for v in torch_us]
+            scripted = [v for v in torch_us[2:] if v is not None]
+            ts = min(scripted) if scripted else None
+            allocs = median([x["runs"][f"{ours_labels[0]}/latency"].get(name, {}).get("allocs")
+                             for x in rs])
+            row = ([name] + [fmt(v, 1) for v in ours_us] + [fmt(v, 1) for v in torch_us] +
+                   [fmt(v / ts if v and ts else None, 3) for v in ours_us] +
+                   [fmt(ours_us[0] / torch_us[1] if ours_us[0] and torch_us[1] else None, 3),
+                    fmt(allocs, 0)])
+            lines.append("| " + " | ".join(row) + " |")
+        lines.append("")
+
     text = "\n".join(lines)
     print(text)
     if args.markdown:
@@ -281,7 +395,7 @@ def main():
             f.write(text + "\n")
     if args.json:
         with open(args.json, "w") as f:
-            json.dump(rounds, f, indent=1)
+            json.dump({"machine": machine, "rounds": rounds}, f, indent=1)
     return 0
 
 
