@@ -251,6 +251,8 @@ def main():
                 for label, build in builds.items():
                     jobs.append((f"{label}/latency", ours_latency(build)))
                 jobs.append(("torch/latency", torch_latency()))
+            if not jobs:  # --latency-only at a thread count other than 1
+                continue
             shift = r % len(jobs)
             jobs = jobs[shift:] + jobs[:shift]
             record = {"round": r, "threads": threads, "load_before": load_average(), "runs": {}}
