@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "support/gradient_check.hpp"
@@ -99,6 +100,37 @@ TEST(MlpEncoder, ChosenAtRunTimeThroughTheEncoderInterface) {
   EXPECT_EQ(encoder->forward(x).rows(), 4);
   EXPECT_EQ(encoder->backward(Eigen::MatrixXd::Ones(4, 2)).rows(), 3);
   EXPECT_LT((encoder->predict(x) - encoder->forward(x)).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+// An encoder written against the interface before infer() existed still compiles, and the default
+// infer() gives predict()'s bits.
+class TwiceTheInput final : public Encoder<double> {
+ public:
+  const std::string& name() const override { return name_; }
+  Index input_dim() const override { return 3; }
+  Index output_dim() const override { return 3; }
+  void reset_parameters(Rng&) override {}
+  const Matrix<double>& forward(const ConstMatrixRef<double>& x) override {
+    y_ = 2 * x;
+    return y_;
+  }
+  Matrix<double> predict(const ConstMatrixRef<double>& x) const override { return 2 * x; }
+
+ private:
+  const Matrix<double>& backward_impl(const ConstMatrixRef<double>& dy, GradMode) override {
+    dx_ = 2 * dy;
+    return dx_;
+  }
+  std::string name_ = "twice";
+  Matrix<double> y_, dx_;
+};
+
+TEST(MlpEncoder, DefaultInferOfAUserEncoderIsItsPredict) {
+  TwiceTheInput twice;
+  Encoder<double>& encoder = twice;
+  Rng rng(3);
+  const Eigen::MatrixXd x = random_matrix(3, 4, rng);
+  EXPECT_EQ(encoder.infer(x), encoder.predict(x));
 }
 
 TEST(MlpEncoder, ShapeErrorsNameLayerAndShapes) {

@@ -27,7 +27,12 @@ class Encoder {
   virtual void reset_parameters(Rng& rng) = 0;
   virtual const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) = 0;
   virtual Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const = 0;
-  virtual const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x) = 0;
+  // The library's encoders override this with an allocation-free pass. The default, for an
+  // encoder written before infer() existed, copies predict()'s result: correct, but it allocates.
+  virtual const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x) {
+    inference_ = predict(x);
+    return inference_;
+  }
 
   // Non-virtual so the default argument is the same whichever type the call names.
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
@@ -44,6 +49,9 @@ class Encoder {
   Encoder& operator=(Encoder&&) noexcept = default;
 
   virtual const Matrix<Scalar>& backward_impl(const ConstMatrixRef<Scalar>& dy, GradMode mode) = 0;
+
+ private:
+  Matrix<Scalar> inference_;  // the default infer()'s result
 };
 
 }  // namespace simba
