@@ -36,6 +36,12 @@ set(SIMBA_TEST_GROUP_rl_tests
 set(SIMBA_TEST_GROUP_env_registry_tests
     env_registry_test examples_presets_test envs_environment_test envs_lqr_policy_report_test)
 set(SIMBA_TEST_GROUP_analysis_tests analysis_plasticity_test analysis_simplicity_test)
+# SimbaV2's layers (include/simba/v2/); simba::compiled holds their GEMM kernels, not them.
+set(SIMBA_TEST_GROUP_simbav2_tests
+    v2_hyper_normalize_test v2_hyper_dense_test v2_scaler_test v2_hyper_embedder_test
+    v2_hyper_lerp_block_test v2_simbav2_encoder_test v2_hyper_head_branch_test
+    v2_hyper_tanh_gaussian_head_test v2_hyper_categorical_value_head_test
+    v2_simbav2_networks_test)
 # Header-only group: these files count Eigen's allocations (support/eigen_allocation_check.hpp
 # redefines eigen_assert), so Eigen's inline functions in their program must all be compiled with
 # that definition, not the library's.
@@ -44,7 +50,7 @@ set(SIMBA_TEST_GROUP_envs_tests
     envs_reacher_n_test envs_lqr_distractor_test replay_buffer_test)
 # Largest first: programs are defined in this order, before the single-file ones, so that
 # `make -j` starts the longest compiles first and ends on short ones.
-set(SIMBA_TEST_GROUPS nn_tests rl_tests envs_tests checkpoint_tests analysis_tests
+set(SIMBA_TEST_GROUPS nn_tests rl_tests simbav2_tests envs_tests checkpoint_tests analysis_tests
     env_registry_tests)
 # Header-only programs, so that the header-only mode's kernels are tested too (both modes run the
 # same code from the same headers; only where it is instantiated differs). Programs with a file

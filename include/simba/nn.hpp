@@ -29,6 +29,7 @@
 #include "simba/models/mlp_encoder.hpp"
 #include "simba/models/network.hpp"
 #include "simba/models/simba_encoder.hpp"
+#include "simba/models/squashed_gaussian.hpp"
 #include "simba/models/tanh_gaussian_head.hpp"
 #include "simba/models/value_head.hpp"
 #include "simba/nn/network_checkpoint.hpp"

@@ -1,9 +1,11 @@
-// Umbrella header: everything, through the four umbrellas by purpose (simba/nn.hpp for networks,
-// simba/rl.hpp, simba/envs.hpp, simba/analysis.hpp). Prefer the one you need: simba/nn.hpp alone
-// compiles in a fraction of the time (benchmarks/compile_cost.sh).
+// Umbrella header: everything, through the umbrellas by purpose (simba/nn.hpp for networks,
+// simba/rl.hpp, simba/envs.hpp, simba/analysis.hpp, simba/simbav2.hpp for SimbaV2's layers).
+// Prefer the one you need: simba/nn.hpp alone compiles in a fraction of the time
+// (benchmarks/compile_cost.sh).
 #pragma once
 
 #include "simba/analysis.hpp"
 #include "simba/envs.hpp"
 #include "simba/nn.hpp"
 #include "simba/rl.hpp"
+#include "simba/simbav2.hpp"

@@ -4,12 +4,14 @@
 #   simba/analysis.hpp  analysis/
 #   simba/envs.hpp      rl/envs/ (the toy tasks)
 #   simba/rl.hpp        rl/ but rl/envs/
-#   simba/simba.hpp     the four above, and nothing else
-set(umbrellas nn analysis envs rl)
+#   simba/simbav2.hpp   v2/ (SimbaV2's layers, kept out of simba/nn.hpp for its compile cost)
+#   simba/simba.hpp     the five above, and nothing else
+set(umbrellas nn analysis envs rl simbav2)
 set(folders_nn "core|layers|models|optim|nn")
 set(folders_analysis "analysis")
 set(folders_envs "rl/envs")
 set(folders_rl "rl")
+set(folders_simbav2 "v2")
 
 function(included_by umbrella out)
   file(STRINGS "${INCLUDE_DIR}/simba/${umbrella}.hpp" lines REGEX "^#include \"simba/")

@@ -10,15 +10,9 @@
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
 #include "simba/layers/linear.hpp"
+#include "simba/models/squashed_gaussian.hpp"
 
 namespace simba {
-
-// An action and its log-density, as returned by TanhGaussianHead::sample.
-template <typename Scalar>
-struct TanhGaussianSample {
-  Matrix<Scalar> action;    // A x B, in (-1, 1)
-  Matrix<Scalar> log_prob;  // 1 x B
-};
 
 // mean = Linear(Z), log_std = -10 + 6 * (1 + tanh(Linear(Z))) in (-10, 2), and with caller-given
 // standard normal noise (reparameterised): x = mean + std .* noise, action = tanh(x),
@@ -76,9 +70,7 @@ class TanhGaussianHead {
                                  GradMode mode = GradMode::kParamsAndInput);
 
  private:
-  struct Cache {
-    Matrix<Scalar> tanh_raw, log_std, std, pre_tanh, action, log_prob;
-  };
+  using Cache = typename SquashedGaussian<Scalar>::Cache;
 
   void require_inputs(const ConstMatrixRef<Scalar>& z, const ConstMatrixRef<Scalar>& noise) const;
 
@@ -130,18 +122,8 @@ const Matrix<Scalar>& TanhGaussianHead<Scalar>::backward(const ConstMatrixRef<Sc
   const Index batch = cache_.action.cols();
   require_shape(label_, "action gradient", d_action, action_dim(), batch);
   require_shape(label_, "log-prob gradient", d_log_prob, 1, batch);
-  d_mean_.resize(action_dim(), batch);
-  d_raw_.resize(action_dim(), batch);
-  const Scalar half_range = Scalar(0.5 * (kLogStdMax - kLogStdMin));
-  for (Index j = 0; j < batch; ++j) {
-    const auto a = cache_.action.col(j).array();
-    const Scalar dl = d_log_prob(0, j);
-    d_mean_.col(j).array() =
-        d_action.col(j).array() * (Scalar(1) - a.square()) + Scalar(2) * dl * a;
-    d_raw_.col(j).array() =
-        (d_mean_.col(j).array() * cache_.std.col(j).array() * noise_.col(j).array() - dl) *
-        half_range * (Scalar(1) - cache_.tanh_raw.col(j).array().square());
-  }
+  SquashedGaussian<Scalar>::backward(cache_, noise_, d_action, d_log_prob, kLogStdMin, kLogStdMax,
+                                     d_mean_, d_raw_);
   input_grad_ = mean_layer_.backward(d_mean_, mode);
   input_grad_ += log_std_layer_.backward(d_raw_, mode);
   return input_grad_;
@@ -158,22 +140,7 @@ template <typename Scalar>
 void TanhGaussianHead<Scalar>::squash(const ConstMatrixRef<Scalar>& mean,
                                       const ConstMatrixRef<Scalar>& raw,
                                       const ConstMatrixRef<Scalar>& noise, Cache& c) {
-  const Scalar log_std_min = Scalar(kLogStdMin);
-  const Scalar half_range = Scalar(0.5 * (kLogStdMax - kLogStdMin));
-  const Scalar log_2 = Scalar(std::log(2.0));
-  const Scalar half_log_2pi = Scalar(0.5 * std::log(2.0 * 3.14159265358979323846));
-  c.tanh_raw = raw.array().tanh().matrix();
-  c.log_std = (log_std_min + half_range * (Scalar(1) + c.tanh_raw.array())).matrix();
-  c.std = c.log_std.array().exp().matrix();
-  c.pre_tanh = (mean.array() + c.std.array() * noise.array()).matrix();
-  c.action = c.pre_tanh.array().tanh().matrix();
-  const auto x = c.pre_tanh.array();
-  const auto softplus_m2x = (Scalar(-2) * x).max(Scalar(0)) + (Scalar(-2) * x.abs()).exp().log1p();
-  c.log_prob = (Scalar(-0.5) * noise.array().square() - c.log_std.array() - half_log_2pi -
-                Scalar(2) * (log_2 - x - softplus_m2x))
-                   .matrix()
-                   .colwise()
-                   .sum();
+  SquashedGaussian<Scalar>::forward(mean, raw, noise, kLogStdMin, kLogStdMax, c);
 }
 
 #ifdef SIMBA_COMPILED_LIBRARY
