@@ -1,0 +1,140 @@
+// The no-allocation rule for SimbaV2 (as tests/no_allocation_test.cpp for SimBa): a steady-state
+// training step of the SimbaV2 actor and critic (forward, backward, Adam step, projection, with an
+// unchanged batch size) allocates nothing. Single-threaded, at sizes where Eigen's GEMM packing
+// buffers fit on the stack.
+
+// Must precede every other include: it configures Eigen's allocation checks.
+#include "support/allocation_counter.hpp"
+// (the comment keeps clang-format from sorting the line above below the others)
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <optional>
+#include <string>
+
+#include "simba/core/parameter_store.hpp"
+#include "simba/core/random.hpp"
+#include "simba/core/types.hpp"
+#include "simba/optim/adamw.hpp"
+#include "simba/v2/simbav2_networks.hpp"
+
+namespace v2_no_allocation_test {
+namespace {
+
+using simba::Index;
+using simba_test::AllocationCounts;
+using simba_test::count_allocations;
+using Mat = simba::Matrix<float>;
+
+// Restores Eigen's thread count on scope exit.
+class EigenThreads {
+ public:
+  explicit EigenThreads(int n) : saved_(Eigen::nbThreads()) { Eigen::setNbThreads(n); }
+  ~EigenThreads() { Eigen::setNbThreads(saved_); }
+  EigenThreads(const EigenThreads&) = delete;
+  EigenThreads& operator=(const EigenThreads&) = delete;
+
+ private:
+  int saved_;
+};
+
+simba::AdamWConfig adam() { return {1e-3, 0.9, 0.999, 1e-8, 0.0}; }
+
+// The critic trained on a cross-entropy against a fixed target distribution, plus a Q term (what
+// the actor's loss would send through it).
+class Critic {
+ public:
+  Critic(Index input_dim, Index hidden, Index blocks, Index batch)
+      : rng_(42), net_(input_dim, {hidden, blocks, 4}, rng_) {
+    optimizer_.emplace(net_.params(), adam());
+    x_.resize(input_dim, batch);
+    simba::fill_standard_normal(x_, rng_);
+    d_log_probs_ = Mat::Constant(net_.atoms(), batch, -1.0f / static_cast<float>(net_.atoms()));
+    d_q_ = Mat::Constant(1, batch, 0.01f);
+  }
+
+  float step() {
+    net_.params().zero_grad();
+    const Mat& log_p = net_.forward(x_);
+    const float loss = log_p.cwiseProduct(d_log_probs_).sum();
+    net_.backward(d_log_probs_, d_q_);
+    optimizer_->step();
+    net_.project();
+    return loss;
+  }
+  const simba::ParameterStore<float>& store() const { return net_.params(); }
+
+ private:
+  simba::Rng rng_;
+  simba::SimbaV2Critic<float> net_;
+  std::optional<simba::AdamW<float>> optimizer_;
+  Mat x_, d_log_probs_, d_q_;
+};
+
+class Actor {
+ public:
+  Actor(Index input_dim, Index hidden, Index blocks, Index action_dim, Index batch)
+      : rng_(43), net_(input_dim, action_dim, {hidden, blocks, 4}, rng_) {
+    optimizer_.emplace(net_.params(), adam());
+    x_.resize(input_dim, batch);
+    noise_.resize(action_dim, batch);
+    d_action_.resize(action_dim, batch);
+    simba::fill_standard_normal(x_, rng_);
+    simba::fill_standard_normal(noise_, rng_);
+    simba::fill_standard_normal(d_action_, rng_);
+    d_log_prob_ = Mat::Constant(1, batch, 0.1f / static_cast<float>(batch));
+  }
+
+  float step() {
+    net_.params().zero_grad();
+    const Mat& action = net_.forward(x_, noise_);
+    const float objective = action.cwiseProduct(d_action_).sum();
+    net_.backward(d_action_, d_log_prob_);
+    optimizer_->step();
+    net_.project();
+    return objective;
+  }
+  const simba::ParameterStore<float>& store() const { return net_.params(); }
+
+ private:
+  simba::Rng rng_;
+  simba::SimbaV2Actor<float> net_;
+  std::optional<simba::AdamW<float>> optimizer_;
+  Mat x_, noise_, d_action_, d_log_prob_;
+};
+
+// Warm-up step, then the allocations of one more step. Checks the measured step trained.
+template <typename Network>
+AllocationCounts steady_state_step_allocations(Network& net) {
+  net.step();
+  const simba::Vector<float> before = net.store().values();
+  float result = 0;
+  const AllocationCounts counts = count_allocations([&] { result = net.step(); });
+  EXPECT_TRUE(std::isfinite(result));
+  EXPECT_GT((net.store().values() - before).cwiseAbs().maxCoeff(), 0.0f)
+      << "the measured step did not change the parameters";
+  return counts;
+}
+
+std::string describe(const AllocationCounts& c) {
+  return std::to_string(c.operator_new) + " operator new, " + std::to_string(c.eigen_heap) +
+         " Eigen heap";
+}
+
+TEST(SimbaV2NoAllocation, CriticSteadyStateStepAllocatesNothing) {
+  EigenThreads threads(1);
+  Critic critic(/*input_dim=*/17, /*hidden=*/32, /*blocks=*/2, /*batch=*/64);
+  const AllocationCounts c = steady_state_step_allocations(critic);
+  EXPECT_EQ(c.total(), 0) << describe(c);
+}
+
+TEST(SimbaV2NoAllocation, ActorSteadyStateStepAllocatesNothing) {
+  EigenThreads threads(1);
+  Actor actor(/*input_dim=*/17, /*hidden=*/32, /*blocks=*/1, /*action_dim=*/6, /*batch=*/64);
+  const AllocationCounts c = steady_state_step_allocations(actor);
+  EXPECT_EQ(c.total(), 0) << describe(c);
+}
+
+}  // namespace
+}  // namespace v2_no_allocation_test
