@@ -116,6 +116,14 @@ foreach(target ${simba_ordered_targets})
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
 endforeach()
 
+# SimbaV2's group at -O0 (after SIMBA_TEST_OPTIMIZATION, so it wins): a quarter less compile time
+# than -O1 (47 s against 62 s of CPU, measured back to back on a loaded 2-core machine), and its
+# gradient checks at tiny widths still run in a fraction of a second; its GEMM kernels come from
+# simba::compiled. The SimbaV2 allocation test (v2_no_allocation_test) stays at -O1.
+if(TARGET simbav2_tests)
+  target_compile_options(simbav2_tests PRIVATE -O0)
+endif()
+
 # Extra test registrations (packaging, slow checks) live in their own files.
 file(GLOB SIMBA_TEST_CMAKE CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
 foreach(extra ${SIMBA_TEST_CMAKE})

@@ -2,7 +2,7 @@
 # include/simba/ (found again whenever a header is added), all linked into one program, so a header
 # that lacks an include, or defines a non-inline function, fails. The program links
 # simba_project_options, so the headers are held to -Werror as well.
-# About 55 files of 3-9 s of CPU each: outside the default build, built by the test
+# About 65 files of 3-9 s of CPU each: outside the default build, built by the test
 # simba_headers_build (labels "slow" and "headers", so the README's test command skips it; CI runs
 # `ctest -L headers` in its own phase). Run it with `ctest --test-dir build -L headers`.
 # A property of the headers alone: the sanitizer and BLAS builds (CI phases 2 and 3) skip it.
