@@ -42,6 +42,9 @@ set(SIMBA_TEST_GROUP_simbav2_tests
     v2_hyper_lerp_block_test v2_simbav2_encoder_test v2_hyper_head_branch_test
     v2_hyper_tanh_gaussian_head_test v2_hyper_categorical_value_head_test
     v2_simbav2_networks_test)
+# The off-policy heads and TD3/DDPG (issue 13): compiled at -O0 like simbav2_tests (below).
+set(SIMBA_TEST_GROUP_offpolicy_tests
+    deterministic_tanh_head_test gaussian_policy_head_test td3_test)
 # Header-only group: these files count Eigen's allocations (support/eigen_allocation_check.hpp
 # redefines eigen_assert), so Eigen's inline functions in their program must all be compiled with
 # that definition, not the library's.
@@ -50,7 +53,7 @@ set(SIMBA_TEST_GROUP_envs_tests
     envs_reacher_n_test envs_lqr_distractor_test replay_buffer_test)
 # Largest first: programs are defined in this order, before the single-file ones, so that
 # `make -j` starts the longest compiles first and ends on short ones.
-set(SIMBA_TEST_GROUPS nn_tests rl_tests simbav2_tests envs_tests header_only_tests
+set(SIMBA_TEST_GROUPS nn_tests rl_tests simbav2_tests offpolicy_tests envs_tests header_only_tests
     checkpoint_tests analysis_tests env_registry_tests)
 # Header-only programs, so that the header-only mode's kernels are tested too (both modes run the
 # same code from the same headers; only where it is instantiated differs). Programs with a file
@@ -123,6 +126,10 @@ endforeach()
 # simba::compiled. The SimbaV2 allocation test (v2_no_allocation_test) stays at -O1.
 if(TARGET simbav2_tests)
   target_compile_options(simbav2_tests PRIVATE -O0)
+endif()
+# The same for the off-policy group: small gradient checks and tiny agents.
+if(TARGET offpolicy_tests)
+  target_compile_options(offpolicy_tests PRIVATE -O0)
 endif()
 
 # Extra test registrations (packaging, slow checks) live in their own files.
