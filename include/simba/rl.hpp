@@ -1,14 +1,19 @@
-// Umbrella header for reinforcement learning: the networks of the agents, SAC and its config, the
-// replay buffer, the training loop and the agent checkpoints. The toy tasks are simba/envs.hpp.
+// Umbrella header for reinforcement learning: the networks of the agents, SAC, TD3/DDPG and their
+// configs, the replay buffer, the training loop and the agent checkpoints. The toy tasks are
+// simba/envs.hpp.
 // A test (simba_umbrella_includes_all_headers) fails when a header of these folders is missing.
 #pragma once
 
 #include "simba/rl/agent_checkpoint.hpp"
 #include "simba/rl/critic_plasticity.hpp"
+#include "simba/rl/deterministic_actor.hpp"
 #include "simba/rl/env_registry.hpp"
 #include "simba/rl/networks.hpp"
 #include "simba/rl/replay_buffer.hpp"
 #include "simba/rl/replay_checkpoint.hpp"
 #include "simba/rl/sac.hpp"
 #include "simba/rl/sac_config.hpp"
+#include "simba/rl/td3.hpp"
+#include "simba/rl/td3_checkpoint.hpp"
+#include "simba/rl/td3_config.hpp"
 #include "simba/rl/trainer.hpp"

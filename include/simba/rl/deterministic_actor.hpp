@@ -1,0 +1,86 @@
+// The deterministic policy network of DDPG and TD3: an encoder (SimBa or the MLP baseline, chosen
+// at run time) and a DeterministicTanhHead, owning one ParameterStore.
+#pragma once
+
+#include <memory>
+#include <utility>
+
+#include "simba/core/parameter_store.hpp"
+#include "simba/core/random.hpp"
+#include "simba/core/types.hpp"
+#include "simba/layers/layer.hpp"
+#include "simba/models/deterministic_tanh_head.hpp"
+#include "simba/models/encoder.hpp"
+#include "simba/rl/networks.hpp"
+
+namespace simba {
+
+// Normalised observation (obs_dim x B) -> action tanh(Linear(encoder(obs))) (act_dim x B).
+// Parameters `actor.encoder.*`, `actor.head.*`. A value like Actor: movable (noexcept), not
+// copyable; clone() is the deep copy with independent parameters (a target actor).
+template <typename Scalar>
+class DeterministicActor {
+ public:
+  DeterministicActor(Index obs_dim, Index act_dim, const NetworkConfig& config, Rng& rng)
+      : DeterministicActor(obs_dim, act_dim, config) {
+    reset_parameters(rng);
+  }
+  DeterministicActor(const DeterministicActor&) = delete;
+  DeterministicActor& operator=(const DeterministicActor&) = delete;
+  DeterministicActor(DeterministicActor&&) noexcept = default;
+  DeterministicActor& operator=(DeterministicActor&&) noexcept = default;
+
+  // Same configuration, values and gradients; independent storage; no training caches.
+  DeterministicActor clone() const {
+    DeterministicActor copy(observation_dim(), action_dim(), config_);
+    copy.store_.values() = store_.values();
+    copy.store_.grads() = store_.grads();
+    return copy;
+  }
+
+  void reset_parameters(Rng& rng) {
+    encoder_->reset_parameters(rng);
+    head_.reset_parameters(rng);
+  }
+
+  const NetworkConfig& config() const { return config_; }
+  Index observation_dim() const { return encoder_->input_dim(); }
+  Index action_dim() const { return head_.action_dim(); }
+  ParameterStore<Scalar>& params() { return store_; }
+  const ParameterStore<Scalar>& params() const { return store_; }
+
+  // Training: caches for backward.
+  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& obs) {
+    return head_.forward(encoder_->forward(obs));
+  }
+  // Returns dL/dobs; adds parameter gradients unless kInputOnly.
+  const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& d_action,
+                                 GradMode mode = GradMode::kParamsAndInput) {
+    return encoder_->backward(head_.backward(d_action, mode), mode);
+  }
+  // Without caches; safe to call from several threads.
+  Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& obs) const {
+    return head_.predict(encoder_->predict(obs));
+  }
+  // predict into buffers owned by the network (apart from forward's caches): bit-identical,
+  // allocation-free once a batch size has been seen, not thread-safe; valid until the next infer().
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& obs) {
+    return head_.infer(encoder_->infer(obs));
+  }
+
+ private:
+  // Built and allocated, parameters zero.
+  DeterministicActor(Index obs_dim, Index act_dim, const NetworkConfig& config)
+      : config_(config),
+        encoder_(make_encoder(store_, "actor.encoder", obs_dim, config)),
+        head_(store_, "actor.head", encoder_->output_dim(), act_dim) {
+    store_.allocate();
+  }
+
+  NetworkConfig config_;
+  ParameterStore<Scalar> store_;  // declared before the layers: they register into it
+  std::unique_ptr<Encoder<Scalar>> encoder_;
+  DeterministicTanhHead<Scalar> head_;
+};
+
+}  // namespace simba

@@ -1,0 +1,110 @@
+// Every hyperparameter of TD3 (and DDPG, a configuration of the same agent) with SimBa networks in
+// one struct. Networks, optimisers, Polyak rate, batch, buffer, warm-up and replay ratio are SAC's
+// (REFERENCE.md section 3; the paper's DDPG + SimBa uses "the same networks and optimisers");
+// the TD3-specific values are Fujimoto et al.'s: clipped double Q, target policy smoothing noise
+// 0.2 clipped at 0.5, policy delay 2, Gaussian exploration noise 0.1.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "simba/core/error.hpp"
+#include "simba/rl/networks.hpp"
+#include "simba/rl/sac_config.hpp"
+
+namespace simba {
+
+struct Td3Config {
+  NetworkConfig actor{"simba", 128, 1};
+  NetworkConfig critic{"simba", 512, 2};
+  // 2: clipped double Q (the target takes the minimum of the two target critics); 1: DDPG.
+  int num_critics = 2;
+
+  double actor_lr = 1e-4;
+  double critic_lr = 1e-4;
+  double actor_weight_decay = 1e-2;
+  double critic_weight_decay = 1e-2;
+  double adam_beta1 = 0.9;
+  double adam_beta2 = 0.999;
+  double adam_eps = 1e-8;
+
+  double tau = 5e-3;  // Polyak rate of the target actor and target critics
+  // Discount in [0, 1]. Unset: discount_heuristic(the task's max_episode_steps), as for SAC.
+  std::optional<double> gamma;
+
+  double exploration_noise = 0.1;  // std of the Gaussian added to act()'s action, then clipped
+  double target_noise = 0.2;       // std of the target policy smoothing noise (0: none)
+  double target_noise_clip = 0.5;  // the smoothing noise is clipped to [-clip, clip]
+  // The actor and every target network are updated on every policy_delay-th critic update.
+  int policy_delay = 2;
+
+  Index batch_size = 256;
+  Index buffer_capacity = 1'000'000;
+  Index warmup_steps = 5000;
+  double replay_ratio = 2.0;
+  std::uint64_t seed = 0;
+};
+
+// DDPG with SimBa as the paper runs it: the same networks and optimisers, a deterministic actor,
+// Gaussian exploration noise 0.1; one critic, no target policy smoothing, the actor updated on
+// every critic update. It keeps a target actor (Lillicrap et al.'s DDPG); REFERENCE.md does not
+// say otherwise.
+inline Td3Config ddpg_config() {
+  Td3Config c;
+  c.num_critics = 1;
+  c.target_noise = 0.0;
+  c.target_noise_clip = 0.0;
+  c.policy_delay = 1;
+  return c;
+}
+
+// The configuration with gamma chosen for `task` as SAC's is when unset.
+inline Td3Config resolve(Td3Config c, const TaskSpec& task) {
+  if (!c.gamma) {
+    require(task.max_episode_steps > 0, "resolve(Td3Config)",
+            "the task's max_episode_steps must be positive to derive gamma, got " +
+                std::to_string(task.max_episode_steps));
+    c.gamma = discount_heuristic(task.max_episode_steps);
+  }
+  return c;
+}
+
+// Throws std::invalid_argument naming the first field out of range (an unset gamma is valid here).
+inline void validate(const Td3Config& c) {
+  const std::string where = "Td3Config";
+  validate(c.actor, where + ".actor");
+  validate(c.critic, where + ".critic");
+  require(c.num_critics == 1 || c.num_critics == 2, where,
+          "num_critics must be 1 or 2, got " + std::to_string(c.num_critics));
+  const auto finite_nonneg = [&](double v, const char* name) {
+    require(std::isfinite(v) && v >= 0, where, std::string(name) + " must be finite and >= 0");
+  };
+  finite_nonneg(c.actor_lr, "actor_lr");
+  finite_nonneg(c.critic_lr, "critic_lr");
+  finite_nonneg(c.actor_weight_decay, "actor_weight_decay");
+  finite_nonneg(c.critic_weight_decay, "critic_weight_decay");
+  finite_nonneg(c.exploration_noise, "exploration_noise");
+  finite_nonneg(c.target_noise, "target_noise");
+  finite_nonneg(c.target_noise_clip, "target_noise_clip");
+  require(c.policy_delay >= 1, where,
+          "policy_delay must be >= 1, got " + std::to_string(c.policy_delay));
+  require(c.tau >= 0 && c.tau <= 1, where, "tau must be in [0, 1]");
+  if (c.gamma) require(*c.gamma >= 0 && *c.gamma <= 1, where, "gamma must be in [0, 1]");
+  require(std::isfinite(c.replay_ratio) && c.replay_ratio >= 0 &&
+              c.replay_ratio <= SacConfig::kMaxReplayRatio,
+          where,
+          "replay_ratio must be in [0, " + detail::number_text(SacConfig::kMaxReplayRatio) +
+              "], got " + detail::number_text(c.replay_ratio));
+  const auto in_range = [&](Index v, Index max, const char* name) {
+    require(v > 0 && v <= max, where,
+            std::string(name) + " must be in [1, " + std::to_string(max) + "], got " +
+                std::to_string(v));
+  };
+  in_range(c.batch_size, SacConfig::kMaxBatchSize, "batch_size");
+  in_range(c.buffer_capacity, SacConfig::kMaxBufferCapacity, "buffer_capacity");
+  require(c.warmup_steps >= 0, where, "warmup_steps must be >= 0");
+}
+
+}  // namespace simba
