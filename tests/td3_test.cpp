@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "simba/rl/replay_buffer.hpp"
 #include "simba/rl/td3_checkpoint.hpp"
 #include "support/gradient_check.hpp"
 
@@ -450,6 +451,37 @@ TEST(Td3, CheckpointRoundTripAndBitExactResume) {
     EXPECT_NE(std::string(e.what()).find("policy_delay"), std::string::npos) << e.what();
   }
   EXPECT_EQ(parameter_checksum(different), before);
+}
+
+// The environment concept's sizes and task facts (no dynamics needed here).
+struct FakeTask {
+  int observation_dim() const { return kObs; }
+  int action_dim() const { return kAct; }
+  int max_episode_steps() const { return 1000; }
+  bool can_terminate() const { return false; }
+};
+
+TEST(Td3, BuildsFromAnEnvironmentAndTrainsFromTheReplayBuffer) {
+  Td3Config c = tiny();
+  c.gamma.reset();
+  Td3<float> agent(FakeTask{}, c);
+  EXPECT_EQ(*agent.config().gamma, discount_heuristic(1000));
+  ReplayBuffer<float> buffer(64, kObs, kAct);
+  Rng rng(8);
+  for (int k = 0; k < 40; ++k) {
+    const Eigen::VectorXd obs = random_matrix(kObs, 1, rng), next = random_matrix(kObs, 1, rng);
+    agent.observe(obs);
+    buffer.add(obs, agent.act(obs, false), standard_normal(rng), next, k % 10 == 9, false);
+  }
+  ReplayBuffer<float>::Batch batch;
+  for (int k = 0; k < 4; ++k) {
+    buffer.sample(16, agent.rng(), batch);
+    const auto stats = agent.update(batch);
+    EXPECT_TRUE(std::isfinite(stats.critic_loss));
+    EXPECT_EQ(stats.actor_updated, k % 2 == 1);
+  }
+  EXPECT_EQ(agent.updates(), 4);
+  EXPECT_EQ(agent.actor_updates(), 2);
 }
 
 }  // namespace

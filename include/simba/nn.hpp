@@ -25,6 +25,7 @@
 #include "simba/layers/running_norm.hpp"
 #include "simba/layers/running_norm_checkpoint.hpp"
 #include "simba/layers/sequential.hpp"
+#include "simba/layers/tanh.hpp"
 #include "simba/models/deterministic_tanh_head.hpp"
 #include "simba/models/encoder.hpp"
 #include "simba/models/gaussian_policy_head.hpp"
