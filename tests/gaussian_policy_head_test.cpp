@@ -100,6 +100,7 @@ TEST(GaussianPolicyHead, UnsquashedIsTheGaussianDensityAndEntropy) {
   const auto scores = f.head.predict(z, a);  // the cache-free path gives the same bits
   EXPECT_EQ(scores.log_prob, lp);
   EXPECT_EQ(scores.entropy, f.head.entropy());
+  EXPECT_EQ(f.head.log_prob(z, a), lp);
   EXPECT_EQ(f.head.deterministic(z), mean);
   const Eigen::MatrixXd noise = random_matrix(kActions, kBatch, rng);
   EXPECT_LT((f.head.sample(z, noise) - (mean.array() + sd * noise.array()).matrix())

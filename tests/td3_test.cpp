@@ -437,6 +437,16 @@ TEST(Td3, CheckpointRoundTripAndBitExactResume) {
   run(resumed, 3, 6);
   expect_same_state(resumed, straight);
 
+  // A truncated image is refused and leaves the agent unchanged.
+  std::stringstream full;
+  save_agent(full, first);
+  const std::string bytes = full.str();
+  std::stringstream truncated(bytes.substr(0, bytes.size() / 2));
+  const auto resumed_sum = parameter_checksum(resumed);
+  EXPECT_THROW(load_agent(truncated, resumed), CheckpointError);
+  EXPECT_EQ(parameter_checksum(resumed), resumed_sum);
+  expect_same_state(resumed, straight);
+
   // Another configuration is refused, naming the field, and leaves the agent unchanged.
   Td3Config other = tiny(11);
   other.policy_delay = 3;

@@ -93,6 +93,12 @@ class GaussianPolicyHead {
     return {std::move(c.log_prob), std::move(c.entropy)};
   }
 
+  // predict's log-probability alone: log pi(action | z), 1 x B.
+  Matrix<Scalar> log_prob(const ConstMatrixRef<Scalar>& z,
+                          const ConstMatrixRef<Scalar>& action) const {
+    return predict(z, action).log_prob;
+  }
+
   // The evaluation action: tanh(mean) (kTanh) or mean (kNone). No cache.
   Matrix<Scalar> deterministic(const ConstMatrixRef<Scalar>& z) const {
     require_shape(label_, "input", z, input_dim(), kAnyDim);
