@@ -41,7 +41,8 @@ set(SIMBA_TEST_GROUP_simbav2_tests
     v2_hyper_normalize_test v2_hyper_dense_test v2_scaler_test v2_hyper_embedder_test
     v2_hyper_lerp_block_test v2_simbav2_encoder_test v2_hyper_head_branch_test
     v2_hyper_tanh_gaussian_head_test v2_hyper_categorical_value_head_test
-    v2_simbav2_networks_test)
+    v2_simbav2_networks_test v2_categorical_projection_test v2_reward_scaler_test
+    v2_simbav2_sac_test)
 # Header-only group: these files count Eigen's allocations (support/eigen_allocation_check.hpp
 # redefines eigen_assert), so Eigen's inline functions in their program must all be compiled with
 # that definition, not the library's.

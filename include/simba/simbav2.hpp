@@ -4,6 +4,7 @@
 // includes it. A test (simba_umbrella_includes_all_headers) fails when a header of v2/ is missing.
 #pragma once
 
+#include "simba/v2/categorical_projection.hpp"
 #include "simba/v2/hyper_categorical_value_head.hpp"
 #include "simba/v2/hyper_dense.hpp"
 #include "simba/v2/hyper_embedder.hpp"
@@ -11,6 +12,7 @@
 #include "simba/v2/hyper_lerp_block.hpp"
 #include "simba/v2/hyper_normalize.hpp"
 #include "simba/v2/hyper_tanh_gaussian_head.hpp"
+#include "simba/v2/reward_scaler.hpp"
 #include "simba/v2/scaler.hpp"
 #include "simba/v2/simbav2_encoder.hpp"
 #include "simba/v2/simbav2_networks.hpp"

@@ -1,0 +1,88 @@
+// SimbaV2's C51 projection of the target atoms onto the critic's fixed support (REFERENCE_V2.md,
+// "Update", the critic).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "simba/core/error.hpp"
+#include "simba/core/types.hpp"
+#include "simba/v2/hyper_categorical_value_head.hpp"
+
+namespace simba {
+
+// Projects, for each sample j (column), the target distribution with probabilities
+// target_probs(:, j) on the shifted atoms
+//   T_i = clip(reward_j + gamma * (1 - terminated_j) * (z_i - entropy_j), min, max)
+// (z = the support, entropy_j = alpha * log pi(a'|s') of the next action; pass zeros for none)
+// back onto the support z, as the reference does: with b = (T_i - min) / dz, dz = (max - min) /
+// (atoms - 1), l = floor(b), u = ceil(b), the mass p_i goes to l with weight (u - b) and to u with
+// weight (b - l); when b lands exactly on a support point (l == u) all of it goes to l.
+//   target_probs: atoms x B, reward, terminated, entropy: 1 x B; `out` (atoms x B) receives the
+//   projected probabilities. `out` must already have that shape (caller's buffer, nothing is
+//   allocated) and must not alias target_probs. Each output column sums to the sum of its input
+//   column (mass conservation, up to rounding).
+// b is computed in double and kept in [0, atoms - 1] (in exact arithmetic the clip already does
+// that; the reference's float32 division could land a hair outside, where its one_hot would drop
+// the mass). Throws std::invalid_argument for wrong shapes or an out of the wrong size.
+template <typename Scalar>
+void project_categorical(const CategoricalSupport& support,
+                         const ConstMatrixRef<Scalar>& target_probs,
+                         const ConstMatrixRef<Scalar>& reward,
+                         const ConstMatrixRef<Scalar>& terminated,
+                         const ConstMatrixRef<Scalar>& entropy, double gamma,
+                         Eigen::Ref<Matrix<Scalar>> out) {
+  const char* where = "project_categorical";
+  require(support.atoms >= 2 && std::isfinite(support.min) && std::isfinite(support.max) &&
+              support.min < support.max,
+          where, "the support needs at least 2 atoms and finite bounds with min < max");
+  const Index atoms = support.atoms;
+  const Index batch = target_probs.cols();
+  require_shape(where, "target probabilities", target_probs, atoms, kAnyDim);
+  require_shape(where, "reward", reward, 1, batch);
+  require_shape(where, "terminated", terminated, 1, batch);
+  require_shape(where, "entropy", entropy, 1, batch);
+  require_shape(where, "output", out.rows(), out.cols(), atoms, batch);
+  require(std::isfinite(gamma), where, "gamma must be finite");
+  const double lo = support.min, hi = support.max;
+  const double dz = (hi - lo) / static_cast<double>(atoms - 1);
+  const auto last = static_cast<double>(atoms - 1);
+  out.setZero();
+  for (Index j = 0; j < batch; ++j) {
+    const double r = static_cast<double>(reward(0, j));
+    const double g = gamma * (1.0 - static_cast<double>(terminated(0, j)));
+    const double e = static_cast<double>(entropy(0, j));
+    for (Index i = 0; i < atoms; ++i) {
+      // The support's atoms as the head defines them: linspace, the last one exactly max.
+      const double z = i + 1 == atoms ? hi : lo + dz * static_cast<double>(i);
+      const double t = std::clamp(r + g * (z - e), lo, hi);
+      const double b = std::clamp((t - lo) / dz, 0.0, last);
+      const double l = std::floor(b), u = std::ceil(b);
+      const double p = static_cast<double>(target_probs(i, j));
+      const auto li = static_cast<Index>(l), ui = static_cast<Index>(u);
+      if (li == ui) {
+        out(li, j) += static_cast<Scalar>(p);
+      } else {
+        out(li, j) += static_cast<Scalar>(p * (u - b));
+        out(ui, j) += static_cast<Scalar>(p * (b - l));
+      }
+    }
+  }
+}
+
+// The cross-entropy -mean_j sum_i target(i, j) * log_probs(i, j) of SimbaV2's critic loss.
+template <typename Scalar>
+double categorical_cross_entropy(const ConstMatrixRef<Scalar>& target,
+                                 const ConstMatrixRef<Scalar>& log_probs) {
+  require_shape("categorical_cross_entropy", "log-probabilities", log_probs, target.rows(),
+                target.cols());
+  require(target.cols() > 0, "categorical_cross_entropy", "empty batch");
+  double total = 0;
+  for (Index j = 0; j < target.cols(); ++j)
+    for (Index i = 0; i < target.rows(); ++i)
+      total -= static_cast<double>(target(i, j)) * static_cast<double>(log_probs(i, j));
+  return total / static_cast<double>(target.cols());
+}
+
+}  // namespace simba
