@@ -1,6 +1,7 @@
-// Umbrella header for reinforcement learning: the networks of the agents, SAC and its config, the
-// replay buffer, the training loop and the agent checkpoints. The toy tasks are simba/envs.hpp.
-// A test (simba_umbrella_includes_all_headers) fails when a header of these folders is missing.
+// Umbrella header for reinforcement learning: the networks of the agents, SAC and its config, SAC
+// with SimbaV2 networks (and its config and checkpoints), the replay buffer, the training loop and
+// the agent checkpoints. The toy tasks are simba/envs.hpp. A test
+// (simba_umbrella_includes_all_headers) fails when a header of these folders is missing.
 #pragma once
 
 #include "simba/rl/agent_checkpoint.hpp"
@@ -11,4 +12,7 @@
 #include "simba/rl/replay_checkpoint.hpp"
 #include "simba/rl/sac.hpp"
 #include "simba/rl/sac_config.hpp"
+#include "simba/rl/simbav2_checkpoint.hpp"
+#include "simba/rl/simbav2_sac.hpp"
+#include "simba/rl/simbav2_sac_config.hpp"
 #include "simba/rl/trainer.hpp"
