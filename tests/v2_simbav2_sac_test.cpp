@@ -1,0 +1,400 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "simba/core/checkpoint.hpp"
+#include "simba/rl/simbav2_checkpoint.hpp"
+#include "simba/rl/simbav2_sac.hpp"
+
+namespace simba {
+namespace v2_simbav2_sac_test {
+namespace {
+
+constexpr Index kObs = 3, kAct = 2, kBatch = 8;
+
+SimbaV2SacConfig tiny_config(int critics) {
+  SimbaV2SacConfig c;
+  c.actor = {8, 1, 2};
+  c.critic = {8, 1, 2};
+  c.num_critics = critics;
+  c.gamma = 0.9;
+  c.lr_decay_updates = 10;
+  c.seed = 11;
+  return c;
+}
+
+template <typename Scalar>
+struct Batch {
+  Matrix<Scalar> obs, action, reward, next_obs, terminated;
+};
+
+template <typename Scalar>
+Batch<Scalar> random_batch(std::uint64_t seed) {
+  Rng rng(seed);
+  Eigen::MatrixXd obs(kObs, kBatch), act(kAct, kBatch), rew(1, kBatch), next(kObs, kBatch);
+  fill_standard_normal(obs, rng);
+  fill_standard_normal(act, rng);
+  fill_standard_normal(rew, rng);
+  fill_standard_normal(next, rng);
+  Eigen::MatrixXd term = Eigen::MatrixXd::Zero(1, kBatch);
+  term(0, 1) = 1.0;
+  term(0, 5) = 1.0;
+  Batch<Scalar> b;
+  b.obs = (2.0 * obs.array() + 1.0).matrix().cast<Scalar>();
+  b.action = act.array().tanh().matrix().cast<Scalar>();
+  b.reward = (3.0 * rew).cast<Scalar>();
+  b.next_obs = (2.0 * next.array() + 1.0).matrix().cast<Scalar>();
+  b.terminated = term.cast<Scalar>();
+  return b;
+}
+
+// Feeds the normalisers as a training loop would before an update.
+template <typename Agent>
+void feed(Agent& agent, std::uint64_t seed) {
+  Rng rng(seed);
+  for (int t = 0; t < 5; ++t) {
+    Eigen::VectorXd o(kObs);
+    fill_standard_normal(o, rng);
+    agent.observe(o * 2.0);
+    agent.observe_reward(o(0), t == 3 ? 1.0 : 0.0);
+  }
+}
+
+template <typename Scalar>
+std::vector<Vector<Scalar>> all_parameters(const SimbaV2Sac<Scalar>& a) {
+  std::vector<Vector<Scalar>> v{a.actor().params().values(), a.temperature().values()};
+  for (int i = 0; i < a.num_critics(); ++i) {
+    v.push_back(a.critic(i).params().values());
+    v.push_back(a.target_critic(i).params().values());
+  }
+  return v;
+}
+
+bool is_weight(const std::string& group) {
+  return group.size() > 7 && group.compare(group.size() - 7, 7, ".weight") == 0;
+}
+template <typename Store>
+double max_row_norm_error(const Store& store) {
+  double worst = 0;
+  for (const auto& g : store.groups())
+    if (is_weight(g.name)) {
+      const Eigen::MatrixXd w = store.value(store.find(g.name)).template cast<double>();
+      worst = std::max(worst, (w.rowwise().norm().array() - 1.0).abs().maxCoeff());
+    }
+  return worst;
+}
+
+// Central differences of `loss` along some coordinates of `values` against `grads`.
+template <typename Loss>
+double worst_gradient_error(Eigen::VectorXd& values, const Eigen::VectorXd& grads, Loss loss,
+                            int coordinates) {
+  double worst = 0;
+  const Index n = values.size();
+  const double floor = 1e-3 * grads.cwiseAbs().maxCoeff();
+  for (int k = 0; k < coordinates; ++k) {
+    const Index i = (static_cast<Index>(k) * 7919) % n;
+    const double saved = values(i), h = 1e-5;
+    values(i) = saved + h;
+    const double up = loss();
+    values(i) = saved - h;
+    const double down = loss();
+    values(i) = saved;
+    const double numeric = (up - down) / (2 * h);
+    // Relative, with a floor of 1e-3 of the largest gradient entry: with h = 1e-5, central
+    // differences of a loss of order 1 carry about 1e-10 of rounding, which dominates entries
+    // near zero.
+    worst = std::max(worst, std::abs(numeric - grads(i)) /
+                                std::max({std::abs(numeric), std::abs(grads(i)), floor}));
+    if (std::getenv("SIMBA_V2_SAC_TEST_VERBOSE"))
+      std::printf("%ld %.10g %.10g\n", static_cast<long>(i), numeric, grads(i));
+  }
+  return worst;
+}
+
+TEST(SimbaV2Sac, CriticLossGradientMatchesFiniteDifferences) {
+  SimbaV2Sac<double> agent(kObs, kAct, tiny_config(2));
+  feed(agent, 1);
+  const Batch<double> b = random_batch<double>(2);
+  agent.normalize_batch(b.obs, b.next_obs);
+  agent.scale_rewards(b.reward);
+  Eigen::MatrixXd next_noise(kAct, kBatch);
+  Rng rng(5);
+  fill_standard_normal(next_noise, rng);
+  const Eigen::MatrixXd obs_n = agent.normalized_obs(), next_n = agent.normalized_next_obs(),
+                        reward = agent.scaled_reward();
+  const auto loss = [&] {
+    return agent.critic_loss(obs_n, b.action, reward, next_n, b.terminated, next_noise, false);
+  };
+  for (int i = 0; i < 2; ++i) agent.critic(i).params().zero_grad();
+  const Eigen::VectorXd actor_before = agent.actor().params().grads();
+  const double l =
+      agent.critic_loss(obs_n, b.action, reward, next_n, b.terminated, next_noise, true);
+  EXPECT_EQ(l, loss());
+  EXPECT_GT(l, 0.0);
+  // The projected target is a distribution per sample.
+  for (Index j = 0; j < kBatch; ++j) EXPECT_NEAR(agent.projected_target().col(j).sum(), 1.0, 1e-12);
+  for (int i = 0; i < 2; ++i) {
+    const Eigen::VectorXd g = agent.critic(i).params().grads();
+    EXPECT_GT(g.norm(), 0.0);
+    EXPECT_LT(worst_gradient_error(agent.critic(i).params().values(), g, loss, 60), 1e-5)
+        << "critic " << i;
+  }
+  EXPECT_EQ(agent.actor().params().grads(), actor_before);  // the critic loss leaves the actor
+}
+
+TEST(SimbaV2Sac, ActorLossGradientMatchesFiniteDifferences) {
+  SimbaV2Sac<double> agent(kObs, kAct, tiny_config(2));
+  feed(agent, 1);
+  const Batch<double> b = random_batch<double>(3);
+  agent.normalize_batch(b.obs, b.next_obs);
+  const Eigen::MatrixXd obs_n = agent.normalized_obs();
+  Eigen::MatrixXd noise(kAct, kBatch);
+  Rng rng(6);
+  fill_standard_normal(noise, rng);
+  const Eigen::VectorXd critic_grads = agent.critic(0).params().grads();
+  agent.actor().params().zero_grad();
+  agent.actor_loss(obs_n, noise, true);
+  const Eigen::VectorXd g = agent.actor().params().grads();
+  EXPECT_EQ(agent.critic(0).params().grads(), critic_grads);  // input-only through the critics
+  EXPECT_LT(worst_gradient_error(
+                agent.actor().params().values(), g,
+                [&] { return agent.actor_loss(obs_n, noise, false); }, 60),
+            1e-5);
+}
+
+// update() is the reference's sequence of stages: actor (pre-update critic and alpha),
+// temperature, critics against the updated actor and alpha, targets; bit for bit.
+TEST(SimbaV2Sac, UpdateRunsTheReferenceOrder) {
+  SimbaV2Sac<double> a(kObs, kAct, tiny_config(2)), b(kObs, kAct, tiny_config(2)),
+      c(kObs, kAct, tiny_config(2));
+  feed(a, 1);
+  feed(b, 1);
+  feed(c, 1);
+  const Batch<double> batch = random_batch<double>(4);
+  const SimbaV2SacUpdateStats stats = a.update(batch);
+
+  b.normalize_batch(batch.obs, batch.next_obs);
+  b.scale_rewards(batch.reward);
+  Eigen::MatrixXd noise(kAct, kBatch), next_noise(kAct, kBatch);
+  fill_standard_normal(noise, b.rng());
+  fill_standard_normal(next_noise, b.rng());
+  const Eigen::MatrixXd obs_n = b.normalized_obs(), next_n = b.normalized_next_obs(),
+                        reward = b.scaled_reward();
+  EXPECT_EQ(stats.actor_loss, b.actor_loss(obs_n, noise, false));
+  const double alpha0 = b.alpha();
+  b.update_actor(obs_n, noise);
+  const double entropy = -b.actor().log_prob().mean();
+  EXPECT_EQ(stats.entropy, entropy);
+  EXPECT_EQ(stats.temperature_loss, alpha0 * (entropy - b.target_entropy()));
+  b.update_temperature(entropy);
+  EXPECT_EQ(stats.alpha, b.alpha());
+  EXPECT_NE(b.alpha(), alpha0);
+  // The critic loss of the update is the one with the updated actor and temperature ...
+  EXPECT_EQ(stats.critic_loss, b.critic_loss(obs_n, batch.action, reward, next_n, batch.terminated,
+                                             next_noise, false));
+  // ... not the one before them.
+  c.normalize_batch(batch.obs, batch.next_obs);
+  c.scale_rewards(batch.reward);
+  EXPECT_NE(stats.critic_loss, c.critic_loss(obs_n, batch.action, reward, next_n, batch.terminated,
+                                             next_noise, false));
+  b.update_critics(obs_n, batch.action, reward, next_n, batch.terminated, next_noise);
+  b.update_targets();
+  EXPECT_EQ(all_parameters(a), all_parameters(b));
+  EXPECT_EQ(a.rng(), b.rng());
+  EXPECT_EQ(a.updates(), 1);
+}
+
+TEST(SimbaV2Sac, LearningRateDecaysLinearlyFromTheFirstUpdate) {
+  SimbaV2SacConfig config = tiny_config(1);
+  config.lr_decay_updates = 4;
+  EXPECT_EQ(learning_rate(config, 0), 1e-4);
+  EXPECT_NEAR(learning_rate(config, 2), 7.5e-5, 1e-19);
+  EXPECT_EQ(learning_rate(config, 4), 5e-5);
+  EXPECT_EQ(learning_rate(config, 1000), 5e-5);
+  EXPECT_EQ(learning_rate(config, -3), 1e-4);
+  const SimbaV2SacConfig defaults;
+  EXPECT_EQ(learning_rate(defaults, 0), 1e-4);
+  EXPECT_NEAR(learning_rate(defaults, 500'000), 7.5e-5, 1e-19);
+  EXPECT_EQ(learning_rate(defaults, 1'000'000), 5e-5);
+  // Update k steps every optimiser at the rate of count k - 1.
+  SimbaV2Sac<float> agent(kObs, kAct, config);
+  feed(agent, 1);
+  const Batch<float> b = random_batch<float>(4);
+  for (int k = 1; k <= 6; ++k) {
+    const SimbaV2SacUpdateStats stats = agent.update(b);
+    const double expected = learning_rate(config, k - 1);
+    EXPECT_EQ(stats.learning_rate, expected) << k;
+    EXPECT_EQ(agent.actor_optimizer().lr(), expected) << k;
+    EXPECT_EQ(agent.critic_optimizer(0).lr(), expected) << k;
+    EXPECT_EQ(agent.temperature_optimizer().lr(), expected) << k;
+    EXPECT_EQ(agent.actor_optimizer().step_count(), k);
+    EXPECT_EQ(agent.actor_optimizer().config().weight_decay, 0.0);
+  }
+}
+
+TEST(SimbaV2Sac, ProjectsTheOnlineNetworksNotTheTargets) {
+  SimbaV2SacConfig config = tiny_config(2);
+  config.lr_init = config.lr_end = 3e-2;  // large steps, so an unprojected row shows
+  SimbaV2Sac<double> agent(kObs, kAct, config);
+  feed(agent, 1);
+  const Batch<double> b = random_batch<double>(4);
+  for (int k = 0; k < 3; ++k) {
+    std::vector<Eigen::VectorXd> before;
+    for (int i = 0; i < 2; ++i) before.push_back(agent.target_critic(i).params().values());
+    agent.update(b);
+    EXPECT_LT(max_row_norm_error(agent.actor().params()), 1e-12);
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_LT(max_row_norm_error(agent.critic(i).params()), 1e-12);
+      const Eigen::VectorXd polyak =
+          (1 - config.tau) * before[static_cast<std::size_t>(i)].array() +
+          config.tau * agent.critic(i).params().values().array();
+      EXPECT_LT((agent.target_critic(i).params().values() - polyak).cwiseAbs().maxCoeff(), 1e-15);
+    }
+  }
+  for (int i = 0; i < 2; ++i) EXPECT_GT(max_row_norm_error(agent.target_critic(i).params()), 1e-9);
+}
+
+TEST(SimbaV2Sac, TwoCriticsOnlyWhereTheTaskCanTerminate) {
+  SimbaV2SacConfig config = tiny_config(1);
+  config.num_critics.reset();
+  config.gamma.reset();
+  const SimbaV2Sac<float> never(TaskSpec{kObs, kAct, 1000, false}, config);
+  EXPECT_EQ(never.num_critics(), 1);
+  EXPECT_EQ(*never.config().gamma, discount_heuristic(1000));
+  SimbaV2Sac<float> episodic(TaskSpec{kObs, kAct, 1000, true}, config);
+  EXPECT_EQ(episodic.num_critics(), 2);
+  EXPECT_THROW(SimbaV2Sac<float>(kObs, kAct, config), std::invalid_argument);
+  feed(episodic, 1);
+  const SimbaV2SacUpdateStats s = episodic.update(random_batch<float>(4));
+  EXPECT_TRUE(std::isfinite(s.critic_loss) && std::isfinite(s.actor_loss));
+}
+
+TEST(SimbaV2Sac, CheckpointResumesBitExactly) {
+  const SimbaV2SacConfig config = tiny_config(2);
+  SimbaV2Sac<float> a(kObs, kAct, config), uninterrupted(kObs, kAct, config);
+  std::vector<Batch<float>> batches;
+  for (std::uint64_t s = 0; s < 6; ++s) batches.push_back(random_batch<float>(100 + s));
+  const auto step = [&](SimbaV2Sac<float>& agent, int k) {
+    feed(agent, 50 + static_cast<std::uint64_t>(k));
+    agent.act(Eigen::VectorXd::Constant(kObs, 0.3), false);
+    agent.update(batches[static_cast<std::size_t>(k)]);
+  };
+  for (int k = 0; k < 3; ++k) {
+    step(a, k);
+    step(uninterrupted, k);
+  }
+  std::stringstream image;
+  save_agent(image, a);
+  SimbaV2Sac<float> resumed(kObs, kAct, config);
+  load_agent(image, resumed);
+  EXPECT_EQ(all_parameters(resumed), all_parameters(a));
+  EXPECT_EQ(resumed.rng(), a.rng());
+  EXPECT_EQ(resumed.updates(), 3);
+  EXPECT_EQ(resumed.actor_optimizer().step_count(), 3);
+  EXPECT_EQ(resumed.rsnorm().mean(), a.rsnorm().mean());
+  EXPECT_EQ(resumed.rsnorm().count(), a.rsnorm().count());
+  EXPECT_EQ(resumed.reward_scaler().statistics().var, a.reward_scaler().statistics().var);
+  EXPECT_EQ(resumed.reward_scaler().statistics().G, a.reward_scaler().statistics().G);
+  for (int k = 3; k < 6; ++k) {
+    step(resumed, k);
+    step(uninterrupted, k);
+  }
+  EXPECT_EQ(all_parameters(resumed), all_parameters(uninterrupted));
+  EXPECT_EQ(resumed.actor_optimizer().lr(), uninterrupted.actor_optimizer().lr());
+  EXPECT_EQ(resumed.rng(), uninterrupted.rng());
+  EXPECT_EQ(resumed.act(Eigen::VectorXd::Constant(kObs, 0.1), false),
+            uninterrupted.act(Eigen::VectorXd::Constant(kObs, 0.1), false));
+}
+
+TEST(SimbaV2Sac, RefusedCheckpointLeavesTheAgentUnchanged) {
+  SimbaV2Sac<float> a(kObs, kAct, tiny_config(2));
+  feed(a, 1);
+  a.update(random_batch<float>(4));
+  std::string bytes;
+  {
+    std::stringstream s;
+    save_agent(s, a);
+    bytes = s.str();
+  }
+  SimbaV2SacConfig other = tiny_config(2);
+  other.gamma = 0.8;
+  SimbaV2Sac<float> different(kObs, kAct, other);
+  const auto before = all_parameters(different);
+  std::stringstream in(bytes);
+  try {
+    load_agent(in, different);
+    ADD_FAILURE() << "loaded an image of another gamma";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("gamma"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(all_parameters(different), before);
+  SimbaV2Sac<float> one(kObs, kAct, tiny_config(1));
+  std::stringstream in1(bytes);
+  EXPECT_THROW(load_agent(in1, one), CheckpointError);
+  bytes[bytes.size() - 40] = static_cast<char>(bytes[bytes.size() - 40] ^ 0x11);
+  SimbaV2Sac<float> fresh(kObs, kAct, tiny_config(2));
+  const auto fresh_before = all_parameters(fresh);
+  std::stringstream damaged(bytes);
+  EXPECT_THROW(load_agent(damaged, fresh), CheckpointError);
+  EXPECT_EQ(all_parameters(fresh), fresh_before);
+  EXPECT_EQ(fresh.updates(), 0);
+}
+
+TEST(SimbaV2Sac, RejectsBadInputAndStaysUnchanged) {
+  SimbaV2Sac<float> agent(kObs, kAct, tiny_config(2));
+  feed(agent, 1);
+  const auto params = all_parameters(agent);
+  const Rng rng = agent.rng();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  const auto expect_message = [&](Batch<float> b, const std::string& fragment) {
+    try {
+      agent.update(b);
+      ADD_FAILURE() << "no throw, expected " << fragment;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  Batch<float> b = random_batch<float>(4);
+  b.obs(1, 2) = nan;
+  expect_message(b, "obs(1, 2) is not finite");
+  b = random_batch<float>(4);
+  b.reward(0, 6) = inf;
+  expect_message(b, "reward(0, 6) is not finite");
+  b = random_batch<float>(4);
+  b.next_obs(0, 0) = -inf;
+  expect_message(b, "next_obs(0, 0) is not finite");
+  b = random_batch<float>(4);
+  b.terminated(0, 3) = 2;
+  expect_message(b, "terminated(0, 3) = 2");
+  b = random_batch<float>(4);
+  b.action = Matrix<float>::Zero(kAct + 1, kBatch);
+  expect_message(b, "action");
+  b = random_batch<float>(4);
+  b.reward = Matrix<float>::Zero(1, kBatch - 1);
+  expect_message(b, "reward");
+  EXPECT_EQ(all_parameters(agent), params);
+  EXPECT_EQ(agent.rng(), rng);
+  EXPECT_EQ(agent.updates(), 0);
+  EXPECT_THROW(agent.act(Eigen::VectorXd::Constant(kObs, std::nan("")), false),
+               std::invalid_argument);
+  EXPECT_THROW(agent.act(Eigen::VectorXd::Zero(kObs + 1), true), std::invalid_argument);
+  EXPECT_THROW(agent.observe_reward(std::nan(""), 0.0), std::invalid_argument);
+  EXPECT_EQ(agent.rng(), rng);
+  SimbaV2SacConfig bad = tiny_config(3);
+  EXPECT_THROW(SimbaV2Sac<float>(kObs, kAct, bad), std::invalid_argument);
+  bad = tiny_config(2);
+  bad.lr_decay_updates = 0;
+  EXPECT_THROW(SimbaV2Sac<float>(kObs, kAct, bad), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace v2_simbav2_sac_test
+}  // namespace simba
