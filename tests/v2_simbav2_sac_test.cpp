@@ -149,6 +149,54 @@ TEST(SimbaV2Sac, CriticLossGradientMatchesFiniteDifferences) {
   EXPECT_EQ(agent.actor().params().grads(), actor_before);  // the critic loss leaves the actor
 }
 
+// The critic's target by hand: a' from the actor at s', per sample the target critic with the
+// lower expected Q (ties: the first) gives the probabilities, projected with the atoms
+// r~ + gamma (1 - terminated) (z - alpha log pi(a'|s')).
+TEST(SimbaV2Sac, TargetComesFromTheTargetCriticWithTheLowerExpectedQ) {
+  SimbaV2Sac<double> agent(kObs, kAct, tiny_config(2));
+  feed(agent, 1);
+  Batch<double> b = random_batch<double>(9);
+  agent.normalize_batch(b.obs, b.next_obs);
+  agent.scale_rewards(b.reward);
+  EXPECT_EQ(agent.scaled_reward(), b.reward / agent.reward_scaler().denominator());
+  Eigen::MatrixXd next_noise(kAct, kBatch);
+  Rng rng(8);
+  fill_standard_normal(next_noise, rng);
+  const Eigen::MatrixXd obs_n = agent.normalized_obs(), next_n = agent.normalized_next_obs(),
+                        reward = agent.scaled_reward();
+  agent.critic_loss(obs_n, b.action, reward, next_n, b.terminated, next_noise, false);
+
+  const TanhGaussianSample<double> next = agent.actor().sample(next_n, next_noise);
+  Eigen::MatrixXd x(kObs + kAct, kBatch);
+  x << next_n, next.action;
+  const Eigen::MatrixXd q0 = agent.target_critic(0).predict_q(x),
+                        q1 = agent.target_critic(1).predict_q(x);
+  const Eigen::MatrixXd p0 = agent.target_critic(0).predict(x).array().exp(),
+                        p1 = agent.target_critic(1).predict(x).array().exp();
+  Eigen::MatrixXd chosen(p0.rows(), kBatch);
+  int from_second = 0;
+  for (Index j = 0; j < kBatch; ++j) {
+    const bool second = q1(0, j) < q0(0, j);
+    from_second += second ? 1 : 0;
+    chosen.col(j) = second ? p1.col(j) : p0.col(j);
+  }
+  const Eigen::MatrixXd entropy = agent.alpha() * next.log_prob;
+  Eigen::MatrixXd expected(p0.rows(), kBatch);
+  project_categorical<double>(agent.config().support, chosen, reward, b.terminated, entropy, 0.9,
+                              expected);
+  EXPECT_LT((agent.projected_target() - expected).cwiseAbs().maxCoeff(), 1e-12)
+      << from_second << " of " << kBatch << " samples from the second target";
+  // Both targets are chosen for some samples here, and the result is not what the mean of
+  // their distributions would give.
+  EXPECT_GT(from_second, 0);
+  EXPECT_LT(from_second, kBatch);
+  const Eigen::MatrixXd mean = 0.5 * (p0 + p1);
+  Eigen::MatrixXd from_mean(p0.rows(), kBatch);
+  project_categorical<double>(agent.config().support, mean, reward, b.terminated, entropy, 0.9,
+                              from_mean);
+  EXPECT_GT((agent.projected_target() - from_mean).cwiseAbs().maxCoeff(), 1e-9);
+}
+
 TEST(SimbaV2Sac, ActorLossGradientMatchesFiniteDifferences) {
   SimbaV2Sac<double> agent(kObs, kAct, tiny_config(2));
   feed(agent, 1);
@@ -311,6 +359,14 @@ TEST(SimbaV2Sac, CheckpointResumesBitExactly) {
   EXPECT_EQ(resumed.rng(), uninterrupted.rng());
   EXPECT_EQ(resumed.act(Eigen::VectorXd::Constant(kObs, 0.1), false),
             uninterrupted.act(Eigen::VectorXd::Constant(kObs, 0.1), false));
+  // The same through a file.
+  const std::string path = ::testing::TempDir() + "simbav2_sac_test_agent.ckpt";
+  save_agent(path, resumed);
+  SimbaV2Sac<float> from_file(kObs, kAct, config);
+  load_agent(path, from_file);
+  EXPECT_EQ(all_parameters(from_file), all_parameters(resumed));
+  EXPECT_EQ(from_file.rng(), resumed.rng());
+  std::remove(path.c_str());
 }
 
 TEST(SimbaV2Sac, RefusedCheckpointLeavesTheAgentUnchanged) {
