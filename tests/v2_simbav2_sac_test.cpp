@@ -443,6 +443,17 @@ TEST(SimbaV2Sac, RejectsBadInputAndStaysUnchanged) {
                std::invalid_argument);
   EXPECT_THROW(agent.act(Eigen::VectorXd::Zero(kObs + 1), true), std::invalid_argument);
   EXPECT_THROW(agent.observe_reward(std::nan(""), 0.0), std::invalid_argument);
+  const double count = agent.rsnorm().count();
+  Eigen::VectorXd bad_obs = Eigen::VectorXd::Zero(kObs);
+  bad_obs(2) = std::numeric_limits<double>::infinity();
+  try {
+    agent.observe(bad_obs);
+    ADD_FAILURE() << "observe took an infinite value";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("observation(2) is not finite"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(agent.rsnorm().count(), count);
   EXPECT_EQ(agent.rng(), rng);
   SimbaV2SacConfig bad = tiny_config(3);
   EXPECT_THROW(SimbaV2Sac<float>(kObs, kAct, bad), std::invalid_argument);

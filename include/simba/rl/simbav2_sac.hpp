@@ -90,10 +90,14 @@ class SimbaV2Sac {
   // The schedule's rate at optimiser step count `count` (learning_rate(config(), count)).
   double learning_rate_at(std::int64_t count) const { return learning_rate(config_, count); }
 
-  // One raw observation into the RSNorm statistics (double). NaN/inf: std::domain_error from
-  // RunningNorm, nothing changes.
+  // One raw observation into the RSNorm statistics (double). A wrong size or a NaN or infinite
+  // value throws std::invalid_argument (naming the entry) and changes nothing.
   void observe(const Eigen::Ref<const Eigen::VectorXd>& obs) {
     require_shape("SimbaV2Sac::observe", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
+    for (Index i = 0; i < obs_dim_; ++i)
+      require(std::isfinite(obs(i)), "SimbaV2Sac::observe",
+              "observation(" + std::to_string(i) + ") is not finite (" + std::to_string(obs(i)) +
+                  "); the statistics are unchanged");
     rsnorm_.update(obs);
   }
   // One environment step's reward and done (terminated or truncated) into the reward scaler
