@@ -36,7 +36,8 @@ set(SIMBA_TEST_GROUP_rl_tests
 set(SIMBA_TEST_GROUP_env_registry_tests
     env_registry_test examples_presets_test envs_environment_test envs_lqr_policy_report_test)
 set(SIMBA_TEST_GROUP_analysis_tests analysis_plasticity_test analysis_simplicity_test)
-# SimbaV2's layers (include/simba/v2/); simba::compiled holds their GEMM kernels, not them.
+# SimbaV2's layers (include/simba/v2/) and agent (rl/simbav2_*.hpp); simba::compiled holds their
+# GEMM kernels, not them.
 set(SIMBA_TEST_GROUP_simbav2_tests
     v2_hyper_normalize_test v2_hyper_dense_test v2_scaler_test v2_hyper_embedder_test
     v2_hyper_lerp_block_test v2_simbav2_encoder_test v2_hyper_head_branch_test
