@@ -38,6 +38,10 @@ if(SIMBA_BUILD_COMPILED)
   add_library(simba_compiled STATIC src/compiled_float.cpp src/compiled_double.cpp
                                     src/compiled_svd.cpp)
   add_library(simba::compiled ALIAS simba_compiled)
+  # The SVD at -O2 in optimised builds: 53 s of compile CPU against 62 s at -O3, and no slower
+  # (0.045 s against 0.106 s for a 512 x 256 matrix; measured on the 2-core Intel Xeon).
+  set_source_files_properties(src/compiled_svd.cpp PROPERTIES
+    COMPILE_OPTIONS "$<$<CONFIG:Release,RelWithDebInfo,MinSizeRel>:-O2>")
   set_target_properties(simba_compiled PROPERTIES EXPORT_NAME compiled POSITION_INDEPENDENT_CODE ON)
   target_link_libraries(simba_compiled PUBLIC simba)
   target_compile_definitions(simba_compiled PUBLIC SIMBA_COMPILED_LIBRARY)

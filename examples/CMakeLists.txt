@@ -1,9 +1,30 @@
-# Every examples/<name>.cpp is one program.
+# Every examples/<name>.cpp is one program. simba_sac (the headline program, which the CLI tests
+# run) is part of the default build; the others are built by `cmake --build build --target
+# examples` (or by name), which keeps the README's test command within its time budget. CI builds
+# them all in its optional-packages-hidden phase.
+#
+# Where simba::compiled is built, the programs are compiled at SIMBA_EXAMPLE_OPTIMIZATION: their
+# hot paths (GEMM, the layers, AdamW) are the library's, compiled at the build type's flags.
+# simba_sac at -O1 against -O3: 60 s against 101 s of compile CPU, the same training time (15.2 and
+# 15.0 s against 15.7 and 15.0 s of CPU for 4000 Pendulum steps) and the same parameter checksum,
+# measured on the 2-core Intel Xeon.
+set(SIMBA_EXAMPLE_OPTIMIZATION "-O1" CACHE STRING
+    "Optimisation flag for the examples in optimised builds that link simba::compiled (empty: the build type's)")
+add_custom_target(examples)
 file(GLOB SIMBA_EXAMPLE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 foreach(source ${SIMBA_EXAMPLE_SOURCES})
   get_filename_component(name ${source} NAME_WE)
-  add_executable(${name} ${source})
+  if(name STREQUAL "simba_sac")
+    add_executable(${name} ${source})
+  else()
+    add_executable(${name} EXCLUDE_FROM_ALL ${source})
+  endif()
+  add_dependencies(examples ${name})
   target_link_libraries(${name} PRIVATE simba_project_programs)
+  if(SIMBA_EXAMPLE_OPTIMIZATION AND TARGET simba_compiled)
+    target_compile_options(${name} PRIVATE
+      "$<$<CONFIG:Release,RelWithDebInfo,MinSizeRel>:${SIMBA_EXAMPLE_OPTIMIZATION}>")
+  endif()
 endforeach()
 
 # simba_sac parses its flags with CLI11 and writes summary.json with nlohmann/json (both

@@ -53,10 +53,15 @@ set(SIMBA_TEST_GROUP_offpolicy_tests
 set(SIMBA_TEST_GROUP_envs_tests
     envs_pendulum_test envs_mountain_car_continuous_test envs_multi_pendulum_test
     envs_reacher_n_test envs_lqr_distractor_test replay_buffer_test)
+# The allocation counts of the SimBa networks and SAC, SimbaV2's and the off-policy heads' and
+# TD3's: header-only for the same reason (support/allocation_counter.hpp), and at -O1 (an -O0
+# build's Eigen expressions are not what users run).
+set(SIMBA_TEST_GROUP_no_allocation_tests
+    no_allocation_test v2_no_allocation_test offpolicy_no_allocation_test)
 # Largest first: programs are defined in this order, before the single-file ones, so that
 # `make -j` starts the longest compiles first and ends on short ones.
-set(SIMBA_TEST_GROUPS nn_tests rl_tests simbav2_tests offpolicy_tests envs_tests header_only_tests
-    checkpoint_tests analysis_tests env_registry_tests)
+set(SIMBA_TEST_GROUPS rl_tests nn_tests simbav2_tests offpolicy_tests envs_tests
+    no_allocation_tests header_only_tests)
 # Header-only programs, so that the header-only mode's kernels are tested too (both modes run the
 # same code from the same headers; only where it is instantiated differs). Programs with a file
 # that redefines eigen_assert or counts allocations (support/allocation_counter.hpp,
@@ -125,7 +130,7 @@ endforeach()
 # SimbaV2's group at -O0 (after SIMBA_TEST_OPTIMIZATION, so it wins): a quarter less compile time
 # than -O1 (47 s against 62 s of CPU, measured back to back on a loaded 2-core machine), and its
 # gradient checks at tiny widths still run in a fraction of a second; its GEMM kernels come from
-# simba::compiled. The SimbaV2 allocation test (v2_no_allocation_test) stays at -O1.
+# simba::compiled. The allocation tests (no_allocation_tests) stay at -O1.
 if(TARGET simbav2_tests)
   target_compile_options(simbav2_tests PRIVATE -O0)
 endif()

@@ -15,12 +15,14 @@ function(simba_allocation_variant target)
   set_tests_properties(${target} PROPERTIES
     FIXTURES_REQUIRED ${target}_built LABELS "slow;allocation")
 endfunction()
-if(NOT TARGET no_allocation_test)  # left out by SIMBA_TEST_PROGRAMS
+if(NOT SIMBA_TEST_TARGET_no_allocation_test)  # left out by SIMBA_TEST_PROGRAMS
   return()
 endif()
 if(SIMBA_USE_BLAS AND NOT SIMBA_SANITIZE)
-  # no_allocation_test itself is the BLAS build.
-  target_compile_definitions(no_allocation_test PRIVATE SIMBA_GEMM_ALLOCATION_FREE)
+  # no_allocation_test itself (in the program SIMBA_TEST_TARGET_no_allocation_test names) is the
+  # BLAS build.
+  target_compile_definitions(${SIMBA_TEST_TARGET_no_allocation_test} PRIVATE
+    SIMBA_GEMM_ALLOCATION_FREE)
 elseif(NOT SIMBA_SANITIZE)
   # Eigen sizes its packing blocks from the CPU's cache sizes at run time; on a 48 KiB L1 / 1 MiB
   # L2 core the largest buffer of a critic step (hidden 512) is 2 MiB. Measurement only: this is
