@@ -17,3 +17,4 @@
 #include "simba/rl/td3_checkpoint.hpp"
 #include "simba/rl/td3_config.hpp"
 #include "simba/rl/trainer.hpp"
+#include "simba/rl/trainer_agent.hpp"

@@ -31,6 +31,7 @@
 #include "simba/rl/agent_checkpoint.hpp"
 #include "simba/rl/td3.hpp"
 #include "simba/rl/td3_config.hpp"
+#include "simba/rl/trainer_agent.hpp"
 
 namespace simba {
 
@@ -61,6 +62,7 @@ inline std::vector<std::pair<std::string, std::string>> td3_config_fields(const 
   f.emplace_back("batch_size", std::to_string(c.batch_size));
   f.emplace_back("buffer_capacity", std::to_string(c.buffer_capacity));
   f.emplace_back("warmup_steps", std::to_string(c.warmup_steps));
+  f.emplace_back("warmup_action_repeat", std::to_string(c.warmup_action_repeat));
   f.emplace_back("replay_ratio", exact_text(c.replay_ratio));
   f.emplace_back("seed", std::to_string(c.seed));
   return f;
@@ -253,5 +255,19 @@ std::uint32_t parameter_checksum(const Td3<Scalar>& agent) {
   for (int i = 0; i < agent.num_critics(); ++i) add(agent.target_critic(i).params().values());
   return crc;
 }
+
+// The training loop's hooks (trainer_agent.hpp): Trainer<Env, Td3<S>> saves the agent as "td3.*".
+template <typename S>
+struct TrainerAgentTraits<Td3<S>> {
+  using Scalar = S;
+  using CheckpointState = Td3CheckpointState<S>;
+  static constexpr const char* kName = "td3";
+  static constexpr const char* kPrefix = "td3.";
+  static void write(CheckpointWriter& w, const Td3<S>& agent) { write_td3(w, agent); }
+  static CheckpointState read(const CheckpointReader& reader, const Td3<S>& agent) {
+    return read_td3(reader, agent);
+  }
+  static void apply(Td3<S>& agent, const CheckpointState& s) { apply_td3(agent, s); }
+};
 
 }  // namespace simba

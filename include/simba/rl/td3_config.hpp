@@ -43,6 +43,8 @@ struct Td3Config {
   Index batch_size = 256;
   Index buffer_capacity = 1'000'000;
   Index warmup_steps = 5000;
+  // During warm-up the trainer holds each uniform action for this many env steps (as SacConfig's).
+  Index warmup_action_repeat = 1;
   double replay_ratio = 2.0;
   std::uint64_t seed = 0;
 };
@@ -105,6 +107,7 @@ inline void validate(const Td3Config& c) {
   in_range(c.batch_size, SacConfig::kMaxBatchSize, "batch_size");
   in_range(c.buffer_capacity, SacConfig::kMaxBufferCapacity, "buffer_capacity");
   require(c.warmup_steps >= 0, where, "warmup_steps must be >= 0");
+  require(c.warmup_action_repeat >= 1, where, "warmup_action_repeat must be >= 1");
 }
 
 }  // namespace simba

@@ -1,5 +1,6 @@
-// The SAC training loop: warm-up, RSNorm updates, the replay-ratio accumulator, uniform replay,
-// periodic evaluation on a separate environment, logging callbacks, checkpoints and resume.
+// The off-policy training loop: warm-up, RSNorm updates, the replay-ratio accumulator, uniform
+// replay, periodic evaluation on a separate environment, logging callbacks, checkpoints and resume,
+// for any agent of the concept in trainer_agent.hpp (Sac, Td3).
 #pragma once
 
 #include <Eigen/Core>
@@ -29,10 +30,11 @@
 #include "simba/rl/replay_buffer.hpp"
 #include "simba/rl/replay_checkpoint.hpp"
 #include "simba/rl/sac.hpp"
+#include "simba/rl/trainer_agent.hpp"
 
 namespace simba {
 
-// How the loop evaluates and checkpoints. The agent's SacConfig gives the rest (warm-up, replay
+// How the loop evaluates and checkpoints. The agent's config gives the rest (warm-up, replay
 // ratio, batch size, buffer capacity, seed).
 struct TrainerConfig {
   std::int64_t eval_every = 5000;  // evaluate after every multiple of this many env steps; 0: never
@@ -52,8 +54,10 @@ struct EvalResult {
 };
 
 // What the loop reports after each evaluation (one row of a learning curve). The loss columns are
-// means over the updates since the previous report (NaN when there were none, e.g. in warm-up);
-// the rates are over the same window.
+// means over the updates since the previous report (NaN when there were none, e.g. in warm-up, or
+// when the agent's statistics lack the field: alpha and entropy for Td3; the actor loss is a mean
+// over the window's policy updates for an agent whose statistics have actor_updated); the rates
+// are over the same window.
 struct TrainingReport {
   std::int64_t env_step = 0;
   std::int64_t updates = 0;  // total
@@ -79,6 +83,9 @@ struct EpisodeReport {
 struct TrainerWindowSums {
   std::int64_t count = 0;
   double critic_loss = 0, actor_loss = 0, alpha = 0, entropy = 0, q_mean = 0;
+  // Updates that were policy updates, for agents whose statistics have actor_updated (saved only
+  // for them, so Sac trainer checkpoints keep their layout).
+  std::int64_t actor_count = 0;
 };
 
 // The training loop's own state (section "trainer.state" of a Trainer checkpoint); the agent, the
@@ -102,6 +109,7 @@ struct TrainerLoopState {
 struct TrainerStateShape {
   Index observation_dim = 0, action_dim = 0;
   int max_episode_steps = 0;
+  bool actor_count = false;  // the window has actor_count (see TrainerWindowSums)
 };
 
 // The one description of the loop state (core/checkpoint_archive.hpp), for writing and reading;
@@ -129,6 +137,11 @@ void describe(Archive& a, TrainerLoopState& s, const TrainerStateShape& shape) {
   a.finite("window alpha sum", s.window.alpha);
   a.finite("window entropy sum", s.window.entropy);
   a.finite("window q_mean sum", s.window.q_mean);
+  if (shape.actor_count) {
+    a.count("window actor update count", s.window.actor_count);
+    a.check(s.window.actor_count <= s.window.count,
+            "more policy updates than updates in the window");
+  }
   a.flag("has_report", s.has_report);
   TrainingReport& r = s.last_report;
   a.count("report env_step", r.env_step);
@@ -184,8 +197,48 @@ inline std::int64_t replay_updates_for_step(double ratio, double& accumulator) {
   return updates;
 }
 
-// Trains a Sac agent on one environment. Each env step:
-//   1. the agent's RSNorm statistics take the observation it acts from (Sac::observe), during
+namespace detail {
+// Trainer's second parameter: a floating-point type S names Sac<S> (Trainer<Env, float> as before
+// the loop was generic), anything else is the agent type.
+template <typename T, bool = std::is_floating_point_v<T>>
+struct trainer_agent_type {
+  using type = T;
+};
+template <typename T>
+struct trainer_agent_type<T, true> {
+  using type = Sac<T>;
+};
+
+template <typename T, typename = void>
+struct has_alpha_stat : std::false_type {};
+template <typename T>
+struct has_alpha_stat<T, std::void_t<decltype(std::declval<const T&>().alpha)>> : std::true_type {};
+template <typename T, typename = void>
+struct has_entropy_stat : std::false_type {};
+template <typename T>
+struct has_entropy_stat<T, std::void_t<decltype(std::declval<const T&>().entropy)>>
+    : std::true_type {};
+template <typename T, typename = void>
+struct has_q_mean_stat : std::false_type {};
+template <typename T>
+struct has_q_mean_stat<T, std::void_t<decltype(std::declval<const T&>().q_mean)>> : std::true_type {
+};
+template <typename T, typename = void>
+struct has_actor_updated_stat : std::false_type {};
+template <typename T>
+struct has_actor_updated_stat<T, std::void_t<decltype(std::declval<const T&>().actor_updated)>>
+    : std::true_type {};
+template <typename T, typename = void>
+struct has_alpha_getter : std::false_type {};
+template <typename T>
+struct has_alpha_getter<T, std::void_t<decltype(std::declval<const T&>().alpha())>>
+    : std::true_type {};
+}  // namespace detail
+
+// Trains an agent (the concept of trainer_agent.hpp: Sac, Td3) on one environment.
+// Trainer<Env> and Trainer<Env, float> train a Sac<float>, Trainer<Env, double> a Sac<double>,
+// Trainer<Env, Td3<float>> a Td3<float>. Each env step:
+//   1. the agent's RSNorm statistics take the observation it acts from (observe), during
 //      warm-up too;
 //   2. the action is uniform on [-1, 1]^A for the first warmup_steps steps (trainer engine; a draw
 //      is held for warmup_action_repeat steps), then a sample of the policy (agent engine);
@@ -202,12 +255,21 @@ inline std::int64_t replay_updates_for_step(double ratio, double& accumulator) {
 //   6. every checkpoint_every steps, save_checkpoint(checkpoint_path).
 // Steps 1-3 are all-or-nothing (see step()). The agent must outlive the trainer; it is not owned.
 // Neither copyable nor movable.
-template <typename Env, typename Scalar = float>
+template <typename Env, typename AgentOrScalar = float>
 class Trainer {
   static_assert(envs::is_environment_v<Env>, "Trainer needs a type of the environment concept");
 
  public:
-  Trainer(Sac<Scalar>& agent, Env train_env, Env eval_env, TrainerConfig config = {},
+  using Agent = typename detail::trainer_agent_type<AgentOrScalar>::type;
+  static_assert(detail::has_trainer_traits<Agent>::value,
+                "Trainer needs an agent type with a TrainerAgentTraits specialisation "
+                "(trainer_agent.hpp; for Td3 include simba/rl/td3_checkpoint.hpp)");
+  static_assert(is_trainer_agent_v<Agent>,
+                "Trainer needs an agent type of the concept described in trainer_agent.hpp");
+  using Traits = TrainerAgentTraits<Agent>;
+  using Scalar = typename Traits::Scalar;
+
+  Trainer(Agent& agent, Env train_env, Env eval_env, TrainerConfig config = {},
           TrainerCallbacks callbacks = {})
       : agent_(agent),
         train_env_(std::move(train_env)),
@@ -317,9 +379,26 @@ class Trainer {
     const double n = static_cast<double>(loop_.window.count);
     rep.critic_loss = loop_.window.count ? loop_.window.critic_loss / n : nan;
     rep.actor_loss = loop_.window.count ? loop_.window.actor_loss / n : nan;
-    rep.alpha = loop_.window.count ? loop_.window.alpha / n : agent_.alpha();
-    rep.entropy = loop_.window.count ? loop_.window.entropy / n : nan;
-    rep.q_mean = loop_.window.count ? loop_.window.q_mean / n : nan;
+    if constexpr (kActorCount)
+      rep.actor_loss = loop_.window.actor_count
+                           ? loop_.window.actor_loss / static_cast<double>(loop_.window.actor_count)
+                           : nan;
+    if constexpr (detail::has_alpha_stat<Stats>::value) {
+      if (loop_.window.count) rep.alpha = loop_.window.alpha / n;
+    } else {
+      rep.alpha = nan;
+    }
+    if (!loop_.window.count) {
+      if constexpr (detail::has_alpha_getter<Agent>::value)
+        rep.alpha = agent_.alpha();
+      else
+        rep.alpha = nan;
+    }
+    rep.entropy = loop_.window.count && detail::has_entropy_stat<Stats>::value
+                      ? loop_.window.entropy / n
+                      : nan;
+    rep.q_mean =
+        loop_.window.count && detail::has_q_mean_stat<Stats>::value ? loop_.window.q_mean / n : nan;
     rep.env_steps_per_s =
         window_s > 0 ? static_cast<double>(loop_.env_steps - rate_start_steps_) / window_s : 0;
     rep.updates_per_s =
@@ -332,10 +411,11 @@ class Trainer {
     return rep;
   }
 
-  // --- Checkpoints. A trainer checkpoint holds the agent (write_sac, sections "sac.*") and the
-  // loop: step and episode counters, the replay-ratio accumulator, the trainer's and the reset
-  // engines, the current observation and episode, the logging window, the training env's state
-  // and the replay buffer (contents, position, size). Saving is atomic (CheckpointWriter::save).
+  // --- Checkpoints. A trainer checkpoint holds the agent (TrainerAgentTraits<Agent>::write:
+  // sections "sac.*" for Sac, "td3.*" for Td3) and the loop: step and episode counters, the
+  // replay-ratio accumulator, the trainer's and the reset engines, the current observation and
+  // episode, the logging window, the training env's state and the replay buffer (contents,
+  // position, size). Saving is atomic (CheckpointWriter::save).
   void save_checkpoint(const std::string& path) const {
     CheckpointWriter w;
     write(w);
@@ -354,7 +434,7 @@ class Trainer {
   void write(CheckpointWriter& w) const {
     static_assert(has_env_checkpoint_v<Env>,
                   "checkpoints need an EnvCheckpoint specialisation for the environment type");
-    write_sac(w, agent_);
+    Traits::write(w, agent_);
     TrainerLoopState loop = loop_state();
     CheckpointOutArchive out(w);
     describe(out, loop, state_shape());
@@ -365,8 +445,8 @@ class Trainer {
 
   // Restores what save_checkpoint wrote into this trainer and its agent, which must have the same
   // configuration. Everything is read and validated first: on CheckpointError (unreadable,
-  // truncated or corrupt file, another configuration, another environment) the trainer, its
-  // agent and its environments are unchanged.
+  // truncated or corrupt file, another configuration, another environment, another algorithm's
+  // agent) the trainer, its agent and its environments are unchanged.
   void load_checkpoint(const std::string& path) {
     const CheckpointReader reader(path);
     load(reader);
@@ -379,7 +459,8 @@ class Trainer {
   void load(const CheckpointReader& reader) {
     static_assert(has_env_checkpoint_v<Env>,
                   "checkpoints need an EnvCheckpoint specialisation for the environment type");
-    SacCheckpointState<Scalar> agent_state = read_sac(reader, agent_);
+    check_agent_kind(reader);
+    typename Traits::CheckpointState agent_state = Traits::read(reader, agent_);
     TrainerLoopState loop;
     {
       CheckpointInArchive in(reader);
@@ -391,7 +472,7 @@ class Trainer {
     env_section.expect_end();
     auto replay = read_replay_buffer(reader, "trainer.replay", buffer_);
 
-    apply_sac(agent_, agent_state);
+    Traits::apply(agent_, agent_state);
     EnvCheckpoint<Env>::apply(train_env_, env_state);
     apply_replay_buffer(buffer_, replay);
     set_loop_state(std::move(loop));
@@ -407,10 +488,11 @@ class Trainer {
     return s;
   }
   TrainerStateShape state_shape() const {
-    return {agent_.observation_dim(), agent_.action_dim(), train_env_.max_episode_steps()};
+    return {agent_.observation_dim(), agent_.action_dim(), train_env_.max_episode_steps(),
+            kActorCount};
   }
-  Sac<Scalar>& agent() { return agent_; }
-  const Sac<Scalar>& agent() const { return agent_; }
+  Agent& agent() { return agent_; }
+  const Agent& agent() const { return agent_; }
   const TrainerConfig& config() const { return config_; }
   TrainerCallbacks& callbacks() { return callbacks_; }
   std::int64_t env_steps() const { return loop_.env_steps; }
@@ -431,6 +513,30 @@ class Trainer {
 
  private:
   using Clock = std::chrono::steady_clock;
+  using Stats = std::decay_t<decltype(std::declval<Agent&>().update(
+      std::declval<const typename ReplayBuffer<Scalar>::Batch&>()))>;
+  static constexpr bool kActorCount = detail::has_actor_updated_stat<Stats>::value;
+
+  // A checkpoint without this agent's configuration section but with another's was saved by a
+  // trainer of another algorithm: refused with a message naming both (CheckpointError kLayout).
+  void check_agent_kind(const CheckpointReader& reader) const {
+    const std::string own = std::string(Traits::kPrefix) + "config";
+    if (reader.has_section(own)) return;
+    std::string others;
+    for (const std::string& name : reader.section_names()) {
+      const std::string suffix = ".config";
+      if (name.size() > suffix.size() &&
+          name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0)
+        others += (others.empty() ? "'" : ", '") + name.substr(0, name.size() - 6) + "*'";
+    }
+    throw CheckpointError(
+        CheckpointError::Kind::kLayout, reader.path(),
+        "this trainer's agent is " + std::string(Traits::kName) + " (sections '" + Traits::kPrefix +
+            "*'), but the checkpoint has no section '" + own + "'" +
+            (others.empty() ? std::string()
+                            : " (its agent sections: " + others +
+                                  "): it was saved by a trainer of another algorithm"));
+  }
 
   // The rates of a report are measured from here: the previous report or this session's start.
   void start_rate_window() {
@@ -536,16 +642,23 @@ class Trainer {
 
   void update_once() {
     buffer_.sample(agent_.config().batch_size, loop_.rng, batch_);
-    const SacUpdateStats s = agent_.update(batch_);
+    const Stats s = agent_.update(batch_);
     ++loop_.window.count;
     loop_.window.critic_loss += s.critic_loss;
-    loop_.window.actor_loss += s.actor_loss;
-    loop_.window.alpha += s.alpha;
-    loop_.window.entropy += s.entropy;
-    loop_.window.q_mean += s.q_mean;
+    if constexpr (kActorCount) {
+      if (s.actor_updated) {
+        loop_.window.actor_loss += s.actor_loss;
+        ++loop_.window.actor_count;
+      }
+    } else {
+      loop_.window.actor_loss += s.actor_loss;
+    }
+    if constexpr (detail::has_alpha_stat<Stats>::value) loop_.window.alpha += s.alpha;
+    if constexpr (detail::has_entropy_stat<Stats>::value) loop_.window.entropy += s.entropy;
+    if constexpr (detail::has_q_mean_stat<Stats>::value) loop_.window.q_mean += s.q_mean;
   }
 
-  Sac<Scalar>& agent_;
+  Agent& agent_;
   Env train_env_, eval_env_;
   std::optional<Env> env_backup_;  // set when kEnvRollback
   Eigen::VectorXd backup_mean_, backup_var_, backup_action_;

@@ -1,0 +1,113 @@
+// The agent concept of the training loop (trainer.hpp): what Trainer<Env, Agent> calls on an agent,
+// the checkpoint hooks it needs (TrainerAgentTraits), and a compile-time check
+// (is_trainer_agent_v). Sac and Td3 (td3_checkpoint.hpp) meet it.
+//
+// An agent type A, with `a` an A& and `ca` a const A&, meets the concept when:
+//   - ca.config() returns a struct with the loop's settings: warmup_steps, warmup_action_repeat
+//     (>= 1), replay_ratio (in [0, SacConfig::kMaxReplayRatio]), batch_size, buffer_capacity,
+//     seed (std::uint64_t; the loop's engines derive from it);
+//   - ca.observation_dim(), ca.action_dim() (Index);
+//   - a.observe(obs) adds one raw observation (Eigen::VectorXd) to the agent's input statistics,
+//     once per env step, before acting;
+//   - a.act(obs, deterministic) returns an Eigen::VectorXd action in [-1, 1]^A (deterministic:
+//     for evaluation);
+//   - a.update(batch), batch a ReplayBuffer<Scalar>::Batch, returns statistics with critic_loss
+//     and actor_loss (double); optional members alpha, entropy, q_mean are averaged too when
+//     present, and an optional bool actor_updated makes the actor loss a mean over the updates
+//     where it is true (TD3's delayed policy updates);
+//   - ca.updates() (std::int64_t) counts updates;
+//   - a.rsnorm() (RunningNorm<Scalar>&) and a.rng() (Rng&): the state observe() and act() change,
+//     which a refused env step restores;
+//   - optionally ca.alpha(): reported as the temperature of a window without updates (else NaN);
+//   - TrainerAgentTraits<A> is specialised: Scalar, the checkpoint section prefix, and the staged
+//     checkpoint hooks write(w, ca), read(reader, ca) (validates against the agent, changes
+//     nothing, throws CheckpointError) and apply(a, state) (assigns, cannot fail), so that a
+//     refused trainer checkpoint changes nothing.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <type_traits>
+#include <utility>
+
+#include "simba/core/checkpoint.hpp"
+#include "simba/core/random.hpp"
+#include "simba/core/types.hpp"
+#include "simba/layers/running_norm.hpp"
+#include "simba/rl/agent_checkpoint.hpp"
+#include "simba/rl/replay_buffer.hpp"
+#include "simba/rl/sac.hpp"
+
+namespace simba {
+
+// The checkpoint hooks of an agent type; specialised for each agent (undefined otherwise).
+template <typename Agent>
+struct TrainerAgentTraits;
+
+template <typename S>
+struct TrainerAgentTraits<Sac<S>> {
+  using Scalar = S;
+  using CheckpointState = SacCheckpointState<S>;
+  static constexpr const char* kName = "sac";
+  static constexpr const char* kPrefix = "sac.";  // the agent's sections are kPrefix + "..."
+  static void write(CheckpointWriter& w, const Sac<S>& agent) { write_sac(w, agent); }
+  static CheckpointState read(const CheckpointReader& reader, const Sac<S>& agent) {
+    return read_sac(reader, agent);
+  }
+  static void apply(Sac<S>& agent, const CheckpointState& s) { apply_sac(agent, s); }
+};
+
+namespace detail {
+
+template <typename T, typename = void>
+struct has_trainer_traits : std::false_type {};
+template <typename T>
+struct has_trainer_traits<T, std::void_t<typename TrainerAgentTraits<T>::Scalar>> : std::true_type {
+};
+
+template <typename A, typename = void>
+struct trainer_agent_calls : std::false_type {};
+template <typename A>
+struct trainer_agent_calls<
+    A, std::void_t<decltype(std::declval<const A&>().config().warmup_steps),
+                   decltype(std::declval<const A&>().config().warmup_action_repeat),
+                   decltype(std::declval<const A&>().config().replay_ratio),
+                   decltype(std::declval<const A&>().config().batch_size),
+                   decltype(std::declval<const A&>().config().buffer_capacity),
+                   decltype(std::declval<const A&>().config().seed),
+                   decltype(std::declval<const A&>().observation_dim()),
+                   decltype(std::declval<const A&>().action_dim()),
+                   decltype(std::declval<A&>().observe(std::declval<const Eigen::VectorXd&>())),
+                   decltype(std::declval<Eigen::VectorXd&>() = std::declval<A&>().act(
+                                std::declval<const Eigen::VectorXd&>(), true)),
+                   decltype(std::declval<double&>() =
+                                std::declval<A&>()
+                                    .update(std::declval<const typename ReplayBuffer<
+                                                typename TrainerAgentTraits<A>::Scalar>::Batch&>())
+                                    .critic_loss),
+                   decltype(std::declval<double&>() =
+                                std::declval<A&>()
+                                    .update(std::declval<const typename ReplayBuffer<
+                                                typename TrainerAgentTraits<A>::Scalar>::Batch&>())
+                                    .actor_loss),
+                   decltype(std::declval<std::int64_t&>() = std::declval<const A&>().updates()),
+                   decltype(std::declval<A&>().rsnorm()),
+                   decltype(std::declval<Rng&>() = std::declval<A&>().rng())>>
+    : std::is_same<decltype(std::declval<A&>().rsnorm()),
+                   RunningNorm<typename TrainerAgentTraits<A>::Scalar>&> {};
+
+template <typename A>
+constexpr bool trainer_agent_check() {
+  if constexpr (has_trainer_traits<A>::value)
+    return trainer_agent_calls<A>::value;
+  else
+    return false;
+}
+
+}  // namespace detail
+
+// Whether A meets the agent concept above (for a static_assert with a readable message).
+template <typename A>
+inline constexpr bool is_trainer_agent_v = detail::trainer_agent_check<A>();
+
+}  // namespace simba
