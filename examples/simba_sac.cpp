@@ -1,6 +1,8 @@
-// simba_sac: trains SAC with SimBa (or MLP) networks on one of the toy tasks.
+// simba_sac: trains SAC (or, with --algo, TD3 or DDPG) with SimBa (or MLP) networks on one of the
+// toy tasks.
 //
 //   simba_sac --env pendulum --out runs/pendulum_seed0
+//   simba_sac --env pendulum --algo td3                        (TD3 on the same preset)
 //   simba_sac --resume runs/pendulum_seed0 --steps 40000      (continue the same run)
 //   simba_sac --config run.toml                                (flags from a file)
 //
@@ -31,6 +33,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "presets.hpp"
@@ -40,6 +43,9 @@
 #include "simba/rl/env_registry.hpp"
 #include "simba/rl/envs/lqr_policy_report.hpp"
 #include "simba/rl/sac.hpp"
+#include "simba/rl/td3.hpp"
+#include "simba/rl/td3_checkpoint.hpp"
+#include "simba/rl/td3_config.hpp"
 #include "simba/rl/trainer.hpp"
 
 namespace {
@@ -78,6 +84,7 @@ struct UsageError : std::runtime_error {
 // Every flag; unset optionals keep the preset's value.
 struct Options {
   std::string env = "pendulum";
+  std::string algo = "sac";
   bool paper_sizes = false;
   std::optional<std::int64_t> steps, seed, warmup, warmup_repeat, eval_every, eval_episodes,
       checkpoint_every, batch, critics, actor_hidden, critic_hidden, actor_blocks, critic_blocks,
@@ -220,7 +227,10 @@ const char* kDescription =
     R"(Trains Soft Actor-Critic with SimBa networks on a toy task. Every --env has a preset (network
 sizes, steps, warm-up, replay ratio, discount from the horizon heuristic, critics); flags override
 it. Ranges are in brackets; a flag outside its range, a malformed value or an unknown flag exits
-with status 2 before anything is written.)";
+with status 2 before anything is written. --algo td3 or ddpg trains TD3 or DDPG instead, on the
+same preset (networks, steps, warm-up, replay ratio, discount, learning rates) with the
+algorithm's own settings (TD3: 2 critics, target smoothing 0.2 clipped at 0.5, policy delay 2;
+DDPG: 1 critic, no smoothing, no delay; both: exploration noise 0.1); --critics is SAC's only.)";
 
 const char* kFooter =
     R"(Outputs: OUT/progress.csv (one row per evaluation), OUT/summary.json, OUT/checkpoint.simba,
@@ -244,6 +254,10 @@ void add_flags(CLI::App& app, Options& o) {
       ->check(env_name());
   add_integer(app, "--steps", o.steps, 1, kMaxSteps,
               "total environment steps (a total: with --resume, where to stop)");
+  const std::vector<std::string> algos = {"sac", "td3", "ddpg"};
+  app.add_option("--algo", o.algo, "algorithm: sac | td3 | ddpg (default sac)")
+      ->type_name("NAME")
+      ->check(CLI::IsMember(algos));
   add_integer(app, "--seed", o.seed, 0, std::numeric_limits<std::int64_t>::max(),
               "seed of every random engine (default 0)");
   app.add_flag("--paper-sizes", o.paper_sizes,
@@ -263,7 +277,8 @@ void add_flags(CLI::App& app, Options& o) {
               "actor residual blocks (MLP: hidden layers)");
   add_integer(app, "--critic-blocks", o.critic_blocks, 0, kMaxBlocks,
               "critic residual blocks (MLP: hidden layers)");
-  add_integer(app, "--critics", o.critics, 1, 2, "number of critics (2 = clipped double Q)");
+  add_integer(app, "--critics", o.critics, 1, 2,
+              "number of SAC critics (2 = clipped double Q; not with --algo\ntd3 or ddpg)");
   add_number(app, "--lr", o.lr, 0, kMaxLearningRate,
              "learning rate of actor, critic and temperature");
   add_number(app, "--actor-lr", o.actor_lr, 0, kMaxLearningRate, "the actor's, overrides --lr");
@@ -309,12 +324,39 @@ void add_flags(CLI::App& app, Options& o) {
 
 // --- Configuration ------------------------------------------------------------------------------
 
-// The run's full configuration: the preset with the flags applied.
+// The run's full configuration: the preset with the flags applied (and for td3/ddpg, the agent's
+// configuration made from it).
 struct RunConfig {
+  std::string algo = "sac";
   simba_examples::EnvPreset preset;
+  simba::Td3Config td3;
   simba::TrainerConfig trainer;
   int threads = 1;
 };
+
+// TD3's (or DDPG's) configuration on a SAC preset: its networks, learning rates, optimiser, Polyak
+// rate, discount, batch, buffer, warm-up, replay ratio and seed; the rest is the algorithm's.
+simba::Td3Config td3_from_preset(const simba::SacConfig& s, const std::string& algo) {
+  simba::Td3Config c = algo == "ddpg" ? simba::ddpg_config() : simba::Td3Config{};
+  c.actor = s.actor;
+  c.critic = s.critic;
+  c.actor_lr = s.actor_lr;
+  c.critic_lr = s.critic_lr;
+  c.actor_weight_decay = s.actor_weight_decay;
+  c.critic_weight_decay = s.critic_weight_decay;
+  c.adam_beta1 = s.adam_beta1;
+  c.adam_beta2 = s.adam_beta2;
+  c.adam_eps = s.adam_eps;
+  c.tau = s.tau;
+  c.gamma = s.gamma;
+  c.batch_size = s.batch_size;
+  c.buffer_capacity = s.buffer_capacity;
+  c.warmup_steps = s.warmup_steps;
+  c.warmup_action_repeat = s.warmup_action_repeat;
+  c.replay_ratio = s.replay_ratio;
+  c.seed = s.seed;
+  return c;
+}
 
 // Every value is within its flag's range (the checks above), so the narrowing casts are exact.
 RunConfig make_config(const Options& o) {
@@ -346,6 +388,18 @@ RunConfig make_config(const Options& o) {
     simba::validate(c);
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
+  }
+  rc.algo = o.algo;
+  if (o.algo != "sac") {
+    if (o.critics)
+      throw UsageError("--critics is SAC's: --algo " + o.algo + " uses " +
+                       (o.algo == "td3" ? "2 critics (clipped double Q)" : "1 critic"));
+    rc.td3 = td3_from_preset(c, o.algo);
+    try {
+      simba::validate(rc.td3);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
   }
   rc.trainer.eval_every = p.eval_every;
   rc.trainer.eval_episodes = p.eval_episodes;
@@ -428,8 +482,8 @@ class CsvLog {
 
 // The checkpoint, through the same atomic writer as the other files (CheckpointWriter::save
 // writes through whatever sits at PATH.tmp). The scopes keep at most two copies of the image.
-template <typename Env>
-void save_checkpoint(const simba::Trainer<Env>& trainer, const fs::path& path) {
+template <typename Trainer>
+void save_checkpoint(const Trainer& trainer, const fs::path& path) {
   std::string image;
   {
     std::vector<unsigned char> bytes;
@@ -452,9 +506,17 @@ nlohmann::ordered_json config_value(const std::string& key, const std::string& t
   return std::strtod(text.c_str(), nullptr);
 }
 
-std::string summary_json(const RunConfig& rc, const simba::Sac<float>& agent,
-                         const simba::TrainingReport& last, std::int64_t env_steps,
-                         double wall_seconds, const std::optional<simba::LqrPolicyReport>& lqr) {
+std::vector<std::pair<std::string, std::string>> config_fields(const simba::SacConfig& c) {
+  return simba::sac_config_fields(c);
+}
+std::vector<std::pair<std::string, std::string>> config_fields(const simba::Td3Config& c) {
+  return simba::td3_config_fields(c);
+}
+
+template <typename Agent>
+std::string summary_json(const RunConfig& rc, const Agent& agent, const simba::TrainingReport& last,
+                         std::int64_t env_steps, double wall_seconds,
+                         const std::optional<simba::LqrPolicyReport>& lqr) {
   const simba_examples::EnvPreset& p = rc.preset;
   const double updates = static_cast<double>(agent.updates());
   const double normalized =
@@ -463,6 +525,7 @@ std::string summary_json(const RunConfig& rc, const simba::Sac<float>& agent,
   std::snprintf(checksum, sizeof checksum, "%08x", simba::parameter_checksum(agent));
   nlohmann::ordered_json j;
   j["env"] = p.env;
+  j["algo"] = rc.algo;
   j["final_eval_return_mean"] = json_number(last.eval_return_mean);
   j["final_eval_return_std"] = json_number(last.eval_return_std);
   j["normalized_score"] = json_number(normalized);
@@ -494,9 +557,10 @@ std::string summary_json(const RunConfig& rc, const simba::Sac<float>& agent,
   config["eval_episodes"] = rc.trainer.eval_episodes;
   config["checkpoint_every"] = rc.trainer.checkpoint_every;
   config["threads"] = rc.threads;
-  nlohmann::ordered_json& sac = config["sac"];
-  for (const auto& [key, value] : simba::sac_config_fields(agent.config()))
-    sac[key] = config_value(key, value);
+  // The agent's configuration under its algorithm's name ("sac"; "td3" for td3 and ddpg).
+  nlohmann::ordered_json& agent_config = config[rc.algo == "sac" ? "sac" : "td3"];
+  for (const auto& [key, value] : config_fields(agent.config()))
+    agent_config[key] = config_value(key, value);
   return j.dump(2) + "\n";
 }
 
@@ -515,8 +579,23 @@ bool same_directory(const fs::path& a, const fs::path& b) {
   return a == b || fs::equivalent(a, b, ec);
 }
 
+template <typename Agent>
+int run(const Options& o, const RunConfig& rc, Agent& agent);
+
 int run(const Options& o) {
   const RunConfig rc = make_config(o);
+  const simba::AnyEnv probe = simba::make_env(rc.preset.env);
+  if (rc.algo == "sac") {
+    simba::Sac<float> agent(probe.observation_dim(), probe.action_dim(), rc.preset.sac);
+    return run(o, rc, agent);
+  }
+  simba::Td3<float> agent(probe.observation_dim(), probe.action_dim(), rc.td3);
+  return run(o, rc, agent);
+}
+
+// The run with an agent of either algorithm.
+template <typename Agent>
+int run(const Options& o, const RunConfig& rc, Agent& agent) {
   const simba_examples::EnvPreset& p = rc.preset;
   Eigen::setNbThreads(rc.threads);
 
@@ -541,12 +620,11 @@ int run(const Options& o) {
                      "); continue it with --resume " + out.string() +
                      ", or replace it with --overwrite");
 
-  simba::AnyEnv probe = simba::make_env(p.env);
-  simba::Sac<float> agent(probe.observation_dim(), probe.action_dim(), p.sac);
   // The trainer saves no checkpoint itself: the loop below does, through the atomic writer.
   simba::TrainerConfig tc = rc.trainer;
   tc.checkpoint_every = 0;
-  simba::Trainer<simba::AnyEnv> trainer(agent, simba::make_env(p.env), simba::make_env(p.env), tc);
+  simba::Trainer<simba::AnyEnv, Agent> trainer(agent, simba::make_env(p.env),
+                                               simba::make_env(p.env), tc);
 
   // A file of the resumed directory (empty without --resume).
   const auto previous = [&](const char* file) {
@@ -591,11 +669,11 @@ int run(const Options& o) {
     last_eval = r.eval_return_mean;
     if (!o.quiet && !tty)
       std::printf(
-          "step %lld  eval %.1f +- %.1f  critic_loss %s  alpha %.4g  %.0f steps/s  "
+          "step %lld  eval %.1f +- %.1f  critic_loss %s  alpha %s  %.0f steps/s  "
           "%.0f updates/s  %.1f s\n",
           static_cast<long long>(r.env_step), r.eval_return_mean, r.eval_return_std,
-          short_number(r.critic_loss).c_str(), r.alpha, r.env_steps_per_s, r.updates_per_s,
-          r.wall_seconds);
+          short_number(r.critic_loss).c_str(), short_number(r.alpha).c_str(), r.env_steps_per_s,
+          r.updates_per_s, r.wall_seconds);
     // Before the first step the buffer is empty and there is nothing to probe with.
     if (plasticity_csv && trainer.buffer().size() > 0) {
       // The probe's own engine, a function of (seed, step): reproducible, and no training engine

@@ -28,8 +28,10 @@ struct CriticPlasticityOptions {
 // trains bit-identically to one that does not. It allocates its batch and an SVD: a diagnostic for
 // evaluation time, not for the update loop. Throws std::logic_error on an empty buffer and
 // std::invalid_argument on a bad option or a buffer of other dimensions.
-template <typename Scalar>
-PlasticityMetrics critic_plasticity(const Sac<Scalar>& agent, const ReplayBuffer<Scalar>& buffer,
+// Agent: Sac, Td3 or any agent template with observation_dim(), action_dim(), num_critics(),
+// critic(i) and rsnorm().
+template <template <typename> class Agent, typename Scalar>
+PlasticityMetrics critic_plasticity(const Agent<Scalar>& agent, const ReplayBuffer<Scalar>& buffer,
                                     std::uint64_t seed,
                                     const CriticPlasticityOptions& options = {}) {
   constexpr const char* kName = "critic_plasticity";
