@@ -360,6 +360,67 @@ TEST_F(SimbaSacCli, WritesProgressSummaryAndCheckpoint) {
     EXPECT_FALSE(contains(entry.path().filename().string(), ".tmp")) << entry.path();
 }
 
+// --algo td3 and ddpg train on the same preset through the same loop; the summary records the
+// algorithm and its configuration, the checkpoint holds a Td3 agent, and a resume with another
+// --algo is refused.
+TEST_F(SimbaSacCli, Td3AndDdpgRunOnThePresetAndRecordTheAlgorithm) {
+  const Result r = run(kTiny + " --algo td3 --steps 300 --actor-arch mlp --out " + dir("td3"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto rows = lines(slurp(dir_ / "td3" / "progress.csv"));
+  ASSERT_EQ(rows.size(), 5u);
+  const auto last = fields(rows[4]);
+  ASSERT_EQ(last.size(), 10u) << rows[4];
+  EXPECT_LT(std::stod(last[2]), 0) << "Pendulum returns are negative";
+  EXPECT_NE(last[4], "nan") << "a critic loss after warm-up";
+  EXPECT_NE(last[5], "nan") << "an actor loss after warm-up";
+  EXPECT_EQ(last[6], "nan") << "TD3 has no temperature";
+  EXPECT_EQ(last[7], "nan") << "nor an entropy";
+  const std::string summary = slurp(dir_ / "td3" / "summary.json");
+  EXPECT_EQ(json_value(summary, "algo"), "\"td3\"");
+  EXPECT_EQ(json_value(summary, "updates"), "200");
+  EXPECT_EQ(json_value(summary, "num_critics"), "2");
+  EXPECT_EQ(json_value(summary, "policy_delay"), "2");
+  EXPECT_EQ(json_value(summary, "actor.arch"), "\"mlp\"");
+  EXPECT_EQ(json_value(summary, "critic.hidden"), "8");
+  EXPECT_EQ(json_value(summary, "warmup_steps"), "100");
+  const simba::CheckpointReader checkpoint((dir_ / "td3" / "checkpoint.simba").string());
+  EXPECT_TRUE(checkpoint.has_section("td3.config"));
+  EXPECT_FALSE(checkpoint.has_section("sac.config"));
+
+  // A SAC resume of the TD3 run is refused, naming both.
+  const Result mixed = run(kTiny + " --steps 400 --resume " + dir("td3") + " --out " + dir("sac"));
+  EXPECT_NE(mixed.status, 0);
+  EXPECT_TRUE(contains(mixed.err, "this trainer's agent is sac")) << mixed.err;
+  EXPECT_TRUE(contains(mixed.err, "'td3.*'")) << mixed.err;
+
+  const Result ddpg = run(kTiny + " --algo ddpg --steps 150 --out " + dir("ddpg"));
+  ASSERT_EQ(ddpg.status, 0) << ddpg.err;
+  const std::string ddpg_summary = slurp(dir_ / "ddpg" / "summary.json");
+  EXPECT_EQ(json_value(ddpg_summary, "algo"), "\"ddpg\"");
+  EXPECT_EQ(json_value(ddpg_summary, "num_critics"), "1");
+  EXPECT_EQ(json_value(ddpg_summary, "policy_delay"), "1");
+
+  // A DDPG run resumed in a fresh process ends where an uninterrupted one does.
+  ASSERT_EQ(run(kTiny + " --algo ddpg --steps 300 --out " + dir("straight")).status, 0);
+  ASSERT_EQ(run(kTiny + " --algo ddpg --steps 300 --resume " + dir("ddpg")).status, 0);
+  EXPECT_EQ(json_value(slurp(dir_ / "ddpg" / "summary.json"), "parameter_checksum"),
+            json_value(slurp(dir_ / "straight" / "summary.json"), "parameter_checksum"));
+}
+
+// Flags of SAC alone are refused for td3 and ddpg before anything is written.
+TEST_F(SimbaSacCli, FlagsThatDoNotApplyToTheAlgorithmAreRefused) {
+  for (const std::string& args :
+       {std::string("--algo td3 --critics 1"), std::string("--algo ddpg --critics 2")}) {
+    const Result r = run(kTiny + " " + args + " --out " + dir("never"));
+    EXPECT_EQ(r.status, 2) << args;
+    EXPECT_TRUE(contains(r.err, "simba_sac: --critics is SAC's")) << args << ": " << r.err;
+  }
+  const Result bad = run(kTiny + " --algo ppo --out " + dir("never"));
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_TRUE(contains(bad.err, "--algo")) << bad.err;
+  EXPECT_FALSE(fs::exists(dir_ / "never"));
+}
+
 TEST_F(SimbaSacCli, LqrRunsReportThePolicyAgainstTheOptimum) {
   ASSERT_EQ(run(kTiny + " --steps 150 --out " + dir("pendulum")).status, 0);
   const std::string pendulum = slurp(dir_ / "pendulum" / "summary.json");
