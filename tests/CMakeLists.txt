@@ -30,12 +30,14 @@ endfunction()
 set(SIMBA_TEST_GROUP_nn_tests
     init_test parameter_store_test layer_test layer_norm_test relu_test residual_block_test
     running_norm_test sequential_test heads_test mlp_encoder_test network_test denormals_test)
-set(SIMBA_TEST_GROUP_checkpoint_tests checkpoint_test atomic_file_test agent_checkpoint_test)
+# The RL stack, its checkpoints, the task registry and the analyses in one program: they all
+# instantiate SAC, the trainer, the environments and the checkpoint archive, which one translation
+# unit compiles once.
 set(SIMBA_TEST_GROUP_rl_tests
-    sac_test trainer_test trainer_user_env_test sac_smoke_test critic_plasticity_test)
-set(SIMBA_TEST_GROUP_env_registry_tests
-    env_registry_test examples_presets_test envs_environment_test envs_lqr_policy_report_test)
-set(SIMBA_TEST_GROUP_analysis_tests analysis_plasticity_test analysis_simplicity_test)
+    sac_test trainer_test trainer_user_env_test sac_smoke_test critic_plasticity_test
+    checkpoint_test atomic_file_test agent_checkpoint_test
+    env_registry_test examples_presets_test envs_environment_test envs_lqr_policy_report_test
+    analysis_plasticity_test analysis_simplicity_test)
 # SimbaV2's layers (include/simba/v2/) and agent (rl/simbav2_*.hpp); simba::compiled holds their
 # GEMM kernels, not them.
 set(SIMBA_TEST_GROUP_simbav2_tests
