@@ -43,7 +43,7 @@ set(SIMBA_TEST_GROUP_simbav2_tests
     v2_hyper_lerp_block_test v2_simbav2_encoder_test v2_hyper_head_branch_test
     v2_hyper_tanh_gaussian_head_test v2_hyper_categorical_value_head_test
     v2_simbav2_networks_test v2_categorical_projection_test v2_reward_scaler_test
-    v2_simbav2_sac_test v2_torch_agreement_test)
+    v2_simbav2_sac_test v2_torch_agreement_test trainer_simbav2_test)
 # The off-policy heads and TD3/DDPG (issue 13), and the training loop with Td3: compiled at -O0
 # like simbav2_tests (below).
 set(SIMBA_TEST_GROUP_offpolicy_tests

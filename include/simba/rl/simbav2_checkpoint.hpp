@@ -22,6 +22,7 @@
 
 #include "simba/core/checkpoint.hpp"
 #include "simba/core/checkpoint_archive.hpp"
+#include "simba/core/crc32.hpp"
 #include "simba/core/network_checkpoint.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
@@ -29,6 +30,7 @@
 #include "simba/optim/adamw_checkpoint.hpp"
 #include "simba/rl/simbav2_sac.hpp"
 #include "simba/rl/simbav2_sac_config.hpp"
+#include "simba/rl/trainer_agent.hpp"
 #include "simba/v2/reward_scaler.hpp"
 
 namespace simba {
@@ -214,5 +216,38 @@ void load_agent(const std::string& path, SimbaV2Sac<Scalar>& agent) {
   const CheckpointReader reader(path);
   apply_simbav2_sac(agent, read_simbav2_sac(reader, agent));
 }
+
+// CRC-32 over the parameter vectors of the actor, the critics, the target critics and the
+// temperature (as parameter_checksum of Sac and Td3: a fingerprint of a run's outcome).
+template <typename Scalar>
+std::uint32_t parameter_checksum(const SimbaV2Sac<Scalar>& agent) {
+  std::uint32_t crc = 0;
+  const auto add = [&](const Vector<Scalar>& v) {
+    crc = crc32(v.data(), static_cast<std::size_t>(v.size()) * sizeof(Scalar), crc);
+  };
+  add(agent.actor().params().values());
+  for (int i = 0; i < agent.num_critics(); ++i) add(agent.critic(i).params().values());
+  for (int i = 0; i < agent.num_critics(); ++i) add(agent.target_critic(i).params().values());
+  add(agent.temperature().values());
+  return crc;
+}
+
+// The training loop's hooks (trainer_agent.hpp): Trainer<Env, SimbaV2Sac<S>> saves the agent as
+// "simbav2_sac.*" (staged: read validates, apply cannot fail) and feeds its reward scaler through
+// observe_reward.
+template <typename S>
+struct TrainerAgentTraits<SimbaV2Sac<S>> {
+  using Scalar = S;
+  using CheckpointState = SimbaV2SacCheckpointState<S>;
+  static constexpr const char* kName = "simbav2";
+  static constexpr const char* kPrefix = "simbav2_sac.";
+  static void write(CheckpointWriter& w, const SimbaV2Sac<S>& agent) {
+    write_simbav2_sac(w, agent);
+  }
+  static CheckpointState read(const CheckpointReader& reader, const SimbaV2Sac<S>& agent) {
+    return read_simbav2_sac(reader, agent);
+  }
+  static void apply(SimbaV2Sac<S>& agent, const CheckpointState& s) { apply_simbav2_sac(agent, s); }
+};
 
 }  // namespace simba

@@ -49,12 +49,16 @@ struct SimbaV2SacConfig {
   // [normalized_g_max 5]: the reward scaler's G_max bound (scale >= G_max / reward_g_max).
   double reward_g_max = 5.0;
 
-  // For a training loop (the agent does not read them): [batch_size 256, buffer_max_length 1M,
-  // num_seed_steps 5000, updates_per_interaction_step: the action repeat, 2 on DMC, 1 on MuJoCo].
+  // For a training loop (the agent does not read them; Trainer does, trainer_agent.hpp):
+  // [batch_size 256, buffer_max_length 1M, num_seed_steps 5000, updates_per_interaction_step:
+  // the action repeat, 2 on DMC, 1 on MuJoCo] (replay_ratio, in [0, SacConfig::kMaxReplayRatio]);
+  // warmup_action_repeat (>= 1) holds each uniform warm-up action for that many steps (1: the
+  // reference's independent draws).
   Index batch_size = 256;
   Index buffer_capacity = 1'000'000;
   Index warmup_steps = 5000;
-  Index updates_per_step = 1;
+  Index warmup_action_repeat = 1;
+  double replay_ratio = 1.0;
   std::uint64_t seed = 0;
 };
 
@@ -107,11 +111,14 @@ inline void validate(const SimbaV2SacConfig& c) {
           "target_entropy_scale must be finite and >= 0");
   require(c.tau >= 0 && c.tau <= 1, where, "tau must be in [0, 1]");
   if (c.gamma) require(*c.gamma >= 0 && *c.gamma <= 1, where, "gamma must be in [0, 1]");
-  require(
-      c.batch_size > 0 && c.buffer_capacity > 0 && c.warmup_steps >= 0 && c.updates_per_step >= 0,
-      where,
-      "batch_size and buffer_capacity must be positive, warmup_steps and "
-      "updates_per_step >= 0");
+  require(c.batch_size > 0 && c.buffer_capacity > 0 && c.warmup_steps >= 0 &&
+              c.warmup_action_repeat >= 1,
+          where,
+          "batch_size, buffer_capacity and warmup_action_repeat must be positive, warmup_steps "
+          ">= 0");
+  require(std::isfinite(c.replay_ratio) && c.replay_ratio >= 0 &&
+              c.replay_ratio <= SacConfig::kMaxReplayRatio,
+          where, "replay_ratio must be in [0, " + std::to_string(SacConfig::kMaxReplayRatio) + "]");
 }
 
 // Every field as (name, exact text) pairs, in declaration order (checkpoints compare them).
@@ -144,7 +151,8 @@ inline std::vector<std::pair<std::string, std::string>> simbav2_sac_config_field
   f.emplace_back("batch_size", std::to_string(c.batch_size));
   f.emplace_back("buffer_capacity", std::to_string(c.buffer_capacity));
   f.emplace_back("warmup_steps", std::to_string(c.warmup_steps));
-  f.emplace_back("updates_per_step", std::to_string(c.updates_per_step));
+  f.emplace_back("warmup_action_repeat", std::to_string(c.warmup_action_repeat));
+  f.emplace_back("replay_ratio", num(c.replay_ratio));
   f.emplace_back("seed", std::to_string(c.seed));
   return f;
 }

@@ -253,6 +253,8 @@ struct has_alpha_getter<T, std::void_t<decltype(std::declval<const T&>().alpha()
 //      (so each evaluation sees the same start states); evaluation changes neither the RSNorm
 //      statistics nor any engine of training; then on_report is called;
 //   6. every checkpoint_every steps, save_checkpoint(checkpoint_path).
+// An agent with observe_reward(reward, done) (SimbaV2Sac's reward scaler) is given the step's
+// reward and terminated || truncated after step 4, before step 5 (trainer_agent.hpp).
 // Steps 1-3 are all-or-nothing (see step()). The agent must outlive the trainer; it is not owned.
 // Neither copyable nor movable.
 template <typename Env, typename AgentOrScalar = float>
@@ -325,6 +327,7 @@ class Trainer {
           replay_updates_for_step(agent_.config().replay_ratio, loop_.accumulator);
       for (std::int64_t i = 0; i < n; ++i) update_once();
     }
+    if constexpr (has_observe_reward_v<Agent>) agent_.observe_reward(last_reward_, last_done_);
     if (config_.eval_every > 0 && loop_.env_steps % config_.eval_every == 0) report();
     if constexpr (has_env_checkpoint_v<Env>) {
       if (config_.checkpoint_every > 0 && loop_.env_steps % config_.checkpoint_every == 0)
@@ -579,6 +582,8 @@ class Trainer {
       // Commit: nothing below can fail on the checked values.
       buffer_.add(loop_.obs, loop_.action, r.reward, r.observation, r.terminated, r.truncated);
       committed = true;
+      last_reward_ = r.reward;
+      last_done_ = r.terminated || r.truncated ? 1.0 : 0.0;
       loop_.episode_return += r.reward;
       ++loop_.episode_length;
       ++loop_.env_steps;
@@ -622,7 +627,7 @@ class Trainer {
   // Everything transition() may change before its commit point. The copies reuse their storage
   // after the first step.
   void save_for_rollback() {
-    const RunningNorm<Scalar>& norm = agent_.rsnorm();
+    const auto& norm = agent_.rsnorm();
     backup_mean_ = norm.mean();
     backup_var_ = norm.var();
     backup_count_ = norm.count();
@@ -663,6 +668,8 @@ class Trainer {
   std::optional<Env> env_backup_;  // set when kEnvRollback
   Eigen::VectorXd backup_mean_, backup_var_, backup_action_;
   double backup_count_ = 0;
+  // The committed transition's reward and done, for observe_reward (has_observe_reward_v).
+  double last_reward_ = 0, last_done_ = 0;
   Rng backup_agent_rng_, backup_rng_;
   TrainerConfig config_;
   TrainerCallbacks callbacks_;

@@ -16,8 +16,15 @@
 //     present, and an optional bool actor_updated makes the actor loss a mean over the updates
 //     where it is true (TD3's delayed policy updates);
 //   - ca.updates() (std::int64_t) counts updates;
-//   - a.rsnorm() (RunningNorm<Scalar>&) and a.rng() (Rng&): the state observe() and act() change,
-//     which a refused env step restores;
+//   - a.rsnorm() (a RunningNorm<T>&, any T: Sac's and Td3's are RunningNorm<Scalar>, SimbaV2Sac's
+//     RunningNorm<double>) and a.rng() (Rng&): the state observe() and act() change, which a
+//     refused env step restores;
+//   - optionally a.observe_reward(reward, done) (double, double; has_observe_reward_v): the loop
+//     then gives it every committed transition's reward and done = terminated || truncated, once,
+//     at the end of that env step (after its updates, before evaluation and checkpoint), warm-up
+//     included. So the updates of env step t see the rewards through step t - 1, as with a call
+//     before acting at step t (SimbaV2Sac's protocol: its reward scaler); agents without it (Sac,
+//     Td3) are untouched;
 //   - optionally ca.alpha(): reported as the temperature of a window without updates (else NaN);
 //   - TrainerAgentTraits<A> is specialised: Scalar, the checkpoint section prefix, and the staged
 //     checkpoint hooks write(w, ca), read(reader, ca) (validates against the agent, changes
@@ -59,6 +66,17 @@ struct TrainerAgentTraits<Sac<S>> {
 
 namespace detail {
 
+template <typename T>
+struct is_running_norm_ref : std::false_type {};
+template <typename T>
+struct is_running_norm_ref<RunningNorm<T>&> : std::true_type {};
+
+template <typename A, typename = void>
+struct has_observe_reward : std::false_type {};
+template <typename A>
+struct has_observe_reward<A, std::void_t<decltype(std::declval<A&>().observe_reward(0.0, 0.0))>>
+    : std::true_type {};
+
 template <typename T, typename = void>
 struct has_trainer_traits : std::false_type {};
 template <typename T>
@@ -93,8 +111,7 @@ struct trainer_agent_calls<
                    decltype(std::declval<std::int64_t&>() = std::declval<const A&>().updates()),
                    decltype(std::declval<A&>().rsnorm()),
                    decltype(std::declval<Rng&>() = std::declval<A&>().rng())>>
-    : std::is_same<decltype(std::declval<A&>().rsnorm()),
-                   RunningNorm<typename TrainerAgentTraits<A>::Scalar>&> {};
+    : is_running_norm_ref<decltype(std::declval<A&>().rsnorm())> {};
 
 template <typename A>
 constexpr bool trainer_agent_check() {
@@ -109,5 +126,9 @@ constexpr bool trainer_agent_check() {
 // Whether A meets the agent concept above (for a static_assert with a readable message).
 template <typename A>
 inline constexpr bool is_trainer_agent_v = detail::trainer_agent_check<A>();
+
+// Whether the loop feeds A's observe_reward(reward, done) (see the concept above).
+template <typename A>
+inline constexpr bool has_observe_reward_v = detail::has_observe_reward<A>::value;
 
 }  // namespace simba

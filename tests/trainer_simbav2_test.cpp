@@ -1,0 +1,241 @@
+// The training loop with SimbaV2Sac (trainer_agent.hpp, simbav2_checkpoint.hpp): trained through
+// Trainer<Env, SimbaV2Sac<S>> on Pendulum with tiny networks; its reward scaler receives exactly
+// the rewards and dones (terminated or truncated) of the stored transitions, warm-up included;
+// resumed bit-exactly from a trainer checkpoint; a Sac trainer checkpoint is refused by a SimbaV2
+// trainer (and the reverse) with a message naming both algorithms and nothing changed.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "simba/core/checkpoint.hpp"
+#include "simba/rl/agent_checkpoint.hpp"
+#include "simba/rl/envs/pendulum.hpp"
+#include "simba/rl/simbav2_checkpoint.hpp"
+#include "simba/rl/simbav2_sac.hpp"
+#include "simba/rl/trainer.hpp"
+#include "simba/rl/trainer_agent.hpp"
+#include "simba/v2/reward_scaler.hpp"
+
+namespace simba {
+namespace trainer_simbav2_test {
+namespace {
+
+using envs::Pendulum;
+
+static_assert(is_trainer_agent_v<SimbaV2Sac<float>> && is_trainer_agent_v<SimbaV2Sac<double>>);
+static_assert(has_observe_reward_v<SimbaV2Sac<float>>);
+static_assert(!has_observe_reward_v<Sac<float>>);
+
+std::string temp_path(const std::string& name) {
+  return ::testing::TempDir() + "trainer_simbav2_test_" + name;
+}
+
+SimbaV2SacConfig tiny_v2() {
+  SimbaV2SacConfig c;
+  c.actor = {8, 1, 2};
+  c.critic = {8, 1, 2};
+  c.support = {11, -5.0, 5.0};
+  c.gamma = 0.99;
+  c.batch_size = 8;
+  c.buffer_capacity = 400;
+  c.warmup_steps = 40;
+  c.replay_ratio = 0.5;
+  c.lr_decay_updates = 200;
+  c.lr_init = 1e-3;
+  c.lr_end = 1e-4;
+  c.seed = 3;
+  return c;
+}
+
+SacConfig tiny_sac() {
+  SacConfig c;
+  c.actor = {"simba", 8, 1};
+  c.critic = {"mlp", 16, 2};
+  c.num_critics = 1;
+  c.gamma = 0.99;
+  c.batch_size = 16;
+  c.buffer_capacity = 120;
+  c.warmup_steps = 40;
+  c.replay_ratio = 0.5;
+  c.seed = 11;
+  return c;
+}
+
+TrainerConfig loop_config() {
+  TrainerConfig t;
+  t.eval_every = 50;
+  t.eval_episodes = 1;
+  return t;
+}
+
+template <typename S>
+using V2Trainer = Trainer<Pendulum, SimbaV2Sac<S>>;
+
+TEST(TrainerSimbaV2, TrainsAndFeedsTheRewardScalerExactlyTheStoredTransitions) {
+  SimbaV2Sac<double> agent(Pendulum(60), tiny_v2());
+  EXPECT_EQ(agent.num_critics(), 1);  // Pendulum never terminates
+  V2Trainer<double> t(agent, Pendulum(60), Pendulum(60), loop_config());
+  t.train(250);
+  EXPECT_EQ(t.env_steps(), 250);
+  EXPECT_EQ(agent.updates(), 105);  // (250 - 40 warm-up steps) * 0.5
+  EXPECT_EQ(agent.actor_optimizer().step_count(), 105);
+  ASSERT_TRUE(t.has_report());
+  const TrainingReport& r = t.last_report();
+  EXPECT_EQ(r.env_step, 250);
+  EXPECT_TRUE(std::isfinite(r.critic_loss));
+  EXPECT_TRUE(std::isfinite(r.actor_loss));
+  EXPECT_TRUE(std::isfinite(r.alpha));
+  EXPECT_TRUE(std::isfinite(r.entropy));
+  EXPECT_TRUE(std::isfinite(r.q_mean));
+  EXPECT_TRUE(std::isfinite(r.eval_return_mean));
+
+  // The buffer (capacity 400, double) holds every transition: recompute the scaler from them.
+  ASSERT_EQ(t.buffer().size(), 250);
+  RewardScaler expect(0.99, 5.0);
+  for (Index k = 0; k < 250; ++k)
+    expect.observe(t.buffer().rewards()(0, k),
+                   t.buffer().terminations()(0, k) > 0 || t.buffer().truncations()(0, k) > 0);
+  EXPECT_GT(t.buffer().truncations().sum(), 3.0);  // 4 episodes ended by the time limit
+  const RewardScalerStatistics &got = agent.reward_scaler().statistics(),
+                               &want = expect.statistics();
+  EXPECT_EQ(got.G, want.G);
+  EXPECT_EQ(got.G_max, want.G_max);
+  EXPECT_EQ(got.mean, want.mean);
+  EXPECT_EQ(got.var, want.var);
+  EXPECT_EQ(got.count, want.count);
+  EXPECT_DOUBLE_EQ(got.count, 1e-4 + 250);
+}
+
+TEST(TrainerSimbaV2, UpdatesOfAStepSeeTheRewardsThroughThePreviousStep) {
+  // Warm-up 3, one update per step: the first update (step 4) scales with the statistics of the
+  // first 3 rewards, not 4.
+  SimbaV2SacConfig c = tiny_v2();
+  c.warmup_steps = 3;
+  c.replay_ratio = 1;
+  c.batch_size = 1;
+  SimbaV2Sac<double> agent(Pendulum(60), c);
+  TrainerConfig quiet;
+  quiet.eval_every = 0;
+  V2Trainer<double> t(agent, Pendulum(60), Pendulum(60), quiet);
+  t.train(3);
+  EXPECT_DOUBLE_EQ(agent.reward_scaler().statistics().count, 1e-4 + 3);
+  const double denominator = agent.reward_scaler().denominator();
+  // The update at step 4 (the scaler is fed after the updates of the step) used that scale.
+  t.step();
+  EXPECT_EQ(agent.updates(), 1);
+  const double raw = agent.scaled_reward()(0, 0) * denominator;
+  bool found = false;
+  for (Index k = 0; k < 4; ++k)
+    found = found || std::abs(t.buffer().rewards()(0, k) - raw) <= 1e-12 * std::abs(raw);
+  EXPECT_TRUE(found) << "the update's reward / the scale after 3 rewards is no stored reward";
+  EXPECT_DOUBLE_EQ(agent.reward_scaler().statistics().count, 1e-4 + 4);
+}
+
+void expect_same_training(V2Trainer<float>& a, V2Trainer<float>& b) {
+  const SimbaV2Sac<float>& x = a.agent();
+  const SimbaV2Sac<float>& y = b.agent();
+  EXPECT_EQ(x.actor().params().values(), y.actor().params().values());
+  for (int i = 0; i < x.num_critics(); ++i) {
+    EXPECT_EQ(x.critic(i).params().values(), y.critic(i).params().values()) << i;
+    EXPECT_EQ(x.target_critic(i).params().values(), y.target_critic(i).params().values()) << i;
+    EXPECT_EQ(x.critic_optimizer(i).exp_avg_sq(), y.critic_optimizer(i).exp_avg_sq()) << i;
+  }
+  EXPECT_EQ(x.actor_optimizer().exp_avg(), y.actor_optimizer().exp_avg());
+  EXPECT_EQ(x.temperature().values(), y.temperature().values());
+  EXPECT_EQ(x.rsnorm().mean(), y.rsnorm().mean());
+  EXPECT_EQ(x.rsnorm().count(), y.rsnorm().count());
+  EXPECT_EQ(x.reward_scaler().statistics().G, y.reward_scaler().statistics().G);
+  EXPECT_EQ(x.reward_scaler().statistics().var, y.reward_scaler().statistics().var);
+  EXPECT_EQ(x.reward_scaler().statistics().count, y.reward_scaler().statistics().count);
+  EXPECT_EQ(rng_state(x.rng()), rng_state(y.rng()));
+  EXPECT_EQ(x.updates(), y.updates());
+  EXPECT_EQ(a.env_steps(), b.env_steps());
+  EXPECT_EQ(a.episodes(), b.episodes());
+  EXPECT_EQ(a.replay_accumulator(), b.replay_accumulator());
+  EXPECT_EQ(rng_state(a.rng()), rng_state(b.rng()));
+  EXPECT_EQ(a.observation(), b.observation());
+  EXPECT_EQ(a.buffer().observations(), b.buffer().observations());
+  const TrainingReport &r = a.last_report(), &s = b.last_report();
+  EXPECT_EQ(r.env_step, s.env_step);
+  EXPECT_EQ(r.eval_return_mean, s.eval_return_mean);
+  EXPECT_EQ(r.critic_loss, s.critic_loss);
+  EXPECT_EQ(r.actor_loss, s.actor_loss);
+  EXPECT_EQ(r.alpha, s.alpha);
+}
+
+TEST(TrainerSimbaV2, ResumedTrainingIsBitIdenticalToAnUninterruptedRun) {
+  SimbaV2SacConfig c = tiny_v2();
+  c.buffer_capacity = 120;  // smaller than the run: the ring wraps around
+  const int n = 151;        // odd: the accumulator holds 0.5 at the save; mid-episode
+  SimbaV2Sac<float> straight_agent(Pendulum(60), c);
+  V2Trainer<float> straight(straight_agent, Pendulum(60), Pendulum(60), loop_config());
+  straight.train(2 * n);
+
+  const std::string path = temp_path("resume");
+  {
+    SimbaV2Sac<float> first_agent(Pendulum(60), c);
+    V2Trainer<float> first(first_agent, Pendulum(60), Pendulum(60), loop_config());
+    first.train(n);
+    ASSERT_EQ(first.replay_accumulator(), 0.5);
+    first.save_checkpoint(path);
+  }
+  SimbaV2Sac<float> resumed_agent(Pendulum(60), c);
+  V2Trainer<float> resumed(resumed_agent, Pendulum(60), Pendulum(60), loop_config());
+  resumed.load_checkpoint(path);
+  EXPECT_EQ(resumed.env_steps(), n);
+  resumed.train(2 * n);
+  EXPECT_EQ(resumed_agent.updates(), 131);  // (302 - 40) * 0.5
+  expect_same_training(straight, resumed);
+  std::remove(path.c_str());
+}
+
+// Loads `path` into `t`, expecting a kLayout refusal whose message names both algorithms.
+template <typename T>
+void expect_refused(T& t, const std::string& path, const std::string& own,
+                    const std::string& other_prefix) {
+  try {
+    t.load_checkpoint(path);
+    ADD_FAILURE() << "a " << other_prefix << " checkpoint was accepted by a " << own << " trainer";
+  } catch (const CheckpointError& e) {
+    EXPECT_EQ(e.kind(), CheckpointError::Kind::kLayout);
+    const std::string what = e.what();
+    EXPECT_NE(what.find("this trainer's agent is " + own), std::string::npos) << what;
+    EXPECT_NE(what.find("'" + other_prefix + "*'"), std::string::npos) << what;
+    EXPECT_NE(what.find("another algorithm"), std::string::npos) << what;
+  }
+}
+
+TEST(TrainerSimbaV2, SacCheckpointIsRefusedBySimbaV2TrainerAndTheReverse) {
+  const std::string v2_path = temp_path("v2"), sac_path = temp_path("sac");
+  SimbaV2Sac<float> v2(Pendulum(60), tiny_v2());
+  V2Trainer<float> v2_trainer(v2, Pendulum(60), Pendulum(60), loop_config());
+  v2_trainer.train(60);
+  v2_trainer.save_checkpoint(v2_path);
+  Sac<float> sac(Pendulum(60), tiny_sac());
+  Trainer<Pendulum> sac_trainer(sac, Pendulum(60), Pendulum(60), loop_config());
+  sac_trainer.train(60);
+  sac_trainer.save_checkpoint(sac_path);
+
+  const Vector<float> actor = v2.actor().params().values();
+  const RewardScalerStatistics scaler = v2.reward_scaler().statistics();
+  const std::uint32_t sac_sum = parameter_checksum(sac);
+  expect_refused(v2_trainer, sac_path, "simbav2", "sac.");
+  expect_refused(sac_trainer, v2_path, "sac", "simbav2_sac.");
+  // Nothing changed.
+  EXPECT_EQ(v2.actor().params().values(), actor);
+  EXPECT_EQ(v2.reward_scaler().statistics().G, scaler.G);
+  EXPECT_EQ(v2.reward_scaler().statistics().count, scaler.count);
+  EXPECT_EQ(parameter_checksum(sac), sac_sum);
+  EXPECT_EQ(v2_trainer.env_steps(), 60);
+  EXPECT_EQ(sac_trainer.env_steps(), 60);
+  EXPECT_NO_THROW(v2_trainer.load_checkpoint(v2_path));
+  EXPECT_NO_THROW(sac_trainer.load_checkpoint(sac_path));
+  std::remove(v2_path.c_str());
+  std::remove(sac_path.c_str());
+}
+
+}  // namespace
+}  // namespace trainer_simbav2_test
+}  // namespace simba
