@@ -1,8 +1,9 @@
-// simba_sac: trains SAC (or, with --algo, TD3 or DDPG) with SimBa (or MLP) networks on one of the
-// toy tasks.
+// simba_sac: trains SAC (or, with --algo, TD3 or DDPG) with SimBa (or MLP) networks, or SAC with
+// SimbaV2 networks (--algo simbav2), on one of the toy tasks.
 //
 //   simba_sac --env pendulum --out runs/pendulum_seed0
 //   simba_sac --env pendulum --algo td3                        (TD3 on the same preset)
+//   simba_sac --env pendulum --algo simbav2                    (SimbaV2 on the same preset)
 //   simba_sac --resume runs/pendulum_seed0 --steps 40000      (continue the same run)
 //   simba_sac --config run.toml                                (flags from a file)
 //
@@ -17,6 +18,7 @@
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <csignal>
@@ -33,6 +35,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -43,6 +46,9 @@
 #include "simba/rl/env_registry.hpp"
 #include "simba/rl/envs/lqr_policy_report.hpp"
 #include "simba/rl/sac.hpp"
+#include "simba/rl/simbav2_checkpoint.hpp"
+#include "simba/rl/simbav2_sac.hpp"
+#include "simba/rl/simbav2_sac_config.hpp"
 #include "simba/rl/td3.hpp"
 #include "simba/rl/td3_checkpoint.hpp"
 #include "simba/rl/td3_config.hpp"
@@ -88,7 +94,7 @@ struct Options {
   bool paper_sizes = false;
   std::optional<std::int64_t> steps, seed, warmup, warmup_repeat, eval_every, eval_episodes,
       checkpoint_every, batch, critics, actor_hidden, critic_hidden, actor_blocks, critic_blocks,
-      buffer_size;
+      buffer_size, lr_decay_updates;
   std::optional<std::string> actor_arch, critic_arch;
   std::optional<double> replay_ratio, lr, actor_lr, critic_lr, gamma;
   std::int64_t threads = 1;
@@ -230,7 +236,14 @@ it. Ranges are in brackets; a flag outside its range, a malformed value or an un
 with status 2 before anything is written. --algo td3 or ddpg trains TD3 or DDPG instead, on the
 same preset (networks, steps, warm-up, replay ratio, discount, learning rates) with the
 algorithm's own settings (TD3: 2 critics, target smoothing 0.2 clipped at 0.5, policy delay 2;
-DDPG: 1 critic, no smoothing, no delay; both: exploration noise 0.1); --critics is SAC's only.)";
+DDPG: 1 critic, no smoothing, no delay; both: exploration noise 0.1); --critics is SAC's only.
+--algo simbav2 trains SAC with SimbaV2 networks (hyperspherical, distributional critic, reward
+scaling) on the preset's steps, warm-up, replay ratio, discount, batch, buffer and widths (with
+--paper-sizes the reference's: actor h=128 1 block, critic h=512 2 blocks) and the reference's
+own settings otherwise (Adam 1e-4 decaying linearly to 5e-5 over steps x replay ratio updates,
+2 critics exactly where the task can terminate unless --critics); the --*-arch, --*lr and
+--log-plasticity flags do not apply to it. Its schedule's length is part of its configuration:
+a simbav2 run resumes with the --steps it started with, or with the same --lr-decay-updates.)";
 
 const char* kFooter =
     R"(Outputs: OUT/progress.csv (one row per evaluation), OUT/summary.json, OUT/checkpoint.simba,
@@ -254,8 +267,8 @@ void add_flags(CLI::App& app, Options& o) {
       ->check(env_name());
   add_integer(app, "--steps", o.steps, 1, kMaxSteps,
               "total environment steps (a total: with --resume, where to stop)");
-  const std::vector<std::string> algos = {"sac", "td3", "ddpg"};
-  app.add_option("--algo", o.algo, "algorithm: sac | td3 | ddpg (default sac)")
+  const std::vector<std::string> algos = {"sac", "td3", "ddpg", "simbav2"};
+  app.add_option("--algo", o.algo, "algorithm: sac | td3 | ddpg | simbav2 (default sac)")
       ->type_name("NAME")
       ->check(CLI::IsMember(algos));
   add_integer(app, "--seed", o.seed, 0, std::numeric_limits<std::int64_t>::max(),
@@ -292,6 +305,9 @@ void add_flags(CLI::App& app, Options& o) {
   add_integer(app, "--warmup-repeat", o.warmup_repeat, 1, kMaxSteps,
               "hold each uniform warm-up action for N steps (default 1;\nthe mountaincar preset "
               "uses 20)");
+  add_integer(app, "--lr-decay-updates", o.lr_decay_updates, 1, kMaxSteps,
+              "simbav2: length of the learning-rate schedule in updates\n(default steps x replay "
+              "ratio; fix it to extend a run with --resume)");
   add_integer(app, "--buffer-size", o.buffer_size, 1, kMaxBuffer, "replay capacity, transitions");
   add_integer(app, "--eval-every", o.eval_every, 0, kMaxSteps,
               "evaluate every N steps (0: only at the end)");
@@ -330,6 +346,7 @@ struct RunConfig {
   std::string algo = "sac";
   simba_examples::EnvPreset preset;
   simba::Td3Config td3;
+  simba::SimbaV2SacConfig v2;
   simba::TrainerConfig trainer;
   int threads = 1;
 };
@@ -355,6 +372,33 @@ simba::Td3Config td3_from_preset(const simba::SacConfig& s, const std::string& a
   c.warmup_action_repeat = s.warmup_action_repeat;
   c.replay_ratio = s.replay_ratio;
   c.seed = s.seed;
+  return c;
+}
+
+// SAC with SimbaV2 networks on a SAC preset: its steps (the learning-rate schedule's length is
+// steps x replay ratio updates, warm-up included, as the reference counts), discount, batch,
+// buffer, warm-up, replay ratio, seed and network widths and depths (the reference's with
+// paper_sizes); num_critics only if --critics gave it (else the task decides, as the reference).
+simba::SimbaV2SacConfig simbav2_from_preset(const simba_examples::EnvPreset& p, bool paper_sizes,
+                                            std::optional<int> critics) {
+  const simba::SacConfig& s = p.sac;
+  simba::SimbaV2SacConfig c;
+  if (!paper_sizes) {
+    c.actor.hidden = s.actor.hidden;
+    c.actor.blocks = s.actor.depth;
+    c.critic.hidden = s.critic.hidden;
+    c.critic.blocks = s.critic.depth;
+  }
+  c.num_critics = critics;
+  c.gamma = s.gamma;
+  c.batch_size = s.batch_size;
+  c.buffer_capacity = s.buffer_capacity;
+  c.warmup_steps = s.warmup_steps;
+  c.warmup_action_repeat = s.warmup_action_repeat;
+  c.replay_ratio = s.replay_ratio;
+  c.seed = s.seed;
+  const double updates = std::ceil(static_cast<double>(p.steps) * s.replay_ratio);
+  c.lr_decay_updates = std::max<std::int64_t>(1, static_cast<std::int64_t>(updates));
   return c;
 }
 
@@ -390,7 +434,38 @@ RunConfig make_config(const Options& o) {
     throw UsageError(e.what());
   }
   rc.algo = o.algo;
-  if (o.algo != "sac") {
+  if (o.algo == "simbav2") {
+    const auto refuse = [](const char* flag, const char* why) {
+      throw UsageError(std::string(flag) + " does not apply to --algo simbav2 (" + why + ")");
+    };
+    if (o.actor_arch) refuse("--actor-arch", "its networks are SimbaV2's");
+    if (o.critic_arch) refuse("--critic-arch", "its networks are SimbaV2's");
+    if (o.lr || o.actor_lr || o.critic_lr)
+      refuse(o.lr         ? "--lr"
+             : o.actor_lr ? "--actor-lr"
+                          : "--critic-lr",
+             "it uses the reference's schedule, 1e-4 decaying linearly to 5e-5");
+    if (o.log_plasticity) refuse("--log-plasticity", "the probe reads SimBa critics");
+    // The preset's widths and depths with the flags applied (unless --paper-sizes gave the
+    // reference's, which the flags still override).
+    rc.v2 = simbav2_from_preset(
+        p, o.paper_sizes,
+        o.critics ? std::optional<int>(static_cast<int>(*o.critics)) : std::nullopt);
+    if (o.actor_hidden) rc.v2.actor.hidden = *o.actor_hidden;
+    if (o.critic_hidden) rc.v2.critic.hidden = *o.critic_hidden;
+    if (o.actor_blocks) rc.v2.actor.blocks = *o.actor_blocks;
+    if (o.critic_blocks) rc.v2.critic.blocks = *o.critic_blocks;
+    if (o.lr_decay_updates) rc.v2.lr_decay_updates = *o.lr_decay_updates;
+    try {
+      simba::validate(rc.v2);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+  } else if (o.lr_decay_updates) {
+    throw UsageError("--lr-decay-updates is --algo simbav2's (" + o.algo +
+                     " keeps its learning rates constant)");
+  }
+  if (o.algo != "sac" && o.algo != "simbav2") {
     if (o.critics)
       throw UsageError("--critics is SAC's: --algo " + o.algo + " uses " +
                        (o.algo == "td3" ? "2 critics (clipped double Q)" : "1 critic"));
@@ -512,6 +587,9 @@ std::vector<std::pair<std::string, std::string>> config_fields(const simba::SacC
 std::vector<std::pair<std::string, std::string>> config_fields(const simba::Td3Config& c) {
   return simba::td3_config_fields(c);
 }
+std::vector<std::pair<std::string, std::string>> config_fields(const simba::SimbaV2SacConfig& c) {
+  return simba::simbav2_sac_config_fields(c);
+}
 
 template <typename Agent>
 std::string summary_json(const RunConfig& rc, const Agent& agent, const simba::TrainingReport& last,
@@ -557,8 +635,10 @@ std::string summary_json(const RunConfig& rc, const Agent& agent, const simba::T
   config["eval_episodes"] = rc.trainer.eval_episodes;
   config["checkpoint_every"] = rc.trainer.checkpoint_every;
   config["threads"] = rc.threads;
-  // The agent's configuration under its algorithm's name ("sac"; "td3" for td3 and ddpg).
-  nlohmann::ordered_json& agent_config = config[rc.algo == "sac" ? "sac" : "td3"];
+  // The agent's configuration under its algorithm's name ("sac", "simbav2"; "td3" for td3 and
+  // ddpg).
+  nlohmann::ordered_json& agent_config =
+      config[rc.algo == "sac" || rc.algo == "simbav2" ? rc.algo : "td3"];
   for (const auto& [key, value] : config_fields(agent.config()))
     agent_config[key] = config_value(key, value);
   return j.dump(2) + "\n";
@@ -587,6 +667,10 @@ int run(const Options& o) {
   const simba::AnyEnv probe = simba::make_env(rc.preset.env);
   if (rc.algo == "sac") {
     simba::Sac<float> agent(probe.observation_dim(), probe.action_dim(), rc.preset.sac);
+    return run(o, rc, agent);
+  }
+  if (rc.algo == "simbav2") {
+    simba::SimbaV2Sac<float> agent(probe, rc.v2);  // the task resolves num_critics if unset
     return run(o, rc, agent);
   }
   simba::Td3<float> agent(probe.observation_dim(), probe.action_dim(), rc.td3);
@@ -675,19 +759,21 @@ int run(const Options& o, const RunConfig& rc, Agent& agent) {
           short_number(r.critic_loss).c_str(), short_number(r.alpha).c_str(), r.env_steps_per_s,
           r.updates_per_s, r.wall_seconds);
     // Before the first step the buffer is empty and there is nothing to probe with.
-    if (plasticity_csv && trainer.buffer().size() > 0) {
-      // The probe's own engine, a function of (seed, step): reproducible, and no training engine
-      // moves.
-      const std::uint64_t probe_seed =
-          p.sac.seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(r.env_step);
-      const simba::PlasticityMetrics m =
-          simba::critic_plasticity(agent, trainer.buffer(), probe_seed, probe_options);
-      plasticity_csv->add(std::to_string(r.env_step) + ',' + csv_number(m.dormant_ratio) + ',' +
-                          std::to_string(m.srank) + ',' + csv_number(m.feature_norm));
-      if (!o.quiet && !tty)
-        std::printf("step %lld  critic features: dormant %.3f  srank %lld  norm %.4g\n",
-                    static_cast<long long>(r.env_step), m.dormant_ratio,
-                    static_cast<long long>(m.srank), m.feature_norm);
+    if constexpr (!std::is_same_v<Agent, simba::SimbaV2Sac<float>>) {
+      if (plasticity_csv && trainer.buffer().size() > 0) {
+        // The probe's own engine, a function of (seed, step): reproducible, and no training engine
+        // moves.
+        const std::uint64_t probe_seed =
+            p.sac.seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(r.env_step);
+        const simba::PlasticityMetrics m =
+            simba::critic_plasticity(agent, trainer.buffer(), probe_seed, probe_options);
+        plasticity_csv->add(std::to_string(r.env_step) + ',' + csv_number(m.dormant_ratio) + ',' +
+                            std::to_string(m.srank) + ',' + csv_number(m.feature_norm));
+        if (!o.quiet && !tty)
+          std::printf("step %lld  critic features: dormant %.3f  srank %lld  norm %.4g\n",
+                      static_cast<long long>(r.env_step), m.dormant_ratio,
+                      static_cast<long long>(m.srank), m.feature_norm);
+      }
     }
     std::fflush(stdout);
   };

@@ -421,6 +421,60 @@ TEST_F(SimbaSacCli, FlagsThatDoNotApplyToTheAlgorithmAreRefused) {
   EXPECT_FALSE(fs::exists(dir_ / "never"));
 }
 
+// --algo simbav2 trains SAC with SimbaV2 networks on the same preset: the summary records the
+// algorithm and its configuration (the preset's widths, the schedule over steps x replay ratio
+// updates), the checkpoint holds a SimbaV2Sac; a run resumed in a fresh process (with its schedule
+// length fixed) ends where an uninterrupted one does; a change of --steps changes the schedule,
+// so that resume is refused; flags that do not apply are refused with status 2.
+TEST_F(SimbaSacCli, SimbaV2RunsOnThePresetResumesBitIdenticallyAndRefusesForeignFlags) {
+  const std::string v2 = kTiny + " --algo simbav2";
+  const Result r = run(v2 + " --steps 200 --out " + dir("v2"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto rows = lines(slurp(dir_ / "v2" / "progress.csv"));
+  ASSERT_EQ(rows.size(), 4u);
+  const auto last = fields(rows[3]);
+  ASSERT_EQ(last.size(), 10u) << rows[3];
+  EXPECT_LT(std::stod(last[2]), 0) << "Pendulum returns are negative";
+  EXPECT_NE(last[4], "nan") << "a critic loss after warm-up";
+  EXPECT_NE(last[6], "nan") << "SimbaV2 has a temperature";
+  const std::string summary = slurp(dir_ / "v2" / "summary.json");
+  EXPECT_EQ(json_value(summary, "algo"), "\"simbav2\"");
+  EXPECT_EQ(json_value(summary, "updates"), "100");
+  EXPECT_EQ(json_value(summary, "num_critics"), "1");  // Pendulum cannot terminate
+  EXPECT_EQ(json_value(summary, "critic.hidden"), "8");
+  EXPECT_EQ(json_value(summary, "lr_decay_updates"), "200");  // 200 steps x replay ratio 1
+  EXPECT_EQ(json_value(summary, "warmup_steps"), "100");
+  const simba::CheckpointReader checkpoint((dir_ / "v2" / "checkpoint.simba").string());
+  EXPECT_TRUE(checkpoint.has_section("simbav2_sac.config"));
+  EXPECT_FALSE(checkpoint.has_section("sac.config"));
+
+  // Longer with the schedule of the first run: refused without --lr-decay-updates (another
+  // configuration), bit-identical to an uninterrupted run with it.
+  const Result longer = run(v2 + " --steps 300 --resume " + dir("v2"));
+  EXPECT_NE(longer.status, 0);
+  EXPECT_TRUE(contains(longer.err, "lr_decay_updates")) << longer.err;
+  const Result resumed = run(v2 + " --steps 300 --lr-decay-updates 200 --resume " + dir("v2"));
+  ASSERT_EQ(resumed.status, 0) << resumed.err;
+  ASSERT_EQ(run(v2 + " --steps 300 --lr-decay-updates 200 --out " + dir("straight")).status, 0);
+  const std::string a = slurp(dir_ / "straight" / "summary.json");
+  const std::string b = slurp(dir_ / "v2" / "summary.json");
+  EXPECT_EQ(json_value(b, "env_steps"), "300");
+  EXPECT_EQ(json_value(a, "parameter_checksum"), json_value(b, "parameter_checksum"));
+  EXPECT_EQ(json_value(a, "final_eval_return_mean"), json_value(b, "final_eval_return_mean"));
+
+  for (const std::string& args :
+       {std::string("--actor-arch mlp"), std::string("--critic-arch simba"),
+        std::string("--lr 1e-3"), std::string("--log-plasticity")}) {
+    const Result bad = run(v2 + " " + args + " --out " + dir("never"));
+    EXPECT_EQ(bad.status, 2) << args;
+    EXPECT_TRUE(contains(bad.err, "does not apply to --algo simbav2")) << args << ": " << bad.err;
+  }
+  const Result sac = run(kTiny + " --lr-decay-updates 10 --out " + dir("never"));
+  EXPECT_EQ(sac.status, 2);
+  EXPECT_TRUE(contains(sac.err, "--lr-decay-updates is --algo simbav2's")) << sac.err;
+  EXPECT_FALSE(fs::exists(dir_ / "never"));
+}
+
 TEST_F(SimbaSacCli, LqrRunsReportThePolicyAgainstTheOptimum) {
   ASSERT_EQ(run(kTiny + " --steps 150 --out " + dir("pendulum")).status, 0);
   const std::string pendulum = slurp(dir_ / "pendulum" / "summary.json");
