@@ -390,7 +390,7 @@ TEST(Td3, BadInputsThrowClearlyAndChangeNothing) {
   nan.terminated(0, 1) = 2;
   expect_message(
       [&] { agent.update(nan.obs, nan.action, nan.reward, nan.next_obs, nan.terminated); },
-      "domain_error", "terminated(0, 1) is outside [0, 1]");
+      "domain_error", "terminated(0, 1) = 2.000000 is outside [0, 1]");
   Eigen::VectorXd bad_obs = Eigen::VectorXd::Zero(kObs);
   bad_obs(0) = std::nan("");
   expect_message([&] { agent.act(bad_obs, false); }, "invalid_argument",

@@ -410,17 +410,24 @@ TEST(SimbaV2Sac, RejectsBadInputAndStaysUnchanged) {
   const Rng rng = agent.rng();
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float inf = std::numeric_limits<float>::infinity();
-  const auto expect_message = [&](Batch<float> b, const std::string& fragment) {
+  // Shape errors throw std::invalid_argument, non-finite or out-of-range values std::domain_error
+  // (as Sac and Td3).
+  const auto expect_message = [&](Batch<float> b, const std::string& fragment,
+                                  bool shape_error = false) {
     try {
       agent.update(b);
       ADD_FAILURE() << "no throw, expected " << fragment;
+    } catch (const std::domain_error& e) {
+      EXPECT_FALSE(shape_error) << e.what();
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
     } catch (const std::invalid_argument& e) {
+      EXPECT_TRUE(shape_error) << e.what();
       EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
     }
   };
   Batch<float> b = random_batch<float>(4);
   b.obs(1, 2) = nan;
-  expect_message(b, "obs(1, 2) is not finite");
+  expect_message(b, "SimbaV2Sac::update: obs(1, 2) is not finite");
   b = random_batch<float>(4);
   b.reward(0, 6) = inf;
   expect_message(b, "reward(0, 6) is not finite");
@@ -432,10 +439,10 @@ TEST(SimbaV2Sac, RejectsBadInputAndStaysUnchanged) {
   expect_message(b, "terminated(0, 3) = 2");
   b = random_batch<float>(4);
   b.action = Matrix<float>::Zero(kAct + 1, kBatch);
-  expect_message(b, "action");
+  expect_message(b, "action has shape", true);
   b = random_batch<float>(4);
   b.reward = Matrix<float>::Zero(1, kBatch - 1);
-  expect_message(b, "reward");
+  expect_message(b, "reward has shape", true);
   EXPECT_EQ(all_parameters(agent), params);
   EXPECT_EQ(agent.rng(), rng);
   EXPECT_EQ(agent.updates(), 0);

@@ -21,3 +21,4 @@
 #include "simba/rl/td3_config.hpp"
 #include "simba/rl/trainer.hpp"
 #include "simba/rl/trainer_agent.hpp"
+#include "simba/rl/transition_batch_checks.hpp"

@@ -17,6 +17,7 @@
 #include "simba/optim/adamw.hpp"
 #include "simba/rl/networks.hpp"
 #include "simba/rl/sac_config.hpp"
+#include "simba/rl/transition_batch_checks.hpp"
 
 namespace simba {
 
@@ -148,7 +149,8 @@ class Sac {
                         const ConstMatrixRef<Scalar>& next_obs,
                         const ConstMatrixRef<Scalar>& terminated) {
     const Index batch = obs.cols();
-    check_batch(obs, action, reward, next_obs, terminated);
+    check_transition_batch<Scalar>("Sac::update", obs_dim_, act_dim_, obs, action, reward, next_obs,
+                                   terminated);
     // The whole update (forward, backward, optimisers) flushes subnormals: see core/denormals.hpp.
     const FlushDenormalsScope flush;
     normalize_batch(obs, next_obs);
@@ -360,38 +362,6 @@ class Sac {
     throw std::domain_error(
         "Sac::act: the action is not finite (the observation is so large that the networks "
         "overflow the agent's scalar); nothing changed");
-  }
-
-  void check_batch(const ConstMatrixRef<Scalar>& obs, const ConstMatrixRef<Scalar>& action,
-                   const ConstMatrixRef<Scalar>& reward, const ConstMatrixRef<Scalar>& next_obs,
-                   const ConstMatrixRef<Scalar>& terminated) const {
-    const Index b = obs.cols();
-    require(b > 0, "Sac::update", "empty batch");
-    require_shape("Sac::update", "obs", obs, obs_dim_, kAnyDim);
-    require_shape("Sac::update", "action", action, act_dim_, b);
-    require_shape("Sac::update", "reward", reward, 1, b);
-    require_shape("Sac::update", "next_obs", next_obs, obs_dim_, b);
-    require_shape("Sac::update", "terminated", terminated, 1, b);
-    require_finite("obs", obs);
-    require_finite("action", action);
-    require_finite("reward", reward);
-    require_finite("next_obs", next_obs);
-    require_finite("terminated", terminated);
-    for (Index j = 0; j < b; ++j)
-      if (!(terminated(0, j) >= 0 && terminated(0, j) <= 1))
-        throw std::domain_error("Sac::update: terminated(0, " + std::to_string(j) +
-                                ") is outside [0, 1]; the agent is unchanged");
-  }
-
-  static void require_finite(const char* what, const ConstMatrixRef<Scalar>& m) {
-    if (m.allFinite()) return;
-    for (Index j = 0; j < m.cols(); ++j)
-      for (Index i = 0; i < m.rows(); ++i)
-        if (!std::isfinite(m(i, j)))
-          throw std::domain_error(std::string("Sac::update: ") + what + "(" + std::to_string(i) +
-                                  ", " + std::to_string(j) + ") is not finite (" +
-                                  std::to_string(static_cast<double>(m(i, j))) +
-                                  "); the agent is unchanged");
   }
 
   // min_q_ (1 x B) = min over networks of their forward on x; argmin_ records which one.

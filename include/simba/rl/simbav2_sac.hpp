@@ -22,6 +22,7 @@
 #include "simba/optim/adamw.hpp"
 #include "simba/rl/sac_config.hpp"
 #include "simba/rl/simbav2_sac_config.hpp"
+#include "simba/rl/transition_batch_checks.hpp"
 #include "simba/v2/categorical_projection.hpp"
 #include "simba/v2/reward_scaler.hpp"
 #include "simba/v2/simbav2_networks.hpp"
@@ -123,15 +124,17 @@ class SimbaV2Sac {
   // temperature from the actor step's entropy; (3) critic(s) against the projected target of the
   // updated actor and temperature, Adam step, projection; (4) Polyak update of the target(s),
   // not projected. Each optimiser's step k uses learning_rate_at(k - 1).
-  // Every input is checked first: a wrong shape, a NaN or infinite value, or a terminated outside
-  // [0, 1] throws std::invalid_argument naming the input and entry, and the agent is unchanged.
+  // Every input is checked first (check_transition_batch, rl/transition_batch_checks.hpp): a
+  // wrong shape throws std::invalid_argument, a NaN or infinite value or a terminated outside
+  // [0, 1] std::domain_error, naming the input and entry, and the agent is unchanged.
   // Runs with subnormals flushed to zero (FlushDenormalsScope), as Sac::update.
   SimbaV2SacUpdateStats update(const ConstMatrixRef<Scalar>& obs,
                                const ConstMatrixRef<Scalar>& action,
                                const ConstMatrixRef<Scalar>& reward,
                                const ConstMatrixRef<Scalar>& next_obs,
                                const ConstMatrixRef<Scalar>& terminated) {
-    check_batch(obs, action, reward, next_obs, terminated);
+    check_transition_batch<Scalar>("SimbaV2Sac::update", obs_dim_, act_dim_, obs, action, reward,
+                                   next_obs, terminated);
     const FlushDenormalsScope flush;
     const Index batch = obs.cols();
     normalize_batch(obs, next_obs);
@@ -351,39 +354,6 @@ class SimbaV2Sac {
   void step(AdamW<Scalar>& opt) {
     opt.set_lr(learning_rate_at(opt.step_count()));
     opt.step();
-  }
-
-  void check_batch(const ConstMatrixRef<Scalar>& obs, const ConstMatrixRef<Scalar>& action,
-                   const ConstMatrixRef<Scalar>& reward, const ConstMatrixRef<Scalar>& next_obs,
-                   const ConstMatrixRef<Scalar>& terminated) const {
-    const char* where = "SimbaV2Sac::update";
-    const Index b = obs.cols();
-    require(b > 0, where, "empty batch");
-    require_shape(where, "obs", obs, obs_dim_, kAnyDim);
-    require_shape(where, "action", action, act_dim_, b);
-    require_shape(where, "reward", reward, 1, b);
-    require_shape(where, "next_obs", next_obs, obs_dim_, b);
-    require_shape(where, "terminated", terminated, 1, b);
-    require_finite("obs", obs);
-    require_finite("action", action);
-    require_finite("reward", reward);
-    require_finite("next_obs", next_obs);
-    require_finite("terminated", terminated);
-    for (Index j = 0; j < b; ++j)
-      if (!(terminated(0, j) >= 0 && terminated(0, j) <= 1))
-        throw std::invalid_argument(std::string(where) + ": terminated(0, " + std::to_string(j) +
-                                    ") = " + std::to_string(static_cast<double>(terminated(0, j))) +
-                                    " is outside [0, 1]; the agent is unchanged");
-  }
-  static void require_finite(const char* what, const ConstMatrixRef<Scalar>& m) {
-    if (m.allFinite()) return;
-    for (Index j = 0; j < m.cols(); ++j)
-      for (Index i = 0; i < m.rows(); ++i)
-        if (!std::isfinite(m(i, j)))
-          throw std::invalid_argument(
-              std::string("SimbaV2Sac::update: ") + what + "(" + std::to_string(i) + ", " +
-              std::to_string(j) + ") is not finite (" +
-              std::to_string(static_cast<double>(m(i, j))) + "); the agent is unchanged");
   }
 
   // Forward of every network on x; min_q_ (1 x B) the lowest expected Q, argmin_ which network

@@ -22,6 +22,7 @@
 #include "simba/rl/networks.hpp"
 #include "simba/rl/sac_config.hpp"
 #include "simba/rl/td3_config.hpp"
+#include "simba/rl/transition_batch_checks.hpp"
 
 namespace simba {
 
@@ -134,7 +135,8 @@ class Td3 {
                         const ConstMatrixRef<Scalar>& reward,
                         const ConstMatrixRef<Scalar>& next_obs,
                         const ConstMatrixRef<Scalar>& terminated) {
-    check_batch(obs, action, reward, next_obs, terminated);
+    check_transition_batch<Scalar>("Td3::update", obs_dim_, act_dim_, obs, action, reward, next_obs,
+                                   terminated);
     const FlushDenormalsScope flush;
     obs_n_ = rsnorm_.forward(obs);
     next_n_ = rsnorm_.forward(next_obs);
@@ -298,38 +300,6 @@ class Td3 {
     c.eps = config_.adam_eps;
     c.weight_decay = wd;
     return c;
-  }
-
-  void check_batch(const ConstMatrixRef<Scalar>& obs, const ConstMatrixRef<Scalar>& action,
-                   const ConstMatrixRef<Scalar>& reward, const ConstMatrixRef<Scalar>& next_obs,
-                   const ConstMatrixRef<Scalar>& terminated) const {
-    const Index b = obs.cols();
-    require(b > 0, "Td3::update", "empty batch");
-    require_shape("Td3::update", "obs", obs, obs_dim_, kAnyDim);
-    require_shape("Td3::update", "action", action, act_dim_, b);
-    require_shape("Td3::update", "reward", reward, 1, b);
-    require_shape("Td3::update", "next_obs", next_obs, obs_dim_, b);
-    require_shape("Td3::update", "terminated", terminated, 1, b);
-    require_finite("obs", obs);
-    require_finite("action", action);
-    require_finite("reward", reward);
-    require_finite("next_obs", next_obs);
-    require_finite("terminated", terminated);
-    for (Index j = 0; j < b; ++j)
-      if (!(terminated(0, j) >= 0 && terminated(0, j) <= 1))
-        throw std::domain_error("Td3::update: terminated(0, " + std::to_string(j) +
-                                ") is outside [0, 1]; the agent is unchanged");
-  }
-
-  static void require_finite(const char* what, const ConstMatrixRef<Scalar>& m) {
-    if (m.allFinite()) return;
-    for (Index j = 0; j < m.cols(); ++j)
-      for (Index i = 0; i < m.rows(); ++i)
-        if (!std::isfinite(m(i, j)))
-          throw std::domain_error(std::string("Td3::update: ") + what + "(" + std::to_string(i) +
-                                  ", " + std::to_string(j) + ") is not finite (" +
-                                  std::to_string(static_cast<double>(m(i, j))) +
-                                  "); the agent is unchanged");
   }
 
   Td3Config config_;
