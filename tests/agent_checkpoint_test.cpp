@@ -351,11 +351,9 @@ std::vector<unsigned char> edited_checkpoint(
     const Trainer<Env>& t, const std::function<void(SacCheckpointState<float>&)>& edit_agent,
     const std::function<void(TrainerLoopState&)>& edit_loop) {
   CheckpointWriter w;
-  detail::write_sac_config(w, t.agent(), "sac.config");
   SacCheckpointState<float> s = sac_state(t.agent());
   if (edit_agent) edit_agent(s);
-  CheckpointOutArchive agent_out(w, "sac.");
-  describe(agent_out, s, t.agent());
+  write_staged_agent<float>(w, t.agent(), "sac.", sac_config_fields(t.agent().config()), s);
   TrainerLoopState loop = t.loop_state();
   if (edit_loop) edit_loop(loop);
   CheckpointOutArchive loop_out(w);

@@ -16,6 +16,7 @@
 #include "simba/rl/simbav2_checkpoint.hpp"
 #include "simba/rl/simbav2_sac.hpp"
 #include "simba/rl/simbav2_sac_config.hpp"
+#include "simba/rl/staged_agent_checkpoint.hpp"
 #include "simba/rl/td3.hpp"
 #include "simba/rl/td3_checkpoint.hpp"
 #include "simba/rl/td3_config.hpp"

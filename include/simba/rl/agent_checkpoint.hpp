@@ -2,10 +2,10 @@
 // temperature, the three optimisers' moments and step counts, the shared RSNorm statistics, the
 // agent's random engine and its update counter.
 //
-// Loading is staged: read_sac() reads and validates every section against an existing agent
-// without touching it, apply_sac() then assigns and cannot fail. A loader that combines several
-// objects (the Trainer's checkpoint) reads them all first, then applies them all, so a refused file
-// leaves every running object unchanged.
+// Loading is staged (rl/staged_agent_checkpoint.hpp): read_sac() reads and validates every section
+// against an existing agent without touching it, apply_sac() then assigns and cannot fail. A loader
+// that combines several objects (the Trainer's checkpoint) reads them all first, then applies them
+// all, so a refused file leaves every running object unchanged.
 //
 // Sections (prefix "sac."):
 //   config            string scalar type, i64 obs_dim, i64 act_dim, u64 n, n x (string key,
@@ -36,6 +36,7 @@
 #include "simba/optim/adamw_checkpoint.hpp"
 #include "simba/rl/sac.hpp"
 #include "simba/rl/sac_config.hpp"
+#include "simba/rl/staged_agent_checkpoint.hpp"
 
 namespace simba {
 
@@ -48,8 +49,8 @@ inline std::string exact_text(double v) {
 
 // Every field of a SacConfig as (name, text) pairs, in declaration order. Used to store the
 // configuration in checkpoints (and to compare it on load) and to print it.
-inline std::vector<std::pair<std::string, std::string>> sac_config_fields(const SacConfig& c) {
-  std::vector<std::pair<std::string, std::string>> f;
+inline ConfigFields sac_config_fields(const SacConfig& c) {
+  ConfigFields f;
   const auto net = [&](const std::string& name, const NetworkConfig& n) {
     f.emplace_back(name + ".arch", n.arch);
     f.emplace_back(name + ".hidden", std::to_string(n.hidden));
@@ -96,27 +97,10 @@ struct SacCheckpointState {
 // write_sac and read_sac. `agent` gives the layouts and dimensions the state must fit.
 template <class Archive, typename Scalar>
 void describe(Archive& a, SacCheckpointState<Scalar>& s, const Sac<Scalar>& agent) {
-  const auto critics = static_cast<std::size_t>(agent.num_critics());
   describe_parameters(a, "actor.parameters", s.actor, agent.actor().params());
   describe_adamw(a, "actor.adamw", s.actor_opt, agent.actor_optimizer());
-  s.critics.resize(critics);
-  s.critic_opts.resize(critics);
-  s.targets.resize(critics);
-  for (std::size_t i = 0; i < critics; ++i) {
-    const std::string k = std::to_string(i);
-    const int c = static_cast<int>(i);
-    describe_parameters(a, "critic" + k + ".parameters", s.critics[i], agent.critic(c).params());
-    describe_adamw(a, "critic" + k + ".adamw", s.critic_opts[i], agent.critic_optimizer(c));
-    describe_parameters(a, "target" + k + ".parameters", s.targets[i],
-                        agent.target_critic(c).params());
-  }
-  describe_parameters(a, "temperature.parameters", s.temperature, agent.temperature());
-  // The temperature is exp(log_alpha): it must be a positive finite number, not only log_alpha.
-  const double alpha = std::exp(static_cast<double>(s.temperature(0)));
-  a.check(std::isfinite(alpha) && alpha > 0,
-          "section '" + a.name("temperature.parameters") +
-              "': log_alpha is outside the range where exp(log_alpha) is finite and positive");
-  describe_adamw(a, "temperature.adamw", s.temperature_opt, agent.temperature_optimizer());
+  describe_critics(a, s, agent, "adamw");
+  describe_temperature(a, s, agent, "adamw");
   describe_running_norm(a, "rsnorm", s.rsnorm, agent.rsnorm());
   a.section("state");
   a.rng("random engine", s.rng);
@@ -129,11 +113,7 @@ SacCheckpointState<Scalar> sac_state(const Sac<Scalar>& agent) {
   SacCheckpointState<Scalar> s;
   s.actor = agent.actor().params().values();
   s.actor_opt = adamw_state(agent.actor_optimizer());
-  for (int i = 0; i < agent.num_critics(); ++i) {
-    s.critics.push_back(agent.critic(i).params().values());
-    s.critic_opts.push_back(adamw_state(agent.critic_optimizer(i)));
-    s.targets.push_back(agent.target_critic(i).params().values());
-  }
+  capture_critics(s, agent);
   s.temperature = agent.temperature().values();
   s.temperature_opt = adamw_state(agent.temperature_optimizer());
   s.rsnorm = running_norm_statistics(agent.rsnorm());
@@ -142,64 +122,10 @@ SacCheckpointState<Scalar> sac_state(const Sac<Scalar>& agent) {
   return s;
 }
 
-namespace detail {
-
-template <typename Scalar>
-void write_sac_config(CheckpointWriter& w, const Sac<Scalar>& agent, const std::string& section) {
-  w.begin_section(section);
-  w.write_string(detail::scalar_type_name<Scalar>());
-  w.write_i64(static_cast<std::int64_t>(agent.observation_dim()));
-  w.write_i64(static_cast<std::int64_t>(agent.action_dim()));
-  const auto fields = sac_config_fields(agent.config());
-  w.write_u64(fields.size());
-  for (const auto& [key, value] : fields) {
-    w.write_string(key);
-    w.write_string(value);
-  }
-}
-
-// Throws kLayout naming the first difference between the file's configuration and the agent's.
-template <typename Scalar>
-void check_sac_config(const CheckpointReader& reader, const Sac<Scalar>& agent,
-                      const std::string& section) {
-  SectionReader r = reader.section(section);
-  const std::string type = r.read_string();
-  if (type != detail::scalar_type_name<Scalar>())
-    r.fail("the file holds a " + type + " agent, this agent is " +
-           detail::scalar_type_name<Scalar>());
-  const std::int64_t obs_dim = r.read_i64(), act_dim = r.read_i64();
-  if (obs_dim != agent.observation_dim() || act_dim != agent.action_dim())
-    r.fail("the file's agent has observation/action dimensions " + std::to_string(obs_dim) + "/" +
-           std::to_string(act_dim) + ", this agent " + std::to_string(agent.observation_dim()) +
-           "/" + std::to_string(agent.action_dim()));
-  const auto expected = sac_config_fields(agent.config());
-  const std::uint64_t n = r.read_u64();
-  for (std::uint64_t k = 0; k < n; ++k) {
-    const std::string key = r.read_string(), value = r.read_string();
-    if (k >= expected.size()) r.fail("unknown configuration field '" + key + "' in the file");
-    const auto& [want_key, want_value] = expected[static_cast<std::size_t>(k)];
-    if (key != want_key)
-      r.fail("configuration field " + std::to_string(k) + " is '" + key + "' in the file, '" +
-             want_key + "' expected");
-    if (value != want_value)
-      r.fail("configuration differs: " + key + " is " + value + " in the file, " + want_value +
-             " in this agent");
-  }
-  if (n < expected.size())
-    r.fail("configuration field '" + expected[static_cast<std::size_t>(n)].first +
-           "' is missing from the file");
-  r.expect_end();
-}
-
-}  // namespace detail
-
 // Appends the agent's sections, named `prefix` + the names above.
 template <typename Scalar>
 void write_sac(CheckpointWriter& w, const Sac<Scalar>& agent, const std::string& prefix = "sac.") {
-  detail::write_sac_config(w, agent, prefix + "config");
-  SacCheckpointState<Scalar> s = sac_state(agent);
-  CheckpointOutArchive out(w, prefix);
-  describe(out, s, agent);
+  write_staged_agent<Scalar>(w, agent, prefix, sac_config_fields(agent.config()), sac_state(agent));
 }
 
 // Reads and validates the agent's sections against `agent` (not modified). Throws CheckpointError:
@@ -211,12 +137,8 @@ void write_sac(CheckpointWriter& w, const Sac<Scalar>& agent, const std::string&
 template <typename Scalar>
 SacCheckpointState<Scalar> read_sac(const CheckpointReader& reader, const Sac<Scalar>& agent,
                                     const std::string& prefix = "sac.") {
-  detail::check_sac_config(reader, agent, prefix + "config");
-  SacCheckpointState<Scalar> s;
-  CheckpointInArchive in(reader, prefix);
-  describe(in, s, agent);
-  in.finish();
-  return s;
+  return read_staged_agent<Scalar, SacCheckpointState<Scalar>>(reader, agent, prefix,
+                                                               sac_config_fields(agent.config()));
 }
 
 // Assigns a state read_sac() validated against this agent (or one of the same configuration).
@@ -225,17 +147,10 @@ SacCheckpointState<Scalar> read_sac(const CheckpointReader& reader, const Sac<Sc
 template <typename Scalar>
 void apply_sac(Sac<Scalar>& agent, const SacCheckpointState<Scalar>& s) {
   agent.actor().params().values() = s.actor;
-  agent.actor_optimizer().set_state(s.actor_opt.exp_avg, s.actor_opt.exp_avg_sq, s.actor_opt.step);
-  for (int i = 0; i < agent.num_critics(); ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    agent.critic(i).params().values() = s.critics[k];
-    agent.critic_optimizer(i).set_state(s.critic_opts[k].exp_avg, s.critic_opts[k].exp_avg_sq,
-                                        s.critic_opts[k].step);
-    agent.target_critic(i).params().values() = s.targets[k];
-  }
+  apply_adamw_state(agent.actor_optimizer(), s.actor_opt);
+  apply_critics(agent, s);
   agent.temperature().values() = s.temperature;
-  agent.temperature_optimizer().set_state(s.temperature_opt.exp_avg, s.temperature_opt.exp_avg_sq,
-                                          s.temperature_opt.step);
+  apply_adamw_state(agent.temperature_optimizer(), s.temperature_opt);
   agent.rsnorm().set_statistics(s.rsnorm.mean, s.rsnorm.var, s.rsnorm.count);
   agent.rng() = s.rng;
   agent.set_updates(s.updates);
@@ -278,13 +193,9 @@ void load_agent(std::istream& in, Sac<Scalar>& agent) {
 template <typename Scalar>
 std::uint32_t parameter_checksum(const Sac<Scalar>& agent) {
   std::uint32_t crc = 0;
-  const auto add = [&](const Vector<Scalar>& v) {
-    crc = crc32(v.data(), static_cast<std::size_t>(v.size()) * sizeof(Scalar), crc);
-  };
-  add(agent.actor().params().values());
-  for (int i = 0; i < agent.num_critics(); ++i) add(agent.critic(i).params().values());
-  for (int i = 0; i < agent.num_critics(); ++i) add(agent.target_critic(i).params().values());
-  add(agent.temperature().values());
+  detail::crc32_add(crc, agent.actor().params().values());
+  detail::crc32_add_critics(crc, agent);
+  detail::crc32_add(crc, agent.temperature().values());
   return crc;
 }
 

@@ -1,8 +1,9 @@
 // Checkpoint sections for a whole SimbaV2Sac agent: its configuration, actor, critics, target
 // critics, temperature, the three Adam optimisers' moments and step counts (the step counts are
 // the learning-rate schedule's position), the RSNorm statistics, the reward scaler's statistics,
-// the agent's random engine and its update counter. Staged like agent_checkpoint.hpp: read (and
-// validate everything) first, then apply, so a refused image leaves the agent unchanged.
+// the agent's random engine and its update counter. Staged like Sac's
+// (rl/staged_agent_checkpoint.hpp): read (and validate everything) first, then apply, so a refused
+// image leaves the agent unchanged.
 //
 // Sections (prefix "simbav2_sac."):
 //   config            string scalar type, i64 obs_dim, i64 act_dim, u64 n, n x (key, value):
@@ -30,6 +31,7 @@
 #include "simba/optim/adamw_checkpoint.hpp"
 #include "simba/rl/simbav2_sac.hpp"
 #include "simba/rl/simbav2_sac_config.hpp"
+#include "simba/rl/staged_agent_checkpoint.hpp"
 #include "simba/rl/trainer_agent.hpp"
 #include "simba/v2/reward_scaler.hpp"
 
@@ -49,26 +51,10 @@ struct SimbaV2SacCheckpointState {
 
 template <class Archive, typename Scalar>
 void describe(Archive& a, SimbaV2SacCheckpointState<Scalar>& s, const SimbaV2Sac<Scalar>& agent) {
-  const auto critics = static_cast<std::size_t>(agent.num_critics());
   describe_parameters(a, "actor.parameters", s.actor, agent.actor().params());
   describe_adamw(a, "actor.adam", s.actor_opt, agent.actor_optimizer());
-  s.critics.resize(critics);
-  s.critic_opts.resize(critics);
-  s.targets.resize(critics);
-  for (std::size_t i = 0; i < critics; ++i) {
-    const std::string k = std::to_string(i);
-    const int c = static_cast<int>(i);
-    describe_parameters(a, "critic" + k + ".parameters", s.critics[i], agent.critic(c).params());
-    describe_adamw(a, "critic" + k + ".adam", s.critic_opts[i], agent.critic_optimizer(c));
-    describe_parameters(a, "target" + k + ".parameters", s.targets[i],
-                        agent.target_critic(c).params());
-  }
-  describe_parameters(a, "temperature.parameters", s.temperature, agent.temperature());
-  const double alpha = std::exp(static_cast<double>(s.temperature(0)));
-  a.check(std::isfinite(alpha) && alpha > 0,
-          "section '" + a.name("temperature.parameters") +
-              "': log_alpha is outside the range where exp(log_alpha) is finite and positive");
-  describe_adamw(a, "temperature.adam", s.temperature_opt, agent.temperature_optimizer());
+  describe_critics(a, s, agent, "adam");
+  describe_temperature(a, s, agent, "adam");
   describe_running_norm(a, "rsnorm", s.rsnorm, agent.rsnorm());
   agent.reward_scaler().describe(a, "reward_scaler", s.reward);
   a.section("state");
@@ -81,11 +67,7 @@ SimbaV2SacCheckpointState<Scalar> simbav2_sac_state(const SimbaV2Sac<Scalar>& ag
   SimbaV2SacCheckpointState<Scalar> s;
   s.actor = agent.actor().params().values();
   s.actor_opt = adamw_state(agent.actor_optimizer());
-  for (int i = 0; i < agent.num_critics(); ++i) {
-    s.critics.push_back(agent.critic(i).params().values());
-    s.critic_opts.push_back(adamw_state(agent.critic_optimizer(i)));
-    s.targets.push_back(agent.target_critic(i).params().values());
-  }
+  capture_critics(s, agent);
   s.temperature = agent.temperature().values();
   s.temperature_opt = adamw_state(agent.temperature_optimizer());
   s.rsnorm = running_norm_statistics(agent.rsnorm());
@@ -95,64 +77,11 @@ SimbaV2SacCheckpointState<Scalar> simbav2_sac_state(const SimbaV2Sac<Scalar>& ag
   return s;
 }
 
-namespace detail {
-
-template <typename Scalar>
-void write_simbav2_sac_config(CheckpointWriter& w, const SimbaV2Sac<Scalar>& agent,
-                              const std::string& section) {
-  w.begin_section(section);
-  w.write_string(detail::scalar_type_name<Scalar>());
-  w.write_i64(static_cast<std::int64_t>(agent.observation_dim()));
-  w.write_i64(static_cast<std::int64_t>(agent.action_dim()));
-  const auto fields = simbav2_sac_config_fields(agent.config());
-  w.write_u64(fields.size());
-  for (const auto& [key, value] : fields) {
-    w.write_string(key);
-    w.write_string(value);
-  }
-}
-
-template <typename Scalar>
-void check_simbav2_sac_config(const CheckpointReader& reader, const SimbaV2Sac<Scalar>& agent,
-                              const std::string& section) {
-  SectionReader r = reader.section(section);
-  const std::string type = r.read_string();
-  if (type != detail::scalar_type_name<Scalar>())
-    r.fail("the file holds a " + type + " agent, this agent is " +
-           detail::scalar_type_name<Scalar>());
-  const std::int64_t obs_dim = r.read_i64(), act_dim = r.read_i64();
-  if (obs_dim != agent.observation_dim() || act_dim != agent.action_dim())
-    r.fail("the file's agent has observation/action dimensions " + std::to_string(obs_dim) + "/" +
-           std::to_string(act_dim) + ", this agent " + std::to_string(agent.observation_dim()) +
-           "/" + std::to_string(agent.action_dim()));
-  const auto expected = simbav2_sac_config_fields(agent.config());
-  const std::uint64_t n = r.read_u64();
-  for (std::uint64_t k = 0; k < n; ++k) {
-    const std::string key = r.read_string(), value = r.read_string();
-    if (k >= expected.size()) r.fail("unknown configuration field '" + key + "' in the file");
-    const auto& [want_key, want_value] = expected[static_cast<std::size_t>(k)];
-    if (key != want_key)
-      r.fail("configuration field " + std::to_string(k) + " is '" + key + "' in the file, '" +
-             want_key + "' expected");
-    if (value != want_value)
-      r.fail("configuration differs: " + key + " is " + value + " in the file, " + want_value +
-             " in this agent");
-  }
-  if (n < expected.size())
-    r.fail("configuration field '" + expected[static_cast<std::size_t>(n)].first +
-           "' is missing from the file");
-  r.expect_end();
-}
-
-}  // namespace detail
-
 template <typename Scalar>
 void write_simbav2_sac(CheckpointWriter& w, const SimbaV2Sac<Scalar>& agent,
                        const std::string& prefix = "simbav2_sac.") {
-  detail::write_simbav2_sac_config(w, agent, prefix + "config");
-  SimbaV2SacCheckpointState<Scalar> s = simbav2_sac_state(agent);
-  CheckpointOutArchive out(w, prefix);
-  describe(out, s, agent);
+  write_staged_agent<Scalar>(w, agent, prefix, simbav2_sac_config_fields(agent.config()),
+                             simbav2_sac_state(agent));
 }
 
 // Reads and validates against `agent` (not modified); CheckpointError (kLayout) names the first
@@ -162,29 +91,18 @@ template <typename Scalar>
 SimbaV2SacCheckpointState<Scalar> read_simbav2_sac(const CheckpointReader& reader,
                                                    const SimbaV2Sac<Scalar>& agent,
                                                    const std::string& prefix = "simbav2_sac.") {
-  detail::check_simbav2_sac_config(reader, agent, prefix + "config");
-  SimbaV2SacCheckpointState<Scalar> s;
-  CheckpointInArchive in(reader, prefix);
-  describe(in, s, agent);
-  in.finish();
-  return s;
+  return read_staged_agent<Scalar, SimbaV2SacCheckpointState<Scalar>>(
+      reader, agent, prefix, simbav2_sac_config_fields(agent.config()));
 }
 
 // Assigns a state read_simbav2_sac() validated against an agent of this configuration.
 template <typename Scalar>
 void apply_simbav2_sac(SimbaV2Sac<Scalar>& agent, const SimbaV2SacCheckpointState<Scalar>& s) {
   agent.actor().params().values() = s.actor;
-  agent.actor_optimizer().set_state(s.actor_opt.exp_avg, s.actor_opt.exp_avg_sq, s.actor_opt.step);
-  for (int i = 0; i < agent.num_critics(); ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    agent.critic(i).params().values() = s.critics[k];
-    agent.critic_optimizer(i).set_state(s.critic_opts[k].exp_avg, s.critic_opts[k].exp_avg_sq,
-                                        s.critic_opts[k].step);
-    agent.target_critic(i).params().values() = s.targets[k];
-  }
+  apply_adamw_state(agent.actor_optimizer(), s.actor_opt);
+  apply_critics(agent, s);
   agent.temperature().values() = s.temperature;
-  agent.temperature_optimizer().set_state(s.temperature_opt.exp_avg, s.temperature_opt.exp_avg_sq,
-                                          s.temperature_opt.step);
+  apply_adamw_state(agent.temperature_optimizer(), s.temperature_opt);
   agent.rsnorm().set_statistics(s.rsnorm.mean, s.rsnorm.var, s.rsnorm.count);
   agent.reward_scaler().set_statistics(s.reward);
   agent.rng() = s.rng;
@@ -222,13 +140,9 @@ void load_agent(const std::string& path, SimbaV2Sac<Scalar>& agent) {
 template <typename Scalar>
 std::uint32_t parameter_checksum(const SimbaV2Sac<Scalar>& agent) {
   std::uint32_t crc = 0;
-  const auto add = [&](const Vector<Scalar>& v) {
-    crc = crc32(v.data(), static_cast<std::size_t>(v.size()) * sizeof(Scalar), crc);
-  };
-  add(agent.actor().params().values());
-  for (int i = 0; i < agent.num_critics(); ++i) add(agent.critic(i).params().values());
-  for (int i = 0; i < agent.num_critics(); ++i) add(agent.target_critic(i).params().values());
-  add(agent.temperature().values());
+  detail::crc32_add(crc, agent.actor().params().values());
+  detail::crc32_add_critics(crc, agent);
+  detail::crc32_add(crc, agent.temperature().values());
   return crc;
 }
 

@@ -1,8 +1,8 @@
 // Checkpoint sections for a whole Td3 agent (TD3 or DDPG): its configuration, actor and target
 // actor, critics and target critics, the optimisers' moments and step counts, the shared RSNorm
 // statistics, the agent's random engine and its update counters. The same staged loading as
-// Sac's (agent_checkpoint.hpp): read_td3() validates everything without touching the agent,
-// apply_td3() assigns and cannot fail, so a refused image leaves the agent unchanged.
+// Sac's (rl/staged_agent_checkpoint.hpp): read_td3() validates everything without touching the
+// agent, apply_td3() assigns and cannot fail, so a refused image leaves the agent unchanged.
 //
 // Sections (prefix "td3."):
 //   config            string scalar type, i64 obs_dim, i64 act_dim, u64 n, n x (string key,
@@ -29,6 +29,7 @@
 #include "simba/layers/running_norm_checkpoint.hpp"
 #include "simba/optim/adamw_checkpoint.hpp"
 #include "simba/rl/agent_checkpoint.hpp"
+#include "simba/rl/staged_agent_checkpoint.hpp"
 #include "simba/rl/td3.hpp"
 #include "simba/rl/td3_config.hpp"
 #include "simba/rl/trainer_agent.hpp"
@@ -36,8 +37,8 @@
 namespace simba {
 
 // Every field of a Td3Config as (name, text) pairs, in declaration order.
-inline std::vector<std::pair<std::string, std::string>> td3_config_fields(const Td3Config& c) {
-  std::vector<std::pair<std::string, std::string>> f;
+inline ConfigFields td3_config_fields(const Td3Config& c) {
+  ConfigFields f;
   const auto net = [&](const std::string& name, const NetworkConfig& n) {
     f.emplace_back(name + ".arch", n.arch);
     f.emplace_back(name + ".hidden", std::to_string(n.hidden));
@@ -83,21 +84,10 @@ struct Td3CheckpointState {
 // The one description of the state sections, used by both write_td3 and read_td3.
 template <class Archive, typename Scalar>
 void describe(Archive& a, Td3CheckpointState<Scalar>& s, const Td3<Scalar>& agent) {
-  const auto critics = static_cast<std::size_t>(agent.num_critics());
   describe_parameters(a, "actor.parameters", s.actor, agent.actor().params());
   describe_adamw(a, "actor.adamw", s.actor_opt, agent.actor_optimizer());
   describe_parameters(a, "target_actor.parameters", s.target_actor, agent.target_actor().params());
-  s.critics.resize(critics);
-  s.critic_opts.resize(critics);
-  s.targets.resize(critics);
-  for (std::size_t i = 0; i < critics; ++i) {
-    const std::string k = std::to_string(i);
-    const int c = static_cast<int>(i);
-    describe_parameters(a, "critic" + k + ".parameters", s.critics[i], agent.critic(c).params());
-    describe_adamw(a, "critic" + k + ".adamw", s.critic_opts[i], agent.critic_optimizer(c));
-    describe_parameters(a, "target" + k + ".parameters", s.targets[i],
-                        agent.target_critic(c).params());
-  }
+  describe_critics(a, s, agent, "adamw");
   describe_running_norm(a, "rsnorm", s.rsnorm, agent.rsnorm());
   a.section("state");
   a.rng("random engine", s.rng);
@@ -112,11 +102,7 @@ Td3CheckpointState<Scalar> td3_state(const Td3<Scalar>& agent) {
   s.actor = agent.actor().params().values();
   s.target_actor = agent.target_actor().params().values();
   s.actor_opt = adamw_state(agent.actor_optimizer());
-  for (int i = 0; i < agent.num_critics(); ++i) {
-    s.critics.push_back(agent.critic(i).params().values());
-    s.critic_opts.push_back(adamw_state(agent.critic_optimizer(i)));
-    s.targets.push_back(agent.target_critic(i).params().values());
-  }
+  capture_critics(s, agent);
   s.rsnorm = running_norm_statistics(agent.rsnorm());
   s.rng = agent.rng();
   s.updates = agent.updates();
@@ -124,64 +110,10 @@ Td3CheckpointState<Scalar> td3_state(const Td3<Scalar>& agent) {
   return s;
 }
 
-namespace detail {
-
-template <typename Scalar>
-void write_td3_config(CheckpointWriter& w, const Td3<Scalar>& agent, const std::string& section) {
-  w.begin_section(section);
-  w.write_string(detail::scalar_type_name<Scalar>());
-  w.write_i64(static_cast<std::int64_t>(agent.observation_dim()));
-  w.write_i64(static_cast<std::int64_t>(agent.action_dim()));
-  const auto fields = td3_config_fields(agent.config());
-  w.write_u64(fields.size());
-  for (const auto& [key, value] : fields) {
-    w.write_string(key);
-    w.write_string(value);
-  }
-}
-
-// Throws kLayout naming the first difference between the file's configuration and the agent's.
-template <typename Scalar>
-void check_td3_config(const CheckpointReader& reader, const Td3<Scalar>& agent,
-                      const std::string& section) {
-  SectionReader r = reader.section(section);
-  const std::string type = r.read_string();
-  if (type != detail::scalar_type_name<Scalar>())
-    r.fail("the file holds a " + type + " agent, this agent is " +
-           detail::scalar_type_name<Scalar>());
-  const std::int64_t obs_dim = r.read_i64(), act_dim = r.read_i64();
-  if (obs_dim != agent.observation_dim() || act_dim != agent.action_dim())
-    r.fail("the file's agent has observation/action dimensions " + std::to_string(obs_dim) + "/" +
-           std::to_string(act_dim) + ", this agent " + std::to_string(agent.observation_dim()) +
-           "/" + std::to_string(agent.action_dim()));
-  const auto expected = td3_config_fields(agent.config());
-  const std::uint64_t n = r.read_u64();
-  for (std::uint64_t k = 0; k < n; ++k) {
-    const std::string key = r.read_string(), value = r.read_string();
-    if (k >= expected.size()) r.fail("unknown configuration field '" + key + "' in the file");
-    const auto& [want_key, want_value] = expected[static_cast<std::size_t>(k)];
-    if (key != want_key)
-      r.fail("configuration field " + std::to_string(k) + " is '" + key + "' in the file, '" +
-             want_key + "' expected");
-    if (value != want_value)
-      r.fail("configuration differs: " + key + " is " + value + " in the file, " + want_value +
-             " in this agent");
-  }
-  if (n < expected.size())
-    r.fail("configuration field '" + expected[static_cast<std::size_t>(n)].first +
-           "' is missing from the file");
-  r.expect_end();
-}
-
-}  // namespace detail
-
 // Appends the agent's sections, named `prefix` + the names above.
 template <typename Scalar>
 void write_td3(CheckpointWriter& w, const Td3<Scalar>& agent, const std::string& prefix = "td3.") {
-  detail::write_td3_config(w, agent, prefix + "config");
-  Td3CheckpointState<Scalar> s = td3_state(agent);
-  CheckpointOutArchive out(w, prefix);
-  describe(out, s, agent);
+  write_staged_agent<Scalar>(w, agent, prefix, td3_config_fields(agent.config()), td3_state(agent));
 }
 
 // Reads and validates the agent's sections against `agent` (not modified). Throws CheckpointError
@@ -190,12 +122,8 @@ void write_td3(CheckpointWriter& w, const Td3<Scalar>& agent, const std::string&
 template <typename Scalar>
 Td3CheckpointState<Scalar> read_td3(const CheckpointReader& reader, const Td3<Scalar>& agent,
                                     const std::string& prefix = "td3.") {
-  detail::check_td3_config(reader, agent, prefix + "config");
-  Td3CheckpointState<Scalar> s;
-  CheckpointInArchive in(reader, prefix);
-  describe(in, s, agent);
-  in.finish();
-  return s;
+  return read_staged_agent<Scalar, Td3CheckpointState<Scalar>>(reader, agent, prefix,
+                                                               td3_config_fields(agent.config()));
 }
 
 // Assigns a state read_td3() validated against this agent (or one of the same configuration).
@@ -203,14 +131,8 @@ template <typename Scalar>
 void apply_td3(Td3<Scalar>& agent, const Td3CheckpointState<Scalar>& s) {
   agent.actor().params().values() = s.actor;
   agent.target_actor().params().values() = s.target_actor;
-  agent.actor_optimizer().set_state(s.actor_opt.exp_avg, s.actor_opt.exp_avg_sq, s.actor_opt.step);
-  for (int i = 0; i < agent.num_critics(); ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    agent.critic(i).params().values() = s.critics[k];
-    agent.critic_optimizer(i).set_state(s.critic_opts[k].exp_avg, s.critic_opts[k].exp_avg_sq,
-                                        s.critic_opts[k].step);
-    agent.target_critic(i).params().values() = s.targets[k];
-  }
+  apply_adamw_state(agent.actor_optimizer(), s.actor_opt);
+  apply_critics(agent, s);
   agent.rsnorm().set_statistics(s.rsnorm.mean, s.rsnorm.var, s.rsnorm.count);
   agent.rng() = s.rng;
   agent.set_updates(s.updates, s.actor_updates);
@@ -246,13 +168,9 @@ void load_agent(std::istream& in, Td3<Scalar>& agent) {
 template <typename Scalar>
 std::uint32_t parameter_checksum(const Td3<Scalar>& agent) {
   std::uint32_t crc = 0;
-  const auto add = [&](const Vector<Scalar>& v) {
-    crc = crc32(v.data(), static_cast<std::size_t>(v.size()) * sizeof(Scalar), crc);
-  };
-  add(agent.actor().params().values());
-  add(agent.target_actor().params().values());
-  for (int i = 0; i < agent.num_critics(); ++i) add(agent.critic(i).params().values());
-  for (int i = 0; i < agent.num_critics(); ++i) add(agent.target_critic(i).params().values());
+  detail::crc32_add(crc, agent.actor().params().values());
+  detail::crc32_add(crc, agent.target_actor().params().values());
+  detail::crc32_add_critics(crc, agent);
   return crc;
 }
 
