@@ -16,38 +16,21 @@
 namespace simba {
 
 // Normalised observation (obs_dim x B) -> action tanh(Linear(encoder(obs))) (act_dim x B).
-// Parameters `actor.encoder.*`, `actor.head.*`. A value like Actor: movable (noexcept), not
-// copyable; clone() is the deep copy with independent parameters (a target actor).
+// Parameters `actor.encoder.*`, `actor.head.*` (detail::PolicyNetwork, rl/networks.hpp, as Actor).
+// A value like Actor: movable (noexcept), not copyable; clone() is the deep copy with independent
+// parameters (a target actor).
 template <typename Scalar>
-class DeterministicActor {
+class DeterministicActor : public detail::PolicyNetwork<DeterministicActor<Scalar>, Scalar,
+                                                        DeterministicTanhHead<Scalar>> {
+  using Base =
+      detail::PolicyNetwork<DeterministicActor<Scalar>, Scalar, DeterministicTanhHead<Scalar>>;
+  friend Base;
+  using Base::encoder_;
+  using Base::head_;
+
  public:
   DeterministicActor(Index obs_dim, Index act_dim, const NetworkConfig& config, Rng& rng)
-      : DeterministicActor(obs_dim, act_dim, config) {
-    reset_parameters(rng);
-  }
-  DeterministicActor(const DeterministicActor&) = delete;
-  DeterministicActor& operator=(const DeterministicActor&) = delete;
-  DeterministicActor(DeterministicActor&&) noexcept = default;
-  DeterministicActor& operator=(DeterministicActor&&) noexcept = default;
-
-  // Same configuration, values and gradients; independent storage; no training caches.
-  DeterministicActor clone() const {
-    DeterministicActor copy(observation_dim(), action_dim(), config_);
-    copy.store_.values() = store_.values();
-    copy.store_.grads() = store_.grads();
-    return copy;
-  }
-
-  void reset_parameters(Rng& rng) {
-    encoder_->reset_parameters(rng);
-    head_.reset_parameters(rng);
-  }
-
-  const NetworkConfig& config() const { return config_; }
-  Index observation_dim() const { return encoder_->input_dim(); }
-  Index action_dim() const { return head_.action_dim(); }
-  ParameterStore<Scalar>& params() { return store_; }
-  const ParameterStore<Scalar>& params() const { return store_; }
+      : Base(obs_dim, act_dim, config, rng) {}
 
   // Training: caches for backward.
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& obs) {
@@ -71,16 +54,7 @@ class DeterministicActor {
  private:
   // Built and allocated, parameters zero.
   DeterministicActor(Index obs_dim, Index act_dim, const NetworkConfig& config)
-      : config_(config),
-        encoder_(make_encoder(store_, "actor.encoder", obs_dim, config)),
-        head_(store_, "actor.head", encoder_->output_dim(), act_dim) {
-    store_.allocate();
-  }
-
-  NetworkConfig config_;
-  ParameterStore<Scalar> store_;  // declared before the layers: they register into it
-  std::unique_ptr<Encoder<Scalar>> encoder_;
-  DeterministicTanhHead<Scalar> head_;
+      : Base(obs_dim, act_dim, config) {}
 };
 
 }  // namespace simba

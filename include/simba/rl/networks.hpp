@@ -47,32 +47,34 @@ std::unique_ptr<Encoder<Scalar>> make_encoder(ParameterStore<Scalar>& store,
   return std::make_unique<MlpEncoder<Scalar>>(store, name, input_dim, c.hidden, c.depth);
 }
 
-// Policy network: normalised observation (obs_dim x B) -> tanh-Gaussian action (act_dim x B).
-// A value: movable (noexcept; its layers view the store's heap-held table, so they stay valid),
-// not copyable; clone() is the deep copy with independent parameters.
-template <typename Scalar>
-class Actor {
- public:
-  Actor(Index obs_dim, Index act_dim, const NetworkConfig& config, Rng& rng)
-      : Actor(obs_dim, act_dim, config) {
-    reset_parameters(rng);
-  }
-  Actor(const Actor&) = delete;
-  Actor& operator=(const Actor&) = delete;
-  Actor(Actor&&) noexcept = default;
-  Actor& operator=(Actor&&) noexcept = default;
+namespace detail {
 
-  // Same configuration, values and gradients; independent storage; no training caches.
-  Actor clone() const {
-    Actor copy(observation_dim(), action_dim(), config_);
-    copy.store_.values() = store_.values();
-    copy.store_.grads() = store_.grads();
-    return copy;
-  }
+// What Actor and DeterministicActor share: an encoder chosen by NetworkConfig (make_encoder), then
+// a policy Head with act_dim outputs (constructed as Head(store, name, input_dim, act_dim)), both
+// registering into one ParameterStore in that order (`actor.encoder.*`, then `actor.head.*`), which
+// is allocated with all parameters zero; reset_parameters() initialises the encoder, then the head,
+// from one engine. Movable (noexcept; the layers view the store's heap-held table, so they stay
+// valid), not copyable; clone() is the deep copy with independent parameters. Only a base: the
+// networks (Derived, which befriends it for its zero-parameter constructor) add their passes.
+template <class Derived, typename Scalar, class Head>
+class PolicyNetwork {
+ public:
+  PolicyNetwork(const PolicyNetwork&) = delete;
+  PolicyNetwork& operator=(const PolicyNetwork&) = delete;
+  PolicyNetwork(PolicyNetwork&&) noexcept = default;
+  PolicyNetwork& operator=(PolicyNetwork&&) noexcept = default;
 
   void reset_parameters(Rng& rng) {
     encoder_->reset_parameters(rng);
     head_.reset_parameters(rng);
+  }
+
+  // Same configuration, values and gradients; independent storage; no training caches.
+  Derived clone() const {
+    Derived copy(observation_dim(), action_dim(), config_);
+    copy.store_.values() = store_.values();
+    copy.store_.grads() = store_.grads();
+    return copy;
   }
 
   const NetworkConfig& config() const { return config_; }
@@ -80,6 +82,43 @@ class Actor {
   Index action_dim() const { return head_.action_dim(); }
   ParameterStore<Scalar>& params() { return store_; }
   const ParameterStore<Scalar>& params() const { return store_; }
+
+ protected:
+  // Built and allocated, parameters zero.
+  PolicyNetwork(Index obs_dim, Index act_dim, const NetworkConfig& config)
+      : config_(config),
+        encoder_(make_encoder(store_, "actor.encoder", obs_dim, config)),
+        head_(store_, "actor.head", encoder_->output_dim(), act_dim) {
+    store_.allocate();
+  }
+  // Built, allocated and initialised from rng.
+  PolicyNetwork(Index obs_dim, Index act_dim, const NetworkConfig& config, Rng& rng)
+      : PolicyNetwork(obs_dim, act_dim, config) {
+    reset_parameters(rng);
+  }
+  ~PolicyNetwork() = default;
+
+  NetworkConfig config_;
+  ParameterStore<Scalar> store_;  // declared before the layers: they register into it
+  std::unique_ptr<Encoder<Scalar>> encoder_;
+  Head head_;
+};
+
+}  // namespace detail
+
+// Policy network: normalised observation (obs_dim x B) -> tanh-Gaussian action (act_dim x B).
+// Parameters `actor.encoder.*`, `actor.head.*` (detail::PolicyNetwork). A value: movable
+// (noexcept), not copyable; clone() is the deep copy with independent parameters.
+template <typename Scalar>
+class Actor : public detail::PolicyNetwork<Actor<Scalar>, Scalar, TanhGaussianHead<Scalar>> {
+  using Base = detail::PolicyNetwork<Actor<Scalar>, Scalar, TanhGaussianHead<Scalar>>;
+  friend Base;
+  using Base::encoder_;
+  using Base::head_;
+
+ public:
+  Actor(Index obs_dim, Index act_dim, const NetworkConfig& config, Rng& rng)
+      : Base(obs_dim, act_dim, config, rng) {}
 
   // Reparameterised sample with caller-given standard normal noise (act_dim x B); caches for
   // backward. log_prob() (1 x B) refers to the same call.
@@ -117,16 +156,7 @@ class Actor {
  private:
   // Built and allocated, parameters zero.
   Actor(Index obs_dim, Index act_dim, const NetworkConfig& config)
-      : config_(config),
-        encoder_(make_encoder(store_, "actor.encoder", obs_dim, config)),
-        head_(store_, "actor.head", encoder_->output_dim(), act_dim) {
-    store_.allocate();
-  }
-
-  NetworkConfig config_;
-  ParameterStore<Scalar> store_;  // declared before the layers: they register into it
-  std::unique_ptr<Encoder<Scalar>> encoder_;
-  TanhGaussianHead<Scalar> head_;
+      : Base(obs_dim, act_dim, config) {}
 };
 
 // Q network: concat(normalised observation, action) ((obs_dim + act_dim) x B) -> Q (1 x B).
