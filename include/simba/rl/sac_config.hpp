@@ -71,6 +71,58 @@ struct SacConfig {
   static constexpr Index kMaxBufferCapacity = Index{1} << 30;  // 1,073,741,824
 };
 
+namespace detail {
+
+// The checks validate(SacConfig) and validate(Td3Config) share, each throwing std::invalid_argument
+// with `where` (the struct's name) and the field. Each validate() calls them in its own order, so
+// the first field out of range it names is as before.
+
+// The two networks, and num_critics (1 or 2) when set.
+inline void validate_networks(const std::string& where, const NetworkConfig& actor,
+                              const NetworkConfig& critic, std::optional<int> num_critics) {
+  validate(actor, where + ".actor");
+  validate(critic, where + ".critic");
+  if (num_critics)
+    require(*num_critics == 1 || *num_critics == 2, where,
+            "num_critics must be 1 or 2, got " + std::to_string(*num_critics));
+}
+
+inline void require_finite_nonneg(const std::string& where, double v, const char* name) {
+  require(std::isfinite(v) && v >= 0, where, std::string(name) + " must be finite and >= 0");
+}
+
+inline void validate_replay_ratio(const std::string& where, double replay_ratio) {
+  require(std::isfinite(replay_ratio) && replay_ratio >= 0 &&
+              replay_ratio <= SacConfig::kMaxReplayRatio,
+          where,
+          "replay_ratio must be in [0, " + number_text(SacConfig::kMaxReplayRatio) + "], got " +
+              number_text(replay_ratio));
+}
+
+// tau in [0, 1]; gamma in [0, 1] when set.
+inline void validate_discounting(const std::string& where, double tau,
+                                 const std::optional<double>& gamma) {
+  require(tau >= 0 && tau <= 1, where, "tau must be in [0, 1]");
+  if (gamma) require(*gamma >= 0 && *gamma <= 1, where, "gamma must be in [0, 1]");
+}
+
+// The training loop's sizes: batch_size, buffer_capacity (SacConfig's bounds), warmup_steps,
+// warmup_action_repeat.
+template <class Config>
+void validate_loop_sizes(const std::string& where, const Config& c) {
+  const auto in_range = [&](Index v, Index max, const char* name) {
+    require(v > 0 && v <= max, where,
+            std::string(name) + " must be in [1, " + std::to_string(max) + "], got " +
+                std::to_string(v));
+  };
+  in_range(c.batch_size, SacConfig::kMaxBatchSize, "batch_size");
+  in_range(c.buffer_capacity, SacConfig::kMaxBufferCapacity, "buffer_capacity");
+  require(c.warmup_steps >= 0, where, "warmup_steps must be >= 0");
+  require(c.warmup_action_repeat >= 1, where, "warmup_action_repeat must be >= 1");
+}
+
+}  // namespace detail
+
 // The authors' discount heuristic: T = max_episode_steps / action_repeat,
 // gamma = clip((T/5 - 1) / (T/5), 0.95, 0.995).
 inline double discount_heuristic(double max_episode_steps, double action_repeat = 1.0) {
@@ -116,38 +168,18 @@ inline SacConfig resolve(SacConfig c, const TaskSpec& task) {
 // valid here (resolve() fills them in).
 inline void validate(const SacConfig& c) {
   const std::string where = "SacConfig";
-  validate(c.actor, where + ".actor");
-  validate(c.critic, where + ".critic");
-  if (c.num_critics)
-    require(*c.num_critics == 1 || *c.num_critics == 2, where,
-            "num_critics must be 1 or 2, got " + std::to_string(*c.num_critics));
-  const auto finite_nonneg = [&](double v, const char* name) {
-    require(std::isfinite(v) && v >= 0, where, std::string(name) + " must be finite and >= 0");
-  };
-  finite_nonneg(c.actor_lr, "actor_lr");
-  finite_nonneg(c.critic_lr, "critic_lr");
-  finite_nonneg(c.temperature_lr, "temperature_lr");
-  finite_nonneg(c.actor_weight_decay, "actor_weight_decay");
-  finite_nonneg(c.critic_weight_decay, "critic_weight_decay");
-  finite_nonneg(c.target_entropy_scale, "target_entropy_scale");
-  require(std::isfinite(c.replay_ratio) && c.replay_ratio >= 0 &&
-              c.replay_ratio <= SacConfig::kMaxReplayRatio,
-          where,
-          "replay_ratio must be in [0, " + detail::number_text(SacConfig::kMaxReplayRatio) +
-              "], got " + detail::number_text(c.replay_ratio));
+  detail::validate_networks(where, c.actor, c.critic, c.num_critics);
+  detail::require_finite_nonneg(where, c.actor_lr, "actor_lr");
+  detail::require_finite_nonneg(where, c.critic_lr, "critic_lr");
+  detail::require_finite_nonneg(where, c.temperature_lr, "temperature_lr");
+  detail::require_finite_nonneg(where, c.actor_weight_decay, "actor_weight_decay");
+  detail::require_finite_nonneg(where, c.critic_weight_decay, "critic_weight_decay");
+  detail::require_finite_nonneg(where, c.target_entropy_scale, "target_entropy_scale");
+  detail::validate_replay_ratio(where, c.replay_ratio);
   require(c.initial_temperature > 0 && std::isfinite(c.initial_temperature), where,
           "initial_temperature must be positive");
-  require(c.tau >= 0 && c.tau <= 1, where, "tau must be in [0, 1]");
-  if (c.gamma) require(*c.gamma >= 0 && *c.gamma <= 1, where, "gamma must be in [0, 1]");
-  const auto in_range = [&](Index v, Index max, const char* name) {
-    require(v > 0 && v <= max, where,
-            std::string(name) + " must be in [1, " + std::to_string(max) + "], got " +
-                std::to_string(v));
-  };
-  in_range(c.batch_size, SacConfig::kMaxBatchSize, "batch_size");
-  in_range(c.buffer_capacity, SacConfig::kMaxBufferCapacity, "buffer_capacity");
-  require(c.warmup_steps >= 0, where, "warmup_steps must be >= 0");
-  require(c.warmup_action_repeat >= 1, where, "warmup_action_repeat must be >= 1");
+  detail::validate_discounting(where, c.tau, c.gamma);
+  detail::validate_loop_sizes(where, c);
 }
 
 }  // namespace simba

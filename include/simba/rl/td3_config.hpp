@@ -76,38 +76,19 @@ inline Td3Config resolve(Td3Config c, const TaskSpec& task) {
 // Throws std::invalid_argument naming the first field out of range (an unset gamma is valid here).
 inline void validate(const Td3Config& c) {
   const std::string where = "Td3Config";
-  validate(c.actor, where + ".actor");
-  validate(c.critic, where + ".critic");
-  require(c.num_critics == 1 || c.num_critics == 2, where,
-          "num_critics must be 1 or 2, got " + std::to_string(c.num_critics));
-  const auto finite_nonneg = [&](double v, const char* name) {
-    require(std::isfinite(v) && v >= 0, where, std::string(name) + " must be finite and >= 0");
-  };
-  finite_nonneg(c.actor_lr, "actor_lr");
-  finite_nonneg(c.critic_lr, "critic_lr");
-  finite_nonneg(c.actor_weight_decay, "actor_weight_decay");
-  finite_nonneg(c.critic_weight_decay, "critic_weight_decay");
-  finite_nonneg(c.exploration_noise, "exploration_noise");
-  finite_nonneg(c.target_noise, "target_noise");
-  finite_nonneg(c.target_noise_clip, "target_noise_clip");
+  detail::validate_networks(where, c.actor, c.critic, c.num_critics);
+  detail::require_finite_nonneg(where, c.actor_lr, "actor_lr");
+  detail::require_finite_nonneg(where, c.critic_lr, "critic_lr");
+  detail::require_finite_nonneg(where, c.actor_weight_decay, "actor_weight_decay");
+  detail::require_finite_nonneg(where, c.critic_weight_decay, "critic_weight_decay");
+  detail::require_finite_nonneg(where, c.exploration_noise, "exploration_noise");
+  detail::require_finite_nonneg(where, c.target_noise, "target_noise");
+  detail::require_finite_nonneg(where, c.target_noise_clip, "target_noise_clip");
   require(c.policy_delay >= 1, where,
           "policy_delay must be >= 1, got " + std::to_string(c.policy_delay));
-  require(c.tau >= 0 && c.tau <= 1, where, "tau must be in [0, 1]");
-  if (c.gamma) require(*c.gamma >= 0 && *c.gamma <= 1, where, "gamma must be in [0, 1]");
-  require(std::isfinite(c.replay_ratio) && c.replay_ratio >= 0 &&
-              c.replay_ratio <= SacConfig::kMaxReplayRatio,
-          where,
-          "replay_ratio must be in [0, " + detail::number_text(SacConfig::kMaxReplayRatio) +
-              "], got " + detail::number_text(c.replay_ratio));
-  const auto in_range = [&](Index v, Index max, const char* name) {
-    require(v > 0 && v <= max, where,
-            std::string(name) + " must be in [1, " + std::to_string(max) + "], got " +
-                std::to_string(v));
-  };
-  in_range(c.batch_size, SacConfig::kMaxBatchSize, "batch_size");
-  in_range(c.buffer_capacity, SacConfig::kMaxBufferCapacity, "buffer_capacity");
-  require(c.warmup_steps >= 0, where, "warmup_steps must be >= 0");
-  require(c.warmup_action_repeat >= 1, where, "warmup_action_repeat must be >= 1");
+  detail::validate_discounting(where, c.tau, c.gamma);
+  detail::validate_replay_ratio(where, c.replay_ratio);
+  detail::validate_loop_sizes(where, c);
 }
 
 }  // namespace simba
