@@ -17,6 +17,7 @@
 #include "simba/rl/trainer.hpp"
 #include "simba/rl/trainer_agent.hpp"
 #include "simba/v2/reward_scaler.hpp"
+#include "support/trainer_agents.hpp"
 
 namespace simba {
 namespace trainer_simbav2_test {
@@ -28,8 +29,12 @@ static_assert(is_trainer_agent_v<SimbaV2Sac<float>> && is_trainer_agent_v<SimbaV
 static_assert(has_observe_reward_v<SimbaV2Sac<float>>);
 static_assert(!has_observe_reward_v<Sac<float>>);
 
+using testing::expect_refused;
+using testing::tiny_trainer_sac;
+using testing::trainer_loop_config;
+
 std::string temp_path(const std::string& name) {
-  return ::testing::TempDir() + "trainer_simbav2_test_" + name;
+  return testing::trainer_temp_path("trainer_simbav2_test", name);
 }
 
 SimbaV2SacConfig tiny_v2() {
@@ -49,34 +54,13 @@ SimbaV2SacConfig tiny_v2() {
   return c;
 }
 
-SacConfig tiny_sac() {
-  SacConfig c;
-  c.actor = {"simba", 8, 1};
-  c.critic = {"mlp", 16, 2};
-  c.num_critics = 1;
-  c.gamma = 0.99;
-  c.batch_size = 16;
-  c.buffer_capacity = 120;
-  c.warmup_steps = 40;
-  c.replay_ratio = 0.5;
-  c.seed = 11;
-  return c;
-}
-
-TrainerConfig loop_config() {
-  TrainerConfig t;
-  t.eval_every = 50;
-  t.eval_episodes = 1;
-  return t;
-}
-
 template <typename S>
 using V2Trainer = Trainer<Pendulum, SimbaV2Sac<S>>;
 
 TEST(TrainerSimbaV2, TrainsAndFeedsTheRewardScalerExactlyTheStoredTransitions) {
   SimbaV2Sac<double> agent(Pendulum(60), tiny_v2());
   EXPECT_EQ(agent.num_critics(), 1);  // Pendulum never terminates
-  V2Trainer<double> t(agent, Pendulum(60), Pendulum(60), loop_config());
+  V2Trainer<double> t(agent, Pendulum(60), Pendulum(60), trainer_loop_config());
   t.train(250);
   EXPECT_EQ(t.env_steps(), 250);
   EXPECT_EQ(agent.updates(), 105);  // (250 - 40 warm-up steps) * 0.5
@@ -136,33 +120,13 @@ TEST(TrainerSimbaV2, UpdatesOfAStepSeeTheRewardsThroughThePreviousStep) {
 void expect_same_training(V2Trainer<float>& a, V2Trainer<float>& b) {
   const SimbaV2Sac<float>& x = a.agent();
   const SimbaV2Sac<float>& y = b.agent();
-  EXPECT_EQ(x.actor().params().values(), y.actor().params().values());
-  for (int i = 0; i < x.num_critics(); ++i) {
-    EXPECT_EQ(x.critic(i).params().values(), y.critic(i).params().values()) << i;
-    EXPECT_EQ(x.target_critic(i).params().values(), y.target_critic(i).params().values()) << i;
-    EXPECT_EQ(x.critic_optimizer(i).exp_avg_sq(), y.critic_optimizer(i).exp_avg_sq()) << i;
-  }
-  EXPECT_EQ(x.actor_optimizer().exp_avg(), y.actor_optimizer().exp_avg());
+  testing::expect_same_agent(x, y);
   EXPECT_EQ(x.temperature().values(), y.temperature().values());
-  EXPECT_EQ(x.rsnorm().mean(), y.rsnorm().mean());
-  EXPECT_EQ(x.rsnorm().count(), y.rsnorm().count());
   EXPECT_EQ(x.reward_scaler().statistics().G, y.reward_scaler().statistics().G);
   EXPECT_EQ(x.reward_scaler().statistics().var, y.reward_scaler().statistics().var);
   EXPECT_EQ(x.reward_scaler().statistics().count, y.reward_scaler().statistics().count);
-  EXPECT_EQ(rng_state(x.rng()), rng_state(y.rng()));
-  EXPECT_EQ(x.updates(), y.updates());
-  EXPECT_EQ(a.env_steps(), b.env_steps());
-  EXPECT_EQ(a.episodes(), b.episodes());
-  EXPECT_EQ(a.replay_accumulator(), b.replay_accumulator());
-  EXPECT_EQ(rng_state(a.rng()), rng_state(b.rng()));
-  EXPECT_EQ(a.observation(), b.observation());
-  EXPECT_EQ(a.buffer().observations(), b.buffer().observations());
-  const TrainingReport &r = a.last_report(), &s = b.last_report();
-  EXPECT_EQ(r.env_step, s.env_step);
-  EXPECT_EQ(r.eval_return_mean, s.eval_return_mean);
-  EXPECT_EQ(r.critic_loss, s.critic_loss);
-  EXPECT_EQ(r.actor_loss, s.actor_loss);
-  EXPECT_EQ(r.alpha, s.alpha);
+  testing::expect_same_loop(a, b);
+  EXPECT_EQ(a.last_report().alpha, b.last_report().alpha);
 }
 
 TEST(TrainerSimbaV2, ResumedTrainingIsBitIdenticalToAnUninterruptedRun) {
@@ -170,19 +134,19 @@ TEST(TrainerSimbaV2, ResumedTrainingIsBitIdenticalToAnUninterruptedRun) {
   c.buffer_capacity = 120;  // smaller than the run: the ring wraps around
   const int n = 151;        // odd: the accumulator holds 0.5 at the save; mid-episode
   SimbaV2Sac<float> straight_agent(Pendulum(60), c);
-  V2Trainer<float> straight(straight_agent, Pendulum(60), Pendulum(60), loop_config());
+  V2Trainer<float> straight(straight_agent, Pendulum(60), Pendulum(60), trainer_loop_config());
   straight.train(2 * n);
 
   const std::string path = temp_path("resume");
   {
     SimbaV2Sac<float> first_agent(Pendulum(60), c);
-    V2Trainer<float> first(first_agent, Pendulum(60), Pendulum(60), loop_config());
+    V2Trainer<float> first(first_agent, Pendulum(60), Pendulum(60), trainer_loop_config());
     first.train(n);
     ASSERT_EQ(first.replay_accumulator(), 0.5);
     first.save_checkpoint(path);
   }
   SimbaV2Sac<float> resumed_agent(Pendulum(60), c);
-  V2Trainer<float> resumed(resumed_agent, Pendulum(60), Pendulum(60), loop_config());
+  V2Trainer<float> resumed(resumed_agent, Pendulum(60), Pendulum(60), trainer_loop_config());
   resumed.load_checkpoint(path);
   EXPECT_EQ(resumed.env_steps(), n);
   resumed.train(2 * n);
@@ -191,30 +155,14 @@ TEST(TrainerSimbaV2, ResumedTrainingIsBitIdenticalToAnUninterruptedRun) {
   std::remove(path.c_str());
 }
 
-// Loads `path` into `t`, expecting a kLayout refusal whose message names both algorithms.
-template <typename T>
-void expect_refused(T& t, const std::string& path, const std::string& own,
-                    const std::string& other_prefix) {
-  try {
-    t.load_checkpoint(path);
-    ADD_FAILURE() << "a " << other_prefix << " checkpoint was accepted by a " << own << " trainer";
-  } catch (const CheckpointError& e) {
-    EXPECT_EQ(e.kind(), CheckpointError::Kind::kLayout);
-    const std::string what = e.what();
-    EXPECT_NE(what.find("this trainer's agent is " + own), std::string::npos) << what;
-    EXPECT_NE(what.find("'" + other_prefix + "*'"), std::string::npos) << what;
-    EXPECT_NE(what.find("another algorithm"), std::string::npos) << what;
-  }
-}
-
 TEST(TrainerSimbaV2, SacCheckpointIsRefusedBySimbaV2TrainerAndTheReverse) {
   const std::string v2_path = temp_path("v2"), sac_path = temp_path("sac");
   SimbaV2Sac<float> v2(Pendulum(60), tiny_v2());
-  V2Trainer<float> v2_trainer(v2, Pendulum(60), Pendulum(60), loop_config());
+  V2Trainer<float> v2_trainer(v2, Pendulum(60), Pendulum(60), trainer_loop_config());
   v2_trainer.train(60);
   v2_trainer.save_checkpoint(v2_path);
-  Sac<float> sac(Pendulum(60), tiny_sac());
-  Trainer<Pendulum> sac_trainer(sac, Pendulum(60), Pendulum(60), loop_config());
+  Sac<float> sac(Pendulum(60), tiny_trainer_sac());
+  Trainer<Pendulum> sac_trainer(sac, Pendulum(60), Pendulum(60), trainer_loop_config());
   sac_trainer.train(60);
   sac_trainer.save_checkpoint(sac_path);
 

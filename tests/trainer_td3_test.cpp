@@ -15,6 +15,7 @@
 #include "simba/rl/td3_checkpoint.hpp"
 #include "simba/rl/trainer.hpp"
 #include "simba/rl/trainer_agent.hpp"
+#include "support/trainer_agents.hpp"
 
 namespace simba {
 namespace trainer_td3_test {
@@ -30,8 +31,12 @@ static_assert(std::is_same_v<Trainer<Pendulum>::Agent, Sac<float>>);
 static_assert(std::is_same_v<Trainer<Pendulum, double>::Agent, Sac<double>>);
 static_assert(std::is_same_v<Trainer<Pendulum, Td3<float>>::Agent, Td3<float>>);
 
+using testing::expect_refused;
+using testing::tiny_trainer_sac;
+using testing::trainer_loop_config;
+
 std::string temp_path(const std::string& name) {
-  return ::testing::TempDir() + "trainer_td3_test_" + name;
+  return testing::trainer_temp_path("trainer_td3_test", name);
 }
 
 Td3Config tiny_td3() {
@@ -49,62 +54,21 @@ Td3Config tiny_td3() {
   return c;
 }
 
-SacConfig tiny_sac() {
-  SacConfig c;
-  c.actor = {"simba", 8, 1};
-  c.critic = {"mlp", 16, 2};
-  c.num_critics = 1;
-  c.gamma = 0.99;
-  c.batch_size = 16;
-  c.buffer_capacity = 120;
-  c.warmup_steps = 40;
-  c.replay_ratio = 0.5;
-  c.seed = 11;
-  return c;
-}
-
-TrainerConfig loop_config() {
-  TrainerConfig t;
-  t.eval_every = 50;
-  t.eval_episodes = 1;
-  return t;
-}
-
 using Td3Trainer = Trainer<Pendulum, Td3<float>>;
 
 void expect_same_td3_training(Td3Trainer& a, Td3Trainer& b) {
   const Td3<float>& x = a.agent();
   const Td3<float>& y = b.agent();
-  EXPECT_EQ(x.actor().params().values(), y.actor().params().values());
+  testing::expect_same_agent(x, y);
   EXPECT_EQ(x.target_actor().params().values(), y.target_actor().params().values());
-  for (int i = 0; i < x.num_critics(); ++i) {
-    EXPECT_EQ(x.critic(i).params().values(), y.critic(i).params().values()) << i;
-    EXPECT_EQ(x.target_critic(i).params().values(), y.target_critic(i).params().values()) << i;
-    EXPECT_EQ(x.critic_optimizer(i).exp_avg_sq(), y.critic_optimizer(i).exp_avg_sq()) << i;
-  }
-  EXPECT_EQ(x.actor_optimizer().exp_avg(), y.actor_optimizer().exp_avg());
-  EXPECT_EQ(x.rsnorm().mean(), y.rsnorm().mean());
-  EXPECT_EQ(x.rsnorm().count(), y.rsnorm().count());
-  EXPECT_EQ(rng_state(x.rng()), rng_state(y.rng()));
-  EXPECT_EQ(x.updates(), y.updates());
   EXPECT_EQ(x.actor_updates(), y.actor_updates());
-  EXPECT_EQ(a.env_steps(), b.env_steps());
-  EXPECT_EQ(a.episodes(), b.episodes());
-  EXPECT_EQ(a.replay_accumulator(), b.replay_accumulator());
-  EXPECT_EQ(rng_state(a.rng()), rng_state(b.rng()));
-  EXPECT_EQ(a.observation(), b.observation());
-  EXPECT_EQ(a.buffer().observations(), b.buffer().observations());
   EXPECT_EQ(parameter_checksum(x), parameter_checksum(y));
-  const TrainingReport &r = a.last_report(), &s = b.last_report();
-  EXPECT_EQ(r.env_step, s.env_step);
-  EXPECT_EQ(r.eval_return_mean, s.eval_return_mean);
-  EXPECT_EQ(r.critic_loss, s.critic_loss);
-  EXPECT_EQ(r.actor_loss, s.actor_loss);
+  testing::expect_same_loop(a, b);
 }
 
 TEST(TrainerTd3, TrainsAndReportsTd3Statistics) {
   Td3<float> agent(Pendulum(60), tiny_td3());
-  Td3Trainer t(agent, Pendulum(60), Pendulum(60), loop_config());
+  Td3Trainer t(agent, Pendulum(60), Pendulum(60), trainer_loop_config());
   t.train(200);
   EXPECT_EQ(t.env_steps(), 200);
   EXPECT_EQ(agent.updates(), 80);        // (200 - 40 warm-up steps) * 0.5
@@ -136,19 +100,19 @@ TEST(TrainerTd3, WarmupHoldsEachUniformActionForTheConfiguredRepeat) {
 TEST(TrainerTd3, ResumedTrainingIsBitIdenticalToAnUninterruptedRun) {
   const int n = 151;  // odd: the accumulator holds 0.5 at the save; mid-episode; buffer wrapped
   Td3<float> straight_agent(Pendulum(60), tiny_td3());
-  Td3Trainer straight(straight_agent, Pendulum(60), Pendulum(60), loop_config());
+  Td3Trainer straight(straight_agent, Pendulum(60), Pendulum(60), trainer_loop_config());
   straight.train(2 * n);
 
   const std::string path = temp_path("resume");
   {
     Td3<float> first_agent(Pendulum(60), tiny_td3());
-    Td3Trainer first(first_agent, Pendulum(60), Pendulum(60), loop_config());
+    Td3Trainer first(first_agent, Pendulum(60), Pendulum(60), trainer_loop_config());
     first.train(n);
     ASSERT_EQ(first.replay_accumulator(), 0.5);
     first.save_checkpoint(path);
   }
   Td3<float> resumed_agent(Pendulum(60), tiny_td3());
-  Td3Trainer resumed(resumed_agent, Pendulum(60), Pendulum(60), loop_config());
+  Td3Trainer resumed(resumed_agent, Pendulum(60), Pendulum(60), trainer_loop_config());
   resumed.load_checkpoint(path);
   EXPECT_EQ(resumed.env_steps(), n);
   resumed.train(2 * n);
@@ -157,36 +121,20 @@ TEST(TrainerTd3, ResumedTrainingIsBitIdenticalToAnUninterruptedRun) {
   std::remove(path.c_str());
 }
 
-// Loads `path` into `t`, expecting a kLayout refusal whose message names both algorithms.
-template <typename T>
-void expect_refused(T& t, const std::string& path, const std::string& own,
-                    const std::string& other) {
-  try {
-    t.load_checkpoint(path);
-    ADD_FAILURE() << "a " << other << " checkpoint was accepted by a " << own << " trainer";
-  } catch (const CheckpointError& e) {
-    EXPECT_EQ(e.kind(), CheckpointError::Kind::kLayout);
-    const std::string what = e.what();
-    EXPECT_NE(what.find("this trainer's agent is " + own), std::string::npos) << what;
-    EXPECT_NE(what.find("'" + other + ".*'"), std::string::npos) << what;
-    EXPECT_NE(what.find("another algorithm"), std::string::npos) << what;
-  }
-}
-
 TEST(TrainerTd3, CheckpointOfOneAlgorithmIsRefusedByTheOthersTrainer) {
   const std::string td3_path = temp_path("td3"), sac_path = temp_path("sac");
   Td3<float> td3(Pendulum(60), tiny_td3());
-  Td3Trainer td3_trainer(td3, Pendulum(60), Pendulum(60), loop_config());
+  Td3Trainer td3_trainer(td3, Pendulum(60), Pendulum(60), trainer_loop_config());
   td3_trainer.train(60);
   td3_trainer.save_checkpoint(td3_path);
-  Sac<float> sac(Pendulum(60), tiny_sac());
-  Trainer<Pendulum> sac_trainer(sac, Pendulum(60), Pendulum(60), loop_config());
+  Sac<float> sac(Pendulum(60), tiny_trainer_sac());
+  Trainer<Pendulum> sac_trainer(sac, Pendulum(60), Pendulum(60), trainer_loop_config());
   sac_trainer.train(60);
   sac_trainer.save_checkpoint(sac_path);
 
   const std::uint32_t sac_sum = parameter_checksum(sac), td3_sum = parameter_checksum(td3);
-  expect_refused(sac_trainer, td3_path, "sac", "td3");
-  expect_refused(td3_trainer, sac_path, "td3", "sac");
+  expect_refused(sac_trainer, td3_path, "sac", "td3.");
+  expect_refused(td3_trainer, sac_path, "td3", "sac.");
   // Nothing changed: both trainers go on as if no load had been tried.
   EXPECT_EQ(parameter_checksum(sac), sac_sum);
   EXPECT_EQ(parameter_checksum(td3), td3_sum);
