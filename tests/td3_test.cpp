@@ -346,6 +346,89 @@ TEST(Td3, ActAddsClippedGaussianExplorationNoise) {
   }
 }
 
+// act_batch (Sac::act_batch's contract): draws what N single calls draw, column by column, and
+// leaves the engine where they would; equals the actor's batched products plus that noise,
+// clipped, bit for bit; agrees with the single calls to rounding (bit for bit for one column);
+// changes no RSNorm statistic.
+template <typename Scalar>
+void check_act_batch(double single_call_tolerance) {
+  Td3<Scalar> agent(kObs, kAct, tiny());
+  warm_rsnorm(agent);
+  const Eigen::VectorXd mean = agent.rsnorm().mean();
+  const double count = agent.rsnorm().count();
+  Rng rng(31);
+  for (const Index n : {1, 2, 7, 33}) {
+    const Eigen::MatrixXd obs = 2.0 * random_matrix(kObs, n, rng);
+    const Matrix<Scalar> greedy = agent.actor().predict(agent.rsnorm().predict(obs.cast<Scalar>()));
+    for (const bool deterministic : {true, false}) {
+      const Rng start = agent.rng();
+      const Eigen::MatrixXd batch = agent.act_batch(obs, deterministic);
+      ASSERT_EQ(batch.rows(), kAct);
+      ASSERT_EQ(batch.cols(), n);
+      const Rng after_batch = agent.rng();
+
+      Rng draws = start;
+      Matrix<Scalar> noise(kAct, n);
+      fill_standard_normal(noise, draws);
+      const auto sigma = static_cast<Scalar>(0.1);
+      const Matrix<Scalar> expected =
+          deterministic
+              ? greedy
+              : Matrix<Scalar>(
+                    (greedy.array() + sigma * noise.array()).max(Scalar(-1)).min(Scalar(1)));
+      EXPECT_EQ(batch, expected.template cast<double>()) << n;
+      EXPECT_TRUE(after_batch == (deterministic ? start : draws)) << n;
+
+      agent.rng() = start;
+      Eigen::MatrixXd single(kAct, n);
+      for (Index j = 0; j < n; ++j) single.col(j) = agent.act(obs.col(j), deterministic);
+      EXPECT_TRUE(agent.rng() == after_batch) << n;
+      if (n == 1)
+        EXPECT_EQ(batch, single);
+      else
+        EXPECT_LE((batch - single).cwiseAbs().maxCoeff(), single_call_tolerance) << n;
+      EXPECT_TRUE((batch.array().abs() <= 1.0).all());
+    }
+  }
+  EXPECT_EQ(agent.rsnorm().mean(), mean);
+  EXPECT_EQ(agent.rsnorm().count(), count);
+}
+
+TEST(Td3, ActBatchDrawsWhatSingleCallsDrawInDouble) { check_act_batch<double>(1e-12); }
+
+TEST(Td3, ActBatchDrawsWhatSingleCallsDrawInFloat) { check_act_batch<float>(1e-5); }
+
+TEST(Td3, ActBatchRefusesBadBatchesChangingNothing) {
+  Td3<float> agent(kObs, kAct, tiny());
+  const Rng before = agent.rng();
+  const auto expect_throw = [](const auto& call, bool domain, const std::string& fragment) {
+    try {
+      call();
+      ADD_FAILURE() << "no throw, expected " << fragment;
+    } catch (const std::domain_error& e) {
+      EXPECT_TRUE(domain) << e.what();
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    } catch (const std::invalid_argument& e) {
+      EXPECT_FALSE(domain) << e.what();
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  Eigen::MatrixXd obs = Eigen::MatrixXd::Ones(kObs, 4);
+  obs(2, 3) = 1e39;  // beyond float
+  for (const bool deterministic : {true, false})
+    expect_throw([&] { agent.act_batch(obs, deterministic); }, false, "Td3::act");
+  obs(2, 3) = std::numeric_limits<double>::quiet_NaN();
+  expect_throw([&] { agent.act_batch(obs, false); }, false, "NaN");
+  obs(2, 3) = 1;
+  obs(0, 3) = 3e38;  // finite in float, overflows the actor
+  for (const bool deterministic : {true, false})
+    expect_throw([&] { agent.act_batch(obs, deterministic); }, true, "not finite");
+  expect_throw([&] { agent.act_batch(Eigen::MatrixXd::Ones(kObs + 1, 4), true); }, false,
+               "Td3::act_batch: observations has shape 4x4, expected 3xB");
+  expect_throw([&] { agent.act_batch(Eigen::MatrixXd(kObs, 0), true); }, false, "0 columns");
+  EXPECT_TRUE(agent.rng() == before);
+}
+
 TEST(Td3, BadInputsThrowClearlyAndChangeNothing) {
   Td3<float> agent(kObs, kAct, tiny());
   const Batch<float> good(4, 7);

@@ -102,29 +102,21 @@ class Td3 {
            Eigen::Ref<Eigen::VectorXd> action) {
     require_shape("Td3::act", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
     require_shape("Td3::act", "action", action.rows(), action.cols(), act_dim_, 1);
-    act_obs_.resize(obs_dim_, 1);
-    act_obs_ = obs.template cast<Scalar>();
-    require(act_obs_.allFinite(), "Td3::act",
-            "observation contains NaN or infinite values (or values beyond the range of the "
-            "agent's scalar)");
-    const Matrix<Scalar>& a = actor_.infer(rsnorm_.infer(act_obs_));
-    if (!a.allFinite())
-      throw std::domain_error(
-          "Td3::act: the action is not finite (the observation is so large that the networks "
-          "overflow the agent's scalar); nothing changed");
-    if (deterministic) {
-      action = a.col(0).template cast<double>();
-      return;
-    }
-    act_noise_.resize(act_dim_, 1);
-    fill_standard_normal(act_noise_, rng_);
-    const auto sigma = static_cast<Scalar>(config_.exploration_noise);
-    action = (a.array() + sigma * act_noise_.array())
-                 .max(Scalar(-1))
-                 .min(Scalar(1))
-                 .matrix()
-                 .col(0)
-                 .template cast<double>();
+    action = act_checked(obs, deterministic).col(0).template cast<double>();
+  }
+
+  // Actions for N raw observations at once (a vectorised environment): obs_dim x N -> act_dim x N,
+  // column j for observation j, in one pass through the actor; the contract of Sac::act_batch.
+  // Same checks and guarantees as act(). The exploration noise is act_dim x N standard normals
+  // drawn column by column from the agent's engine: exactly the draws of N calls
+  // act(obs.col(0)), ..., act(obs.col(N - 1)) in that order, and the engine ends where they would
+  // leave it. Does not change the RSNorm statistics. Bits: with N = 1 the result is act()'s bit
+  // for bit; for N > 1 each column agrees with the single calls to rounding (Eigen's
+  // matrix-vector and matrix-matrix kernels sum in different orders).
+  Eigen::MatrixXd act_batch(const Eigen::Ref<const Eigen::MatrixXd>& obs, bool deterministic) {
+    require_shape("Td3::act_batch", "observations", obs, obs_dim_, kAnyDim);
+    require(obs.cols() > 0, "Td3::act_batch", "no observations (0 columns)");
+    return act_checked(obs, deterministic).template cast<double>();
   }
 
   // One update on one batch of raw transitions (see the class comment). Columns are samples;
@@ -302,6 +294,31 @@ class Td3 {
     return c;
   }
 
+  // The shared part of act and act_batch: converts to Scalar and checks, normalises, runs the
+  // actor and checks its actions, then (stochastic) adds exploration_noise times one noise column
+  // per observation (drawn column by column) and clips to [-1, 1]. Returns a buffer of the agent
+  // or the actor (act_dim x N); allocation-free once N has been seen.
+  template <typename Obs>
+  const Matrix<Scalar>& act_checked(const Eigen::MatrixBase<Obs>& obs, bool deterministic) {
+    act_obs_.resize(obs_dim_, obs.cols());
+    act_obs_ = obs.template cast<Scalar>();
+    require(act_obs_.allFinite(), "Td3::act",
+            "observation contains NaN or infinite values (or values beyond the range of the "
+            "agent's scalar)");
+    const Matrix<Scalar>& a = actor_.infer(rsnorm_.infer(act_obs_));
+    if (!a.allFinite())
+      throw std::domain_error(
+          "Td3::act: the action is not finite (the observation is so large that the networks "
+          "overflow the agent's scalar); nothing changed");
+    if (deterministic) return a;
+    act_noise_.resize(act_dim_, obs.cols());
+    fill_standard_normal(act_noise_, rng_);
+    const auto sigma = static_cast<Scalar>(config_.exploration_noise);
+    act_out_.resize(act_dim_, obs.cols());
+    act_out_ = (a.array() + sigma * act_noise_.array()).max(Scalar(-1)).min(Scalar(1)).matrix();
+    return act_out_;
+  }
+
   Td3Config config_;
   Index obs_dim_, act_dim_;
   Rng rng_;
@@ -312,7 +329,8 @@ class Td3 {
   std::vector<std::unique_ptr<AdamW<Scalar>>> critic_opts_;
   std::int64_t updates_ = 0, actor_updates_ = 0;
 
-  Matrix<Scalar> act_obs_, act_noise_;
+  // act()'s and act_batch()'s buffers, resized only when the number of observations changes.
+  Matrix<Scalar> act_obs_, act_noise_, act_out_;
   Matrix<Scalar> obs_n_, next_n_, target_noise_, critic_in_, min_q_, target_, q_, d_q_, d_action_;
 };
 
