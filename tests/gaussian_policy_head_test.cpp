@@ -126,6 +126,24 @@ TEST(GaussianPolicyHead, SquashedAgreesWithTanhGaussianHeadOnItsOwnSamples) {
   EXPECT_EQ(f.head.deterministic(z), sac_head.deterministic(z));
 }
 
+// infer_deterministic and infer_sample give deterministic's and sample's bits, for both squashes
+// and for a batch size that changes between calls.
+TEST(GaussianPolicyHead, InferIsBitIdenticalToTheCacheFreePath) {
+  for (const auto squash : {PolicySquash::kTanh, PolicySquash::kNone}) {
+    Fixture f(squash);
+    Rng rng(29);
+    for (const Index batch : {Index{1}, Index{9}, Index{4}}) {
+      const Eigen::MatrixXd z = random_matrix(kIn, batch, rng);
+      const Eigen::MatrixXd noise = random_matrix(kActions, batch, rng);
+      EXPECT_EQ(f.head.infer_deterministic(z), f.head.deterministic(z)) << batch;
+      EXPECT_EQ(f.head.infer_sample(z, noise), f.head.sample(z, noise)) << batch;
+    }
+    EXPECT_THROW(f.head.infer_sample(random_matrix(kIn, 3, rng), random_matrix(kActions, 2, rng)),
+                 std::invalid_argument);
+    EXPECT_THROW(f.head.infer_deterministic(random_matrix(kIn + 1, 3, rng)), std::invalid_argument);
+  }
+}
+
 TEST(GaussianPolicyHead, SquashedActionsAtTheBoundAreClamped) {
   ParameterStore<float> store;
   GaussianPolicyHead<float> head(store, "pi", 2, 2);

@@ -75,6 +75,8 @@ TEST(NoAllocation, PolicyHeadsSteadyStateForwardBackward) {
     const auto step = [&] {
       head.forward(z, action);
       head.backward(dl, dh);
+      head.infer_sample(z, d_action);  // any act x batch matrix serves as the noise
+      head.infer_deterministic(z);
     };
     step();
     const AllocationCounts g = count_allocations(step);

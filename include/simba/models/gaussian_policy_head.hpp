@@ -120,6 +120,34 @@ class GaussianPolicyHead {
     return x;
   }
 
+  // deterministic() and sample() into buffers owned by the head (apart from forward's caches):
+  // bit-identical to them, allocation-free once a batch size has been seen (acting in a loop),
+  // not thread-safe. The result is valid until the next infer_*() call.
+  const Matrix<Scalar>& infer_deterministic(const ConstMatrixRef<Scalar>& z) {
+    require_shape(label_, "input", z, input_dim(), kAnyDim);
+    const Matrix<Scalar>& mean = mean_layer_.infer(z);
+    inferred_.resize(mean.rows(), mean.cols());
+    if (squash_ == PolicySquash::kTanh)
+      inferred_.array() = mean.array().tanh();
+    else
+      inferred_ = mean;
+    return inferred_;
+  }
+  const Matrix<Scalar>& infer_sample(const ConstMatrixRef<Scalar>& z,
+                                     const ConstMatrixRef<Scalar>& noise) {
+    require_shape(label_, "input", z, input_dim(), kAnyDim);
+    require_shape(label_, "noise", noise, action_dim(), z.cols());
+    const Matrix<Scalar>& mean = mean_layer_.infer(z);
+    const Matrix<Scalar>& raw = log_std_layer_.infer(z);
+    const Scalar half_range = Scalar(0.5 * (kLogStdMax - kLogStdMin));
+    inferred_log_std_.resize(raw.rows(), raw.cols());
+    inferred_log_std_.array() = Scalar(kLogStdMin) + half_range * (Scalar(1) + raw.array().tanh());
+    inferred_.resize(mean.rows(), mean.cols());
+    inferred_.array() = mean.array() + inferred_log_std_.array().exp() * noise.array();
+    if (squash_ == PolicySquash::kTanh) inferred_.array() = inferred_.array().tanh();
+    return inferred_;
+  }
+
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& d_log_prob,
                                  const ConstMatrixRef<Scalar>& d_entropy,
                                  GradMode mode = GradMode::kParamsAndInput) {
@@ -210,6 +238,7 @@ class GaussianPolicyHead {
   Linear<Scalar> mean_layer_, log_std_layer_;
   Cache cache_;
   Matrix<Scalar> d_mean_, d_raw_, input_grad_;
+  Matrix<Scalar> inferred_, inferred_log_std_;  // infer_*(), kept apart from forward's cache
 };
 
 }  // namespace simba
