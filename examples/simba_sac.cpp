@@ -677,6 +677,33 @@ int run(const Options& o) {
   return run(o, rc, agent);
 }
 
+// The --algo whose trainer wrote the checkpoint `reader` holds ("" if none is known).
+std::string algo_of_checkpoint(const simba::CheckpointReader& reader) {
+  if (reader.has_section("sac.config")) return "sac";
+  if (reader.has_section("td3.config")) return "td3 or ddpg";
+  if (reader.has_section("simbav2_sac.config")) return "simbav2";
+  return "";
+}
+
+// Loads the resumed run's checkpoint. A run of another algorithm is a usage error (status 2)
+// naming the --algo it needs; any other refusal (unreadable, damaged, another configuration)
+// stays a CheckpointError (status 1).
+template <typename Trainer>
+void load_resumed(Trainer& trainer, const fs::path& file, const std::string& algo) {
+  try {
+    trainer.load_checkpoint(file.string());
+  } catch (const simba::CheckpointError& e) {
+    if (e.kind() != simba::CheckpointError::Kind::kLayout) throw;
+    using Traits = simba::TrainerAgentTraits<typename Trainer::Agent>;
+    const simba::CheckpointReader reader(file.string());
+    if (reader.has_section(std::string(Traits::kPrefix) + "config")) throw;
+    const std::string theirs = algo_of_checkpoint(reader);
+    if (theirs.empty()) throw;
+    throw UsageError("--resume " + file.parent_path().string() + " is a run of --algo " + theirs +
+                     ", not --algo " + algo + "; resume it with its --algo (" + e.what() + ")");
+  }
+}
+
 // The run with an agent of either algorithm.
 template <typename Agent>
 int run(const Options& o, const RunConfig& rc, Agent& agent) {
@@ -716,7 +743,7 @@ int run(const Options& o, const RunConfig& rc, Agent& agent) {
   };
   // Load and check before creating anything, so that a refused resume leaves no trace.
   if (!o.resume.empty()) {
-    trainer.load_checkpoint(previous(kCheckpointFile).string());
+    load_resumed(trainer, previous(kCheckpointFile), rc.algo);
     if (trainer.env_steps() > p.steps)
       throw UsageError(
           (o.steps ? "--steps " + std::to_string(p.steps)

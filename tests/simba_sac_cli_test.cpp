@@ -387,11 +387,14 @@ TEST_F(SimbaSacCli, Td3AndDdpgRunOnThePresetAndRecordTheAlgorithm) {
   EXPECT_TRUE(checkpoint.has_section("td3.config"));
   EXPECT_FALSE(checkpoint.has_section("sac.config"));
 
-  // A SAC resume of the TD3 run is refused, naming both.
+  // A SAC resume of the TD3 run is a usage error (status 2) naming both and the --algo to give,
+  // and writes nothing.
   const Result mixed = run(kTiny + " --steps 400 --resume " + dir("td3") + " --out " + dir("sac"));
-  EXPECT_NE(mixed.status, 0);
+  EXPECT_EQ(mixed.status, 2) << mixed.err;
+  EXPECT_TRUE(contains(mixed.err, "is a run of --algo td3 or ddpg, not --algo sac")) << mixed.err;
   EXPECT_TRUE(contains(mixed.err, "this trainer's agent is sac")) << mixed.err;
   EXPECT_TRUE(contains(mixed.err, "'td3.*'")) << mixed.err;
+  EXPECT_FALSE(fs::exists(dir_ / "sac"));
 
   const Result ddpg = run(kTiny + " --algo ddpg --steps 150 --out " + dir("ddpg"));
   ASSERT_EQ(ddpg.status, 0) << ddpg.err;
