@@ -22,6 +22,7 @@
 #include "simba/rl/networks.hpp"
 #include "simba/rl/sac_config.hpp"
 #include "simba/rl/td3_config.hpp"
+#include "simba/rl/transition_batch_checks.hpp"
 
 namespace simba {
 
@@ -101,29 +102,21 @@ class Td3 {
            Eigen::Ref<Eigen::VectorXd> action) {
     require_shape("Td3::act", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
     require_shape("Td3::act", "action", action.rows(), action.cols(), act_dim_, 1);
-    act_obs_.resize(obs_dim_, 1);
-    act_obs_ = obs.template cast<Scalar>();
-    require(act_obs_.allFinite(), "Td3::act",
-            "observation contains NaN or infinite values (or values beyond the range of the "
-            "agent's scalar)");
-    const Matrix<Scalar>& a = actor_.infer(rsnorm_.infer(act_obs_));
-    if (!a.allFinite())
-      throw std::domain_error(
-          "Td3::act: the action is not finite (the observation is so large that the networks "
-          "overflow the agent's scalar); nothing changed");
-    if (deterministic) {
-      action = a.col(0).template cast<double>();
-      return;
-    }
-    act_noise_.resize(act_dim_, 1);
-    fill_standard_normal(act_noise_, rng_);
-    const auto sigma = static_cast<Scalar>(config_.exploration_noise);
-    action = (a.array() + sigma * act_noise_.array())
-                 .max(Scalar(-1))
-                 .min(Scalar(1))
-                 .matrix()
-                 .col(0)
-                 .template cast<double>();
+    action = act_checked(obs, deterministic).col(0).template cast<double>();
+  }
+
+  // Actions for N raw observations at once (a vectorised environment): obs_dim x N -> act_dim x N,
+  // column j for observation j, in one pass through the actor; the contract of Sac::act_batch.
+  // Same checks and guarantees as act(). The exploration noise is act_dim x N standard normals
+  // drawn column by column from the agent's engine: exactly the draws of N calls
+  // act(obs.col(0)), ..., act(obs.col(N - 1)) in that order, and the engine ends where they would
+  // leave it. Does not change the RSNorm statistics. Bits: with N = 1 the result is act()'s bit
+  // for bit; for N > 1 each column agrees with the single calls to rounding (Eigen's
+  // matrix-vector and matrix-matrix kernels sum in different orders).
+  Eigen::MatrixXd act_batch(const Eigen::Ref<const Eigen::MatrixXd>& obs, bool deterministic) {
+    require_shape("Td3::act_batch", "observations", obs, obs_dim_, kAnyDim);
+    require(obs.cols() > 0, "Td3::act_batch", "no observations (0 columns)");
+    return act_checked(obs, deterministic).template cast<double>();
   }
 
   // One update on one batch of raw transitions (see the class comment). Columns are samples;
@@ -134,7 +127,8 @@ class Td3 {
                         const ConstMatrixRef<Scalar>& reward,
                         const ConstMatrixRef<Scalar>& next_obs,
                         const ConstMatrixRef<Scalar>& terminated) {
-    check_batch(obs, action, reward, next_obs, terminated);
+    check_transition_batch<Scalar>("Td3::update", obs_dim_, act_dim_, obs, action, reward, next_obs,
+                                   terminated);
     const FlushDenormalsScope flush;
     obs_n_ = rsnorm_.forward(obs);
     next_n_ = rsnorm_.forward(next_obs);
@@ -300,36 +294,29 @@ class Td3 {
     return c;
   }
 
-  void check_batch(const ConstMatrixRef<Scalar>& obs, const ConstMatrixRef<Scalar>& action,
-                   const ConstMatrixRef<Scalar>& reward, const ConstMatrixRef<Scalar>& next_obs,
-                   const ConstMatrixRef<Scalar>& terminated) const {
-    const Index b = obs.cols();
-    require(b > 0, "Td3::update", "empty batch");
-    require_shape("Td3::update", "obs", obs, obs_dim_, kAnyDim);
-    require_shape("Td3::update", "action", action, act_dim_, b);
-    require_shape("Td3::update", "reward", reward, 1, b);
-    require_shape("Td3::update", "next_obs", next_obs, obs_dim_, b);
-    require_shape("Td3::update", "terminated", terminated, 1, b);
-    require_finite("obs", obs);
-    require_finite("action", action);
-    require_finite("reward", reward);
-    require_finite("next_obs", next_obs);
-    require_finite("terminated", terminated);
-    for (Index j = 0; j < b; ++j)
-      if (!(terminated(0, j) >= 0 && terminated(0, j) <= 1))
-        throw std::domain_error("Td3::update: terminated(0, " + std::to_string(j) +
-                                ") is outside [0, 1]; the agent is unchanged");
-  }
-
-  static void require_finite(const char* what, const ConstMatrixRef<Scalar>& m) {
-    if (m.allFinite()) return;
-    for (Index j = 0; j < m.cols(); ++j)
-      for (Index i = 0; i < m.rows(); ++i)
-        if (!std::isfinite(m(i, j)))
-          throw std::domain_error(std::string("Td3::update: ") + what + "(" + std::to_string(i) +
-                                  ", " + std::to_string(j) + ") is not finite (" +
-                                  std::to_string(static_cast<double>(m(i, j))) +
-                                  "); the agent is unchanged");
+  // The shared part of act and act_batch: converts to Scalar and checks, normalises, runs the
+  // actor and checks its actions, then (stochastic) adds exploration_noise times one noise column
+  // per observation (drawn column by column) and clips to [-1, 1]. Returns a buffer of the agent
+  // or the actor (act_dim x N); allocation-free once N has been seen.
+  template <typename Obs>
+  const Matrix<Scalar>& act_checked(const Eigen::MatrixBase<Obs>& obs, bool deterministic) {
+    act_obs_.resize(obs_dim_, obs.cols());
+    act_obs_ = obs.template cast<Scalar>();
+    require(act_obs_.allFinite(), "Td3::act",
+            "observation contains NaN or infinite values (or values beyond the range of the "
+            "agent's scalar)");
+    const Matrix<Scalar>& a = actor_.infer(rsnorm_.infer(act_obs_));
+    if (!a.allFinite())
+      throw std::domain_error(
+          "Td3::act: the action is not finite (the observation is so large that the networks "
+          "overflow the agent's scalar); nothing changed");
+    if (deterministic) return a;
+    act_noise_.resize(act_dim_, obs.cols());
+    fill_standard_normal(act_noise_, rng_);
+    const auto sigma = static_cast<Scalar>(config_.exploration_noise);
+    act_out_.resize(act_dim_, obs.cols());
+    act_out_ = (a.array() + sigma * act_noise_.array()).max(Scalar(-1)).min(Scalar(1)).matrix();
+    return act_out_;
   }
 
   Td3Config config_;
@@ -342,7 +329,8 @@ class Td3 {
   std::vector<std::unique_ptr<AdamW<Scalar>>> critic_opts_;
   std::int64_t updates_ = 0, actor_updates_ = 0;
 
-  Matrix<Scalar> act_obs_, act_noise_;
+  // act()'s and act_batch()'s buffers, resized only when the number of observations changes.
+  Matrix<Scalar> act_obs_, act_noise_, act_out_;
   Matrix<Scalar> obs_n_, next_n_, target_noise_, critic_in_, min_q_, target_, q_, d_q_, d_action_;
 };
 
