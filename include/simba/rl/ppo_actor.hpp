@@ -1,0 +1,83 @@
+// PPO's policy network: an encoder (SimBa or the MLP baseline), a linear mean and a
+// state-independent log standard deviation, owning one ParameterStore.
+#pragma once
+
+#include <cmath>
+#include <memory>
+#include <utility>
+
+#include "simba/core/error.hpp"
+#include "simba/core/init.hpp"
+#include "simba/core/parameter_store.hpp"
+#include "simba/core/random.hpp"
+#include "simba/core/types.hpp"
+#include "simba/layers/linear.hpp"
+#include "simba/models/encoder.hpp"
+#include "simba/rl/networks.hpp"
+
+namespace simba {
+
+// Normalised observation (obs_dim x B) -> a diagonal Gaussian N(mean, diag(exp(log_std))^2) over
+// unsquashed actions (act_dim), the usual PPO policy: mean = Linear(encoder(obs)) (orthogonal
+// gain 0.01, so the initial policy is centred on 0), log_std an act_dim x 1 parameter
+// (`actor.log_std`) initialised to `init_log_std`. Parameters `actor.encoder.*`, `actor.mean.*`,
+// `actor.log_std`.
+//   forward(obs) -> mean (act_dim x B), keeping what backward needs.
+//   backward(d_mean: act_dim x B, d_log_std: act_dim x 1) adds the parameter gradients of a loss
+//   with those gradients wrt the last forward's mean and the log-std parameter.
+//   infer_mean(obs): forward's mean into a separate buffer without caches (allocation-free once a
+//   batch size has been seen). log_std() is the parameter.
+// The encoder's input-gradient is computed and discarded (observations are data).
+// A value: movable, not copyable.
+template <typename Scalar>
+class PpoActor {
+ public:
+  PpoActor(Index obs_dim, Index act_dim, const NetworkConfig& config, double init_log_std, Rng& rng)
+      : config_(config),
+        init_log_std_(init_log_std),
+        encoder_(make_encoder(store_, "actor.encoder", obs_dim, config)),
+        mean_(store_, "actor.mean", encoder_->output_dim(), act_dim, Init::orthogonal(0.01)),
+        log_std_(store_.parameter("actor.log_std", act_dim, 1)) {
+    store_.allocate();
+    reset_parameters(rng);
+  }
+  PpoActor(const PpoActor&) = delete;
+  PpoActor& operator=(const PpoActor&) = delete;
+  PpoActor(PpoActor&&) noexcept = default;
+  PpoActor& operator=(PpoActor&&) noexcept = default;
+
+  void reset_parameters(Rng& rng) {
+    encoder_->reset_parameters(rng);
+    mean_.reset_parameters(rng);
+    log_std_.value().setConstant(static_cast<Scalar>(init_log_std_));
+  }
+
+  const NetworkConfig& config() const { return config_; }
+  Index observation_dim() const { return encoder_->input_dim(); }
+  Index action_dim() const { return mean_.output_dim(); }
+  ParameterStore<Scalar>& params() { return store_; }
+  const ParameterStore<Scalar>& params() const { return store_; }
+  ConstMatrixMap<Scalar> log_std() const { return log_std_.value(); }
+
+  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& obs) {
+    return mean_.forward(encoder_->forward(obs));
+  }
+  void backward(const ConstMatrixRef<Scalar>& d_mean, const ConstMatrixRef<Scalar>& d_log_std) {
+    require_shape("PpoActor::backward", "log-std gradient", d_log_std, action_dim(), 1);
+    encoder_->backward(mean_.backward(d_mean));
+    log_std_.grad() += d_log_std;
+  }
+  const Matrix<Scalar>& infer_mean(const ConstMatrixRef<Scalar>& obs) {
+    return mean_.infer(encoder_->infer(obs));
+  }
+
+ private:
+  NetworkConfig config_;
+  double init_log_std_;
+  ParameterStore<Scalar> store_;  // declared before the layers: they register into it
+  std::unique_ptr<Encoder<Scalar>> encoder_;
+  Linear<Scalar> mean_;
+  Parameter<Scalar> log_std_;
+};
+
+}  // namespace simba
