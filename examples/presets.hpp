@@ -10,6 +10,7 @@
 #include <string>
 
 #include "simba/rl/env_registry.hpp"
+#include "simba/rl/ppo_config.hpp"
 #include "simba/rl/sac_config.hpp"
 
 namespace simba_examples {
@@ -109,6 +110,51 @@ inline EnvPreset env_preset(const std::string& name, bool paper_sizes = false) {
   }
   // The paper's task-dependent choices: the discount from the episode length, two critics where
   // the task can terminate (lqr64/lqr256 set two above, against the rule).
+  c = simba::resolve(c, simba::task_spec(env));
+  return p;
+}
+
+// PPO's recipe for a task (simba_sac --algo ppo): the agent's configuration (gamma resolved) and
+// the loop's length; evaluation and reference returns are env_preset's. Rollouts of 4 x 1024 steps,
+// 10 epochs of minibatches of 64 and lr 1e-3 follow RL Zoo's Pendulum PPO (gamma 0.9, lambda
+// 0.95, clip 0.2, no entropy bonus) with a state-independent log-std instead of its gSDE; the
+// initial log-std of -0.5 (std 0.61) measured better than 0 on Pendulum (seed 0: -191 against
+// -225 at 100k steps). The other tasks keep the same shape with the horizon discount heuristic and
+// lr 3e-4: untuned starting points.
+struct PpoPreset {
+  simba::PpoConfig ppo;
+  std::int64_t steps = 0;
+};
+
+inline PpoPreset ppo_preset(const std::string& name) {
+  const simba::AnyEnv env = simba::make_env(name);  // std::invalid_argument for an unknown name
+  PpoPreset p;
+  simba::PpoConfig& c = p.ppo;
+  c.actor = {"simba", 64, 1};
+  c.critic = {"simba", 128, 1};
+  c.num_envs = 4;
+  c.rollout_steps = 1024;
+  c.epochs = 10;
+  c.minibatch_size = 64;
+  c.clip_range = 0.2;
+  c.entropy_coef = 0.0;
+  c.max_grad_norm = 0.5;
+  c.gae_lambda = 0.95;
+  if (name == "pendulum") {
+    c.gamma = 0.9;
+    c.actor_lr = c.critic_lr = 1e-3;
+    c.init_log_std = -0.5;
+    p.steps = 100'000;
+  } else if (name == "mountaincar") {
+    // Sparse goal reward: keep exploration up (std 1) and add a small entropy bonus.
+    c.actor_lr = c.critic_lr = 3e-4;
+    c.entropy_coef = 0.01;
+    p.steps = 100'000;
+  } else {  // lqr64, lqr256, pendulum16, reacher16
+    c.actor_lr = c.critic_lr = 3e-4;
+    c.init_log_std = -0.5;
+    p.steps = 200'000;
+  }
   c = simba::resolve(c, simba::task_spec(env));
   return p;
 }

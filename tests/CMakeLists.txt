@@ -49,7 +49,8 @@ set(SIMBA_TEST_GROUP_simbav2_tests
 # The off-policy heads and TD3/DDPG (issue 13), and the training loop with Td3: compiled at -O0
 # like simbav2_tests (below).
 set(SIMBA_TEST_GROUP_offpolicy_tests
-    tanh_test deterministic_tanh_head_test gaussian_policy_head_test td3_test trainer_td3_test)
+    tanh_test deterministic_tanh_head_test gaussian_policy_head_test td3_test trainer_td3_test
+    ppo_test)
 # Header-only group: these files count Eigen's allocations (support/eigen_allocation_check.hpp
 # redefines eigen_assert), so Eigen's inline functions in their program must all be compiled with
 # that definition, not the library's.

@@ -382,6 +382,8 @@ class Ppo {
   const Matrix<Scalar>& advantages() const { return advantages_; }
   const Matrix<Scalar>& returns() const { return returns_; }
   bool rollout_ready() const { return rollout_ready_; }
+  // Forgets the collected rollout (update() then needs a new collect()).
+  void discard_rollout() { rollout_ready_ = false; }
 
   // --- State, for checkpoints and inspection.
   PpoActor<Scalar>& actor() { return actor_; }

@@ -1,0 +1,186 @@
+// Checkpoint sections for a whole Ppo agent: its configuration, actor and critic parameters, both
+// optimisers' moments and step counts, the RSNorm statistics, the agent's random engine and its
+// counters. Staged like Td3's (td3_checkpoint.hpp): read_ppo() validates everything without
+// touching the agent, apply_ppo() assigns and cannot fail, so a refused image leaves the agent
+// unchanged. The rollout buffer is not saved: save between update() and the next collect().
+//
+// Sections (prefix "ppo."):
+//   config            agent_config_section.hpp, with every PpoConfig field (ppo_config_fields())
+//   actor.parameters / actor.adamw / critic.parameters / critic.adamw / rsnorm
+//                     (network_checkpoint.hpp formats)
+//   state             string random engine state, i64 update count, i64 environment step count
+#pragma once
+
+#include <cstdint>
+#include <istream>
+#include <ostream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "simba/core/checkpoint.hpp"
+#include "simba/core/checkpoint_archive.hpp"
+#include "simba/core/crc32.hpp"
+#include "simba/core/network_checkpoint.hpp"
+#include "simba/core/random.hpp"
+#include "simba/core/types.hpp"
+#include "simba/layers/running_norm_checkpoint.hpp"
+#include "simba/optim/adamw_checkpoint.hpp"
+#include "simba/rl/agent_checkpoint.hpp"
+#include "simba/rl/agent_config_section.hpp"
+#include "simba/rl/ppo.hpp"
+#include "simba/rl/ppo_config.hpp"
+
+namespace simba {
+
+// Every field of a PpoConfig as (name, text) pairs, in declaration order.
+inline ConfigFields ppo_config_fields(const PpoConfig& c) {
+  ConfigFields f;
+  const auto net = [&](const std::string& name, const NetworkConfig& n) {
+    f.emplace_back(name + ".arch", n.arch);
+    f.emplace_back(name + ".hidden", std::to_string(n.hidden));
+    f.emplace_back(name + ".depth", std::to_string(n.depth));
+  };
+  net("actor", c.actor);
+  net("critic", c.critic);
+  f.emplace_back("actor_lr", exact_text(c.actor_lr));
+  f.emplace_back("critic_lr", exact_text(c.critic_lr));
+  f.emplace_back("weight_decay", exact_text(c.weight_decay));
+  f.emplace_back("adam_beta1", exact_text(c.adam_beta1));
+  f.emplace_back("adam_beta2", exact_text(c.adam_beta2));
+  f.emplace_back("adam_eps", exact_text(c.adam_eps));
+  f.emplace_back("gamma", c.gamma ? exact_text(*c.gamma) : "unset");
+  f.emplace_back("gae_lambda", exact_text(c.gae_lambda));
+  f.emplace_back("num_envs", std::to_string(c.num_envs));
+  f.emplace_back("rollout_steps", std::to_string(c.rollout_steps));
+  f.emplace_back("epochs", std::to_string(c.epochs));
+  f.emplace_back("minibatch_size", std::to_string(c.minibatch_size));
+  f.emplace_back("clip_range", exact_text(c.clip_range));
+  f.emplace_back("value_clip", exact_text(c.value_clip));
+  f.emplace_back("entropy_coef", exact_text(c.entropy_coef));
+  f.emplace_back("normalize_advantage", c.normalize_advantage ? "true" : "false");
+  f.emplace_back("max_grad_norm", exact_text(c.max_grad_norm));
+  f.emplace_back("init_log_std", exact_text(c.init_log_std));
+  f.emplace_back("reward_scale", exact_text(c.reward_scale));
+  f.emplace_back("seed", std::to_string(c.seed));
+  return f;
+}
+
+// An agent's state: what write_ppo() writes and read_ppo() validated.
+template <typename Scalar>
+struct PpoCheckpointState {
+  Vector<Scalar> actor, critic;
+  AdamWState<Scalar> actor_opt, critic_opt;
+  RunningNormStatistics rsnorm;
+  Rng rng;
+  std::int64_t updates = 0, steps = 0;
+};
+
+// The one description of the state sections, used by both write_ppo and read_ppo.
+template <class Archive, typename Scalar>
+void describe(Archive& a, PpoCheckpointState<Scalar>& s, const Ppo<Scalar>& agent) {
+  describe_parameters(a, "actor.parameters", s.actor, agent.actor().params());
+  describe_adamw(a, "actor.adamw", s.actor_opt, agent.actor_optimizer());
+  describe_parameters(a, "critic.parameters", s.critic, agent.critic().params());
+  describe_adamw(a, "critic.adamw", s.critic_opt, agent.critic_optimizer());
+  describe_running_norm(a, "rsnorm", s.rsnorm, agent.rsnorm());
+  a.section("state");
+  a.rng("random engine", s.rng);
+  a.count("update count", s.updates);
+  a.count("environment step count", s.steps);
+}
+
+// The agent's current state (a copy).
+template <typename Scalar>
+PpoCheckpointState<Scalar> ppo_state(const Ppo<Scalar>& agent) {
+  PpoCheckpointState<Scalar> s;
+  s.actor = agent.actor().params().values();
+  s.critic = agent.critic().params().values();
+  s.actor_opt = adamw_state(agent.actor_optimizer());
+  s.critic_opt = adamw_state(agent.critic_optimizer());
+  s.rsnorm = running_norm_statistics(agent.rsnorm());
+  s.rng = agent.rng();
+  s.updates = agent.updates();
+  s.steps = agent.steps();
+  return s;
+}
+
+// Appends the agent's sections, named `prefix` + the names above.
+template <typename Scalar>
+void write_ppo(CheckpointWriter& w, const Ppo<Scalar>& agent, const std::string& prefix = "ppo.") {
+  write_agent_config<Scalar>(w, prefix + "config", agent.observation_dim(), agent.action_dim(),
+                             ppo_config_fields(agent.config()));
+  PpoCheckpointState<Scalar> s = ppo_state(agent);
+  CheckpointOutArchive out(w, prefix);
+  describe(out, s, agent);
+}
+
+// Reads and validates the agent's sections against `agent` (not modified). Throws CheckpointError
+// (kLayout) when a section is missing or malformed, when the file's agent differs in scalar type,
+// dimensions or any configuration field, or when a value is out of bounds.
+template <typename Scalar>
+PpoCheckpointState<Scalar> read_ppo(const CheckpointReader& reader, const Ppo<Scalar>& agent,
+                                    const std::string& prefix = "ppo.") {
+  check_agent_config<Scalar>(reader, prefix + "config", agent.observation_dim(), agent.action_dim(),
+                             ppo_config_fields(agent.config()));
+  PpoCheckpointState<Scalar> s;
+  CheckpointInArchive in(reader, prefix);
+  describe(in, s, agent);
+  in.finish();
+  return s;
+}
+
+// Assigns a state read_ppo() validated against this agent (or one of the same configuration).
+// Any collected rollout is discarded (collect() again before update()).
+template <typename Scalar>
+void apply_ppo(Ppo<Scalar>& agent, const PpoCheckpointState<Scalar>& s) {
+  agent.actor().params().values() = s.actor;
+  agent.critic().params().values() = s.critic;
+  agent.actor_optimizer().set_state(s.actor_opt.exp_avg, s.actor_opt.exp_avg_sq, s.actor_opt.step);
+  agent.critic_optimizer().set_state(s.critic_opt.exp_avg, s.critic_opt.exp_avg_sq,
+                                     s.critic_opt.step);
+  agent.rsnorm().set_statistics(s.rsnorm.mean, s.rsnorm.var, s.rsnorm.count);
+  agent.rng() = s.rng;
+  agent.set_counters(s.updates, s.steps);
+  agent.discard_rollout();
+}
+
+// The agent alone, atomically to `path` or at `out`'s position.
+template <typename Scalar>
+void save_agent(const std::string& path, const Ppo<Scalar>& agent) {
+  CheckpointWriter w;
+  write_ppo(w, agent);
+  w.save(path);
+}
+template <typename Scalar>
+void save_agent(std::ostream& out, const Ppo<Scalar>& agent) {
+  CheckpointWriter w;
+  write_ppo(w, agent);
+  w.write(out);
+}
+
+// Loads what save_agent wrote into an agent of the same configuration; throws CheckpointError and
+// leaves the agent unchanged when the image is unreadable, damaged or of another configuration.
+template <typename Scalar>
+void load_agent(const std::string& path, Ppo<Scalar>& agent) {
+  const CheckpointReader reader(path);
+  apply_ppo(agent, read_ppo(reader, agent));
+}
+template <typename Scalar>
+void load_agent(std::istream& in, Ppo<Scalar>& agent) {
+  apply_ppo(agent, read_ppo(CheckpointReader::from_stream(in), agent));
+}
+
+// CRC-32 over the actor's and the critic's parameter vectors.
+template <typename Scalar>
+std::uint32_t parameter_checksum(const Ppo<Scalar>& agent) {
+  std::uint32_t crc = 0;
+  const auto add = [&](const Vector<Scalar>& v) {
+    crc = crc32(v.data(), static_cast<std::size_t>(v.size()) * sizeof(Scalar), crc);
+  };
+  add(agent.actor().params().values());
+  add(agent.critic().params().values());
+  return crc;
+}
+
+}  // namespace simba
