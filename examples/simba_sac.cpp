@@ -4,6 +4,7 @@
 //   simba_sac --env pendulum --out runs/pendulum_seed0
 //   simba_sac --env pendulum --algo td3                        (TD3 on the same preset)
 //   simba_sac --env pendulum --algo simbav2                    (SimbaV2 on the same preset)
+//   simba_sac --env pendulum --algo ppo                        (PPO on its own preset)
 //   simba_sac --resume runs/pendulum_seed0 --steps 40000      (continue the same run)
 //   simba_sac --config run.toml                                (flags from a file)
 //
@@ -20,6 +21,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdint>
@@ -35,6 +37,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -45,6 +48,8 @@
 #include "simba/rl/critic_plasticity.hpp"
 #include "simba/rl/env_registry.hpp"
 #include "simba/rl/envs/lqr_policy_report.hpp"
+#include "simba/rl/ppo.hpp"
+#include "simba/rl/ppo_checkpoint.hpp"
 #include "simba/rl/sac.hpp"
 #include "simba/rl/simbav2_checkpoint.hpp"
 #include "simba/rl/simbav2_sac.hpp"
@@ -53,6 +58,7 @@
 #include "simba/rl/td3_checkpoint.hpp"
 #include "simba/rl/td3_config.hpp"
 #include "simba/rl/trainer.hpp"
+#include "simba/rl/vector_env.hpp"
 
 namespace {
 
@@ -243,7 +249,14 @@ scaling) on the preset's steps, warm-up, replay ratio, discount, batch, buffer a
 own settings otherwise (Adam 1e-4 decaying linearly to 5e-5 over steps x replay ratio updates,
 2 critics exactly where the task can terminate unless --critics); the --*-arch, --*lr and
 --log-plasticity flags do not apply to it. Its schedule's length is part of its configuration:
-a simbav2 run resumes with the --steps it started with, or with the same --lr-decay-updates.)";
+a simbav2 run resumes with the --steps it started with, or with the same --lr-decay-updates.
+--algo ppo trains PPO (clipped surrogate, GAE, 4 environments in lockstep) on its own preset
+(presets.hpp, ppo_preset): --steps, --seed, --gamma, --*lr, --*-arch, --*-hidden, --*-blocks,
+--eval-every, --eval-episodes, --threads, --out and --overwrite apply; the replay, warm-up,
+critic-count, plasticity, checkpoint-interval and resume flags are refused. It writes the final
+agent to OUT/checkpoint.simba (simba::load_agent reads it) and progress.csv rows of
+env_step,wall_s,eval_return_mean,eval_return_std,policy_loss,value_loss,entropy,approx_kl,
+clip_fraction,updates_per_s.)";
 
 const char* kFooter =
     R"(Outputs: OUT/progress.csv (one row per evaluation), OUT/summary.json, OUT/checkpoint.simba,
@@ -267,8 +280,8 @@ void add_flags(CLI::App& app, Options& o) {
       ->check(env_name());
   add_integer(app, "--steps", o.steps, 1, kMaxSteps,
               "total environment steps (a total: with --resume, where to stop)");
-  const std::vector<std::string> algos = {"sac", "td3", "ddpg", "simbav2"};
-  app.add_option("--algo", o.algo, "algorithm: sac | td3 | ddpg | simbav2 (default sac)")
+  const std::vector<std::string> algos = {"sac", "td3", "ddpg", "simbav2", "ppo"};
+  app.add_option("--algo", o.algo, "algorithm: sac | td3 | ddpg | simbav2 | ppo (default sac)")
       ->type_name("NAME")
       ->check(CLI::IsMember(algos));
   add_integer(app, "--seed", o.seed, 0, std::numeric_limits<std::int64_t>::max(),
@@ -347,6 +360,7 @@ struct RunConfig {
   simba_examples::EnvPreset preset;
   simba::Td3Config td3;
   simba::SimbaV2SacConfig v2;
+  simba::PpoConfig ppo;
   simba::TrainerConfig trainer;
   int threads = 1;
 };
@@ -465,7 +479,41 @@ RunConfig make_config(const Options& o) {
     throw UsageError("--lr-decay-updates is --algo simbav2's (" + o.algo +
                      " keeps its learning rates constant)");
   }
-  if (o.algo != "sac" && o.algo != "simbav2") {
+  if (o.algo == "ppo") {
+    const auto refuse = [](const char* flag, const char* why) {
+      throw UsageError(std::string(flag) + " does not apply to --algo ppo (" + why + ")");
+    };
+    if (o.critics) refuse("--critics", "it has one value network");
+    if (o.replay_ratio) refuse("--replay-ratio", "it is on-policy: 10 epochs per rollout");
+    if (o.warmup) refuse("--warmup", "it has no warm-up");
+    if (o.warmup_repeat) refuse("--warmup-repeat", "it has no warm-up");
+    if (o.buffer_size) refuse("--buffer-size", "it has no replay buffer");
+    if (o.batch) refuse("--batch", "its minibatch is the preset's 64");
+    if (o.paper_sizes) refuse("--paper-sizes", "the paper has no PPO networks");
+    if (o.log_plasticity) refuse("--log-plasticity", "the probe reads a replay buffer");
+    if (o.checkpoint_every) refuse("--checkpoint-every", "only the final agent is saved");
+    if (!o.resume.empty()) refuse("--resume", "PPO runs are not resumable from the CLI yet");
+    simba_examples::PpoPreset pp = simba_examples::ppo_preset(o.env);
+    rc.ppo = pp.ppo;
+    p.steps = o.steps ? *o.steps : pp.steps;
+    if (o.seed) rc.ppo.seed = static_cast<std::uint64_t>(*o.seed);
+    if (o.actor_arch) rc.ppo.actor.arch = *o.actor_arch;
+    if (o.critic_arch) rc.ppo.critic.arch = *o.critic_arch;
+    if (o.actor_hidden) rc.ppo.actor.hidden = *o.actor_hidden;
+    if (o.critic_hidden) rc.ppo.critic.hidden = *o.critic_hidden;
+    if (o.actor_blocks) rc.ppo.actor.depth = *o.actor_blocks;
+    if (o.critic_blocks) rc.ppo.critic.depth = *o.critic_blocks;
+    if (o.lr) rc.ppo.actor_lr = rc.ppo.critic_lr = *o.lr;
+    if (o.actor_lr) rc.ppo.actor_lr = *o.actor_lr;
+    if (o.critic_lr) rc.ppo.critic_lr = *o.critic_lr;
+    if (o.gamma) rc.ppo.gamma = *o.gamma;
+    if (!o.eval_every) p.eval_every = 10'000;
+    try {
+      simba::validate(rc.ppo);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+  } else if (o.algo != "sac" && o.algo != "simbav2") {
     if (o.critics)
       throw UsageError("--critics is SAC's: --algo " + o.algo + " uses " +
                        (o.algo == "td3" ? "2 critics (clipped double Q)" : "1 critic"));
@@ -661,9 +709,11 @@ bool same_directory(const fs::path& a, const fs::path& b) {
 
 template <typename Agent>
 int run(const Options& o, const RunConfig& rc, Agent& agent);
+int run_ppo(const Options& o, const RunConfig& rc);
 
 int run(const Options& o) {
   const RunConfig rc = make_config(o);
+  if (rc.algo == "ppo") return run_ppo(o, rc);
   const simba::AnyEnv probe = simba::make_env(rc.preset.env);
   if (rc.algo == "sac") {
     simba::Sac<float> agent(probe.observation_dim(), probe.action_dim(), rc.preset.sac);
@@ -840,6 +890,146 @@ int run(const Options& o, const RunConfig& rc, Agent& agent) {
         static_cast<double>(trainer.env_steps()) / wall,
         static_cast<double>(agent.updates()) / wall, last.eval_return_mean, last.eval_return_std,
         out.c_str());
+  return 0;
+}
+
+// --- PPO's on-policy loop ------------------------------------------------------------------------
+
+constexpr const char* kPpoProgressHeader =
+    "env_step,wall_s,eval_return_mean,eval_return_std,policy_loss,value_loss,entropy,approx_kl,"
+    "clip_fraction,updates_per_s";
+
+// Mean and std of the returns of `episodes` deterministic episodes on `env` from `rng`.
+std::pair<double, double> evaluate_ppo(simba::Ppo<float>& agent, simba::AnyEnv& env,
+                                       simba::Rng& rng, int episodes) {
+  std::vector<double> returns;
+  Eigen::VectorXd obs, action(agent.action_dim());
+  for (int e = 0; e < episodes; ++e) {
+    obs = env.reset(rng);
+    double total = 0;
+    for (;;) {
+      agent.act(obs, true, action);
+      const simba::envs::StepResult r = env.step(action);
+      total += r.reward;
+      obs = r.observation;
+      if (r.terminated || r.truncated) break;
+    }
+    returns.push_back(total);
+  }
+  double mean = 0, var = 0;
+  for (double r : returns) mean += r;
+  mean /= static_cast<double>(returns.size());
+  for (double r : returns) var += (r - mean) * (r - mean);
+  return {mean, std::sqrt(var / static_cast<double>(returns.size()))};
+}
+
+// Rollout, update, and an evaluation whenever the step count crosses a multiple of eval_every
+// (and at the start and the end). Seeds: the agent's engine is config.seed; the environments'
+// resets derive_seed(seed, 1), the evaluation episodes derive_seed(seed, 2).
+int run_ppo(const Options& o, const RunConfig& rc) {
+  const simba_examples::EnvPreset& p = rc.preset;
+  Eigen::setNbThreads(rc.threads);
+  const std::uint64_t seed = rc.ppo.seed;
+  const fs::path out = !o.out.empty()
+                           ? fs::path(o.out)
+                           : fs::path("runs") / (p.env + "_ppo_seed" + std::to_string(seed));
+  const fs::path checkpoint = out / kCheckpointFile;
+  const fs::path progress = out / kProgressFile;
+  const fs::path summary = out / kSummaryFile;
+  if (!o.overwrite && (exists_or_link(checkpoint) || exists_or_link(progress)))
+    throw UsageError(out.string() + " already holds a run (" +
+                     (exists_or_link(checkpoint) ? kCheckpointFile : kProgressFile) +
+                     "); replace it with --overwrite");
+  simba::Ppo<float> agent(simba::make_env(p.env), rc.ppo);
+  std::vector<simba::AnyEnv> envs;
+  for (simba::Index i = 0; i < rc.ppo.num_envs; ++i) envs.push_back(simba::make_env(p.env));
+  simba::VectorEnv<simba::AnyEnv> venv(std::move(envs), simba::derive_seed(seed, 1));
+  simba::AnyEnv eval_env = simba::make_env(p.env);
+  simba::Rng eval_rng(simba::derive_seed(seed, 2));
+
+  fs::create_directories(out);
+  if (o.overwrite)
+    for (const fs::path& old : {checkpoint, progress, summary}) fs::remove(old);
+  CsvLog progress_csv(progress, kPpoProgressHeader, fs::path(), -1);
+  const auto start = std::chrono::steady_clock::now();
+  const auto seconds = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  std::int64_t minibatches = 0;
+  simba::PpoUpdateStats last_stats;
+  double eval_mean = 0, eval_std = 0;
+  const auto report = [&] {
+    std::tie(eval_mean, eval_std) = evaluate_ppo(agent, eval_env, eval_rng, p.eval_episodes);
+    const double wall = seconds();
+    std::ostringstream row;
+    row << agent.steps() << ',' << csv_number(wall) << ',' << csv_number(eval_mean) << ','
+        << csv_number(eval_std) << ',' << csv_number(last_stats.policy_loss) << ','
+        << csv_number(last_stats.value_loss) << ',' << csv_number(last_stats.entropy) << ','
+        << csv_number(last_stats.approx_kl) << ',' << csv_number(last_stats.clip_fraction) << ','
+        << csv_number(wall > 0 ? static_cast<double>(minibatches) / wall : 0);
+    progress_csv.add(row.str());
+    if (!o.quiet)
+      std::printf("step %lld  eval %.1f +- %.1f  value_loss %s  entropy %s  kl %s  %.1f s\n",
+                  static_cast<long long>(agent.steps()), eval_mean, eval_std,
+                  short_number(last_stats.value_loss).c_str(),
+                  short_number(last_stats.entropy).c_str(),
+                  short_number(last_stats.approx_kl).c_str(), wall);
+    std::fflush(stdout);
+  };
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
+  report();
+  while (agent.steps() < p.steps && !g_interrupted) {
+    const std::int64_t before = agent.steps();
+    agent.collect(venv);
+    last_stats = agent.update();
+    minibatches += last_stats.minibatches;
+    venv.clear_finished();
+    const bool crossed = p.eval_every > 0 && agent.steps() / p.eval_every != before / p.eval_every;
+    if (crossed || agent.steps() >= p.steps) report();
+  }
+  simba::save_agent(checkpoint.string(), agent);
+  if (g_interrupted) {
+    std::fprintf(stderr, "interrupted at step %lld; the agent is saved in %s\n",
+                 static_cast<long long>(agent.steps()), checkpoint.c_str());
+    return 130;
+  }
+  const double wall = seconds();
+  char checksum[16];
+  std::snprintf(checksum, sizeof checksum, "%08x", simba::parameter_checksum(agent));
+  nlohmann::ordered_json j;
+  j["env"] = p.env;
+  j["algo"] = rc.algo;
+  j["final_eval_return_mean"] = json_number(eval_mean);
+  j["final_eval_return_std"] = json_number(eval_std);
+  j["normalized_score"] =
+      json_number((eval_mean - p.zero_action_return) / (p.reference_return - p.zero_action_return));
+  j["zero_action_return"] = json_number(p.zero_action_return);
+  j["reference_return"] = json_number(p.reference_return);
+  j["env_steps"] = agent.steps();
+  j["updates"] = agent.updates();
+  j["minibatch_updates"] = minibatches;
+  j["wall_seconds"] = json_number(wall);
+  j["env_steps_per_s"] = json_number(wall > 0 ? static_cast<double>(agent.steps()) / wall : 0);
+  j["parameter_checksum"] = checksum;
+  j["actor_parameters"] = agent.actor().params().size();
+  j["critic_parameters"] = agent.critic().params().size();
+  nlohmann::ordered_json& config = j["config"];
+  config["env"] = p.env;
+  config["steps"] = p.steps;
+  config["eval_every"] = p.eval_every;
+  config["eval_episodes"] = p.eval_episodes;
+  config["threads"] = rc.threads;
+  nlohmann::ordered_json& agent_config = config["ppo"];
+  for (const auto& [key, value] : simba::ppo_config_fields(agent.config()))
+    agent_config[key] = value == "true" || value == "false"
+                            ? nlohmann::ordered_json(value == "true")
+                            : config_value(key, value);
+  simba::write_file_atomically(summary.string(), j.dump(2) + "\n");
+  if (!o.quiet)
+    std::printf("%s: %lld steps, %lld updates in %.1f s; final eval %.1f +- %.1f; wrote %s\n",
+                p.env.c_str(), static_cast<long long>(agent.steps()),
+                static_cast<long long>(agent.updates()), wall, eval_mean, eval_std, out.c_str());
   return 0;
 }
 

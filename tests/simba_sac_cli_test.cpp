@@ -415,9 +415,47 @@ TEST_F(SimbaSacCli, FlagsThatDoNotApplyToTheAlgorithmAreRefused) {
     EXPECT_EQ(r.status, 2) << args;
     EXPECT_TRUE(contains(r.err, "simba_sac: --critics is SAC's")) << args << ": " << r.err;
   }
-  const Result bad = run(kTiny + " --algo ppo --out " + dir("never"));
+  const Result bad = run(kTiny + " --algo sarsa --out " + dir("never"));
   EXPECT_EQ(bad.status, 2);
   EXPECT_TRUE(contains(bad.err, "--algo")) << bad.err;
+  EXPECT_FALSE(fs::exists(dir_ / "never"));
+}
+
+// --algo ppo: one rollout of 4 x 1024 steps on its preset with tiny networks, with the mlp
+// architectures; the summary records the algorithm and configuration, the checkpoint holds a Ppo
+// agent; the replay flags are refused with status 2 before anything is written.
+TEST_F(SimbaSacCli, PpoRunsOnItsPresetAndRefusesReplayFlags) {
+  const std::string ppo =
+      "--env pendulum --algo ppo --actor-hidden 8 --critic-hidden 8 --eval-episodes 1 --quiet "
+      "--steps 1 --actor-arch mlp --critic-arch mlp --out " +
+      dir("ppo");
+  const Result r = run(ppo);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto rows = lines(slurp(dir_ / "ppo" / "progress.csv"));
+  ASSERT_EQ(rows.size(), 3u);  // header, step 0, step 4096
+  const auto last = fields(rows[2]);
+  ASSERT_EQ(last.size(), 10u) << rows[2];
+  EXPECT_EQ(last[0], "4096");
+  EXPECT_LT(std::stod(last[2]), 0) << "Pendulum returns are negative";
+  const std::string summary = slurp(dir_ / "ppo" / "summary.json");
+  EXPECT_EQ(json_value(summary, "algo"), "\"ppo\"");
+  EXPECT_EQ(json_value(summary, "updates"), "1");
+  EXPECT_EQ(json_value(summary, "minibatch_updates"), "640");
+  EXPECT_EQ(json_value(summary, "actor.arch"), "\"mlp\"");
+  EXPECT_EQ(json_value(summary, "critic.arch"), "\"mlp\"");
+  EXPECT_EQ(json_value(summary, "gamma"), "0.9");
+  const simba::CheckpointReader checkpoint((dir_ / "ppo" / "checkpoint.simba").string());
+  EXPECT_TRUE(checkpoint.has_section("ppo.config"));
+
+  for (const std::string& flag :
+       {std::string("--critics 1"), std::string("--replay-ratio 2"), std::string("--warmup 10"),
+        std::string("--batch 16"), std::string("--resume ") + dir("ppo")}) {
+    const Result refused =
+        run("--env pendulum --algo ppo --quiet " + flag + " --out " + dir("never"));
+    EXPECT_EQ(refused.status, 2) << flag;
+    EXPECT_TRUE(contains(refused.err, "does not apply to --algo ppo"))
+        << flag << ": " << refused.err;
+  }
   EXPECT_FALSE(fs::exists(dir_ / "never"));
 }
 
