@@ -155,6 +155,10 @@ inline PpoPreset ppo_preset(const std::string& name) {
     c.init_log_std = -0.5;
     p.steps = 200'000;
   }
+  // Learning rates annealed linearly to 0 over the run (simba_sac sets lr_anneal_steps to the
+  // run's --steps): with constant rates the Pendulum policy's std keeps shrinking and late updates
+  // overshoot (seed 0: eval -100 at 82k steps, -377 at 102k, approx KL 0.27 in the last update).
+  c.lr_anneal_steps = p.steps;
   c = simba::resolve(c, simba::task_spec(env));
   return p;
 }

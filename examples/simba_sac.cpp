@@ -508,6 +508,8 @@ RunConfig make_config(const Options& o) {
     if (o.critic_lr) rc.ppo.critic_lr = *o.critic_lr;
     if (o.gamma) rc.ppo.gamma = *o.gamma;
     if (!o.eval_every) p.eval_every = 10'000;
+    // The preset anneals the learning rates to 0 over the run's steps.
+    if (rc.ppo.lr_anneal_steps > 0) rc.ppo.lr_anneal_steps = p.steps;
     try {
       simba::validate(rc.ppo);
     } catch (const std::invalid_argument& e) {

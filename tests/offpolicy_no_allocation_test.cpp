@@ -1,9 +1,9 @@
 // The no-allocation rule for the off-policy pieces: a steady-state forward and backward of the
 // DeterministicTanhHead and the GaussianPolicyHead, Td3::update (a critic-only update and a
-// policy update) and Td3::act allocate nothing once a batch size has been seen. Small sizes and
-// one Eigen thread, where Eigen's GEMM needs no heap packing buffers (see no_allocation_test.cpp).
-// A program of its own: it counts allocations (support/allocation_counter.hpp), so it is built
-// header-only (tests/CMakeLists.txt).
+// policy update), Td3::act, Ppo's collect + update and Ppo::act allocate nothing once a batch size
+// has been seen. Small sizes and one Eigen thread, where Eigen's GEMM needs no heap packing buffers
+// (see no_allocation_test.cpp). A program of its own: it counts allocations
+// (support/allocation_counter.hpp), so it is built header-only (tests/CMakeLists.txt).
 
 // Must precede every other include: it configures Eigen's allocation checks.
 #include "support/allocation_counter.hpp"
@@ -12,12 +12,16 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/models/deterministic_tanh_head.hpp"
 #include "simba/models/gaussian_policy_head.hpp"
+#include "simba/rl/envs/pendulum.hpp"
+#include "simba/rl/ppo.hpp"
 #include "simba/rl/td3.hpp"
+#include "simba/rl/vector_env.hpp"
 
 namespace offpolicy_no_allocation_test {
 namespace {
@@ -116,6 +120,43 @@ TEST(NoAllocation, Td3UpdateAndActAllocateNothingAtSmallSizes) {
       agent.act(one_obs, true, one_action);
     });
     EXPECT_EQ(a.total(), 0) << "act: " << describe(a);
+  }
+}
+
+// A rollout of 4 Pendulums x 32 steps (no episode ends inside the counted rollouts' bookkeeping
+// beyond the reserved capacity), 2 epochs of minibatches of 32, and acting.
+TEST(NoAllocation, PpoCollectUpdateAndActAllocateNothingAtSmallSizes) {
+  EigenThreads threads(1);
+  for (const char* arch : {"simba", "mlp"}) {
+    SCOPED_TRACE(arch);
+    simba::PpoConfig c;
+    c.actor = {arch, 32, 1};
+    c.critic = {arch, 32, 1};
+    c.gamma = 0.9;
+    c.num_envs = 4;
+    c.rollout_steps = 32;
+    c.minibatch_size = 32;
+    c.epochs = 2;
+    c.value_clip = 0.2;
+    simba::Ppo<float> agent(3, 1, c);
+    simba::VectorEnv<simba::envs::Pendulum> venv(std::vector<simba::envs::Pendulum>(4), 7);
+    const auto round = [&] {
+      agent.collect(venv);
+      agent.update();
+      venv.clear_finished();
+    };
+    round();
+    for (int k = 0; k < 2; ++k) {
+      const AllocationCounts u = count_allocations(round);
+      EXPECT_EQ(u.total(), 0) << "Ppo collect + update: " << describe(u);
+    }
+    Eigen::VectorXd one_obs = Eigen::VectorXd::Ones(3), one_action(1);
+    agent.act(one_obs, false, one_action);
+    const AllocationCounts a = count_allocations([&] {
+      agent.act(one_obs, false, one_action);
+      agent.act(one_obs, true, one_action);
+    });
+    EXPECT_EQ(a.total(), 0) << "Ppo::act: " << describe(a);
   }
 }
 

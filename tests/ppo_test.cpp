@@ -361,6 +361,20 @@ TEST(Ppo, CollectAndUpdateAreDeterministicForASeed) {
   EXPECT_FALSE(a.actor().params().values() == other.actor().params().values());
 }
 
+// lr_anneal_steps: each update runs at lr * (1 - steps before its rollout / lr_anneal_steps).
+TEST(Ppo, LearningRatesAnnealLinearly) {
+  PpoConfig c = tiny();
+  c.lr_anneal_steps = 64;  // 4 rollouts of 2 x 8 steps
+  Ppo<double> agent(kObs, kAct, c);
+  auto venv = pendulums(2, 3);
+  for (const double frac : {1.0, 0.75, 0.5}) {
+    agent.collect(venv);
+    agent.update();
+    EXPECT_DOUBLE_EQ(agent.actor_optimizer().lr(), 1e-3 * frac);
+    EXPECT_DOUBLE_EQ(agent.critic_optimizer().lr(), 1e-3 * frac);
+  }
+}
+
 TEST(Ppo, CheckpointRoundTripAndBitExactResume) {
   const auto train = [](Ppo<double>& agent, VectorEnv<envs::Pendulum>& venv, int iterations) {
     for (int k = 0; k < iterations; ++k) {

@@ -56,7 +56,8 @@ struct PpoUpdateStats {
 //     accumulation, each network's gradient rescaled to global norm <= max_grad_norm, one AdamW
 //     step of each network. Only then are the rollout's observations folded into the RSNorm
 //     statistics, so the normalisation the log-probabilities were recorded with is the one the
-//     ratio is computed with.
+//     ratio is computed with. With lr_anneal_steps both learning rates are first set to the
+//     annealed value (ppo_config.hpp).
 // The loss of one minibatch (M samples, normalised observations):
 //   L = -mean_j min(r_j A_j, clip(r_j, 1 - e, 1 + e) A_j) - entropy_coef * H + L_V,
 //   r_j = exp(log pi(a_j | s_j) - old_log_prob_j), A normalised over the minibatch when
@@ -99,6 +100,7 @@ class Ppo {
     step_obs_.setZero(obs_dim, n);
     step_mean_.setZero(act_dim, n);
     step_noise_.setZero(act_dim, n);
+    step_std_.setZero(act_dim);
     step_action_.setZero(act_dim, n);
     mb_obs_.setZero(obs_dim, m);
     mb_action_.setZero(act_dim, m);
@@ -149,9 +151,11 @@ class Ppo {
   template <typename Env>
   void collect(VectorEnv<Env>& venv) {
     const Index n = config_.num_envs, steps = config_.rollout_steps;
-    require(venv.num_envs() == n, "Ppo::collect",
-            "the vector environment has " + std::to_string(venv.num_envs()) +
-                " environments, PpoConfig.num_envs is " + std::to_string(n));
+    // (No message is built unless it throws: collect() must not allocate.)
+    if (venv.num_envs() != n)
+      throw std::invalid_argument("Ppo::collect: the vector environment has " +
+                                  std::to_string(venv.num_envs()) +
+                                  " environments, PpoConfig.num_envs is " + std::to_string(n));
     require(venv.observation_dim() == obs_dim_ && venv.action_dim() == act_dim_, "Ppo::collect",
             "the environments' observation/action dimensions differ from the agent's");
     if (!venv.started()) venv.reset();
@@ -167,8 +171,9 @@ class Ppo {
       step_mean_ = actor_.infer_mean(obs_n);
       values_.middleCols(c0, n) = critic_.infer(obs_n);
       fill_standard_normal(step_noise_, rng_);
-      step_action_.array() = step_mean_.array() + (step_noise_.array().colwise() *
-                                                   actor_.log_std().col(0).array().exp());
+      step_std_ = actor_.log_std().col(0).array().exp().matrix();
+      step_action_.array() =
+          step_mean_.array() + (step_noise_.array().colwise() * step_std_.array());
       actions_.middleCols(c0, n) = step_action_;
       log_prob_.middleCols(c0, n) =
           (Scalar(-0.5) * step_noise_.array().square()).matrix().colwise().sum();
@@ -216,6 +221,13 @@ class Ppo {
     if (!rollout_ready_)
       throw std::logic_error("Ppo::update: no complete rollout; call collect() first");
     const FlushDenormalsScope flush;
+    if (config_.lr_anneal_steps > 0) {
+      const std::int64_t before = steps_ - obs_.cols();  // the steps before this rollout
+      const double frac = std::max(
+          0.0, 1.0 - static_cast<double>(before) / static_cast<double>(config_.lr_anneal_steps));
+      actor_opt_.set_lr(config_.actor_lr * frac);
+      critic_opt_.set_lr(config_.critic_lr * frac);
+    }
     const Index cols = obs_.cols(), m = config_.minibatch_size;
     const Scalar* adv = advantages_.data();
     const Scalar* ret = returns_.data();
@@ -275,7 +287,7 @@ class Ppo {
                            const ConstMatrixRef<Scalar>& advantage,
                            const ConstMatrixRef<Scalar>& returns,
                            const ConstMatrixRef<Scalar>& old_value, bool accumulate) {
-    const char* where = "Ppo::minibatch_loss";
+    static const std::string where = "Ppo::minibatch_loss";  // built once: no allocation
     const Index b = obs_n.cols();
     require(b > 0, where, "empty batch");
     require_shape(where, "obs", obs_n, obs_dim_, kAnyDim);
@@ -459,7 +471,7 @@ class Ppo {
   Eigen::MatrixXd env_action_;
   Matrix<Scalar> mb_obs_, mb_action_, mb_old_log_prob_, mb_adv_, mb_returns_, mb_old_values_;
   Matrix<Scalar> u_, d_mean_, logp_, norm_adv_, d_logp_, d_v_, d_log_std_;
-  Vector<Scalar> inv_std_;
+  Vector<Scalar> inv_std_, step_std_;
   Matrix<Scalar> act_obs_, act_out_, act_noise_;
 };
 

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <memory>
+#include <string>
 #include <utility>
 
 #include "simba/core/error.hpp"
@@ -63,7 +64,8 @@ class PpoActor {
     return mean_.forward(encoder_->forward(obs));
   }
   void backward(const ConstMatrixRef<Scalar>& d_mean, const ConstMatrixRef<Scalar>& d_log_std) {
-    require_shape("PpoActor::backward", "log-std gradient", d_log_std, action_dim(), 1);
+    static const std::string where = "PpoActor::backward";  // built once: no allocation
+    require_shape(where, "log-std gradient", d_log_std, action_dim(), 1);
     encoder_->backward(mean_.backward(d_mean));
     log_std_.grad() += d_log_std;
   }

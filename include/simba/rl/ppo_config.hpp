@@ -44,6 +44,9 @@ struct PpoConfig {
   double max_grad_norm = 0.5;
   double init_log_std = 0.0;  // the state-independent log-std parameter's initial value
   double reward_scale = 1.0;  // rewards are multiplied by this before GAE
+  // Linear learning-rate annealing: each update() runs at lr * max(0, 1 - steps / lr_anneal_steps)
+  // with `steps` the environment steps collected before its rollout; 0 keeps the rates constant.
+  std::int64_t lr_anneal_steps = 0;
   std::uint64_t seed = 0;
 
   static constexpr Index kMaxRolloutColumns = Index(1) << 24;
@@ -85,6 +88,7 @@ inline void validate(const PpoConfig& c) {
           "init_log_std must be in [-5, 2]");
   require(std::isfinite(c.reward_scale) && c.reward_scale > 0, where,
           "reward_scale must be finite and > 0");
+  require(c.lr_anneal_steps >= 0, where, "lr_anneal_steps must be >= 0");
   require(c.num_envs >= 1 && c.num_envs <= 4096, where,
           "num_envs must be in [1, 4096], got " + std::to_string(c.num_envs));
   require(
