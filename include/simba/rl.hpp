@@ -5,10 +5,16 @@
 #pragma once
 
 #include "simba/rl/agent_checkpoint.hpp"
+#include "simba/rl/agent_config_section.hpp"
 #include "simba/rl/critic_plasticity.hpp"
 #include "simba/rl/deterministic_actor.hpp"
 #include "simba/rl/env_registry.hpp"
+#include "simba/rl/gae.hpp"
 #include "simba/rl/networks.hpp"
+#include "simba/rl/ppo.hpp"
+#include "simba/rl/ppo_actor.hpp"
+#include "simba/rl/ppo_checkpoint.hpp"
+#include "simba/rl/ppo_config.hpp"
 #include "simba/rl/replay_buffer.hpp"
 #include "simba/rl/replay_checkpoint.hpp"
 #include "simba/rl/sac.hpp"
@@ -21,3 +27,4 @@
 #include "simba/rl/td3_config.hpp"
 #include "simba/rl/trainer.hpp"
 #include "simba/rl/trainer_agent.hpp"
+#include "simba/rl/vector_env.hpp"
