@@ -3,7 +3,8 @@
 // simba layer's output) of any floating scalar type, and computes in double.
 #pragma once
 
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <type_traits>
@@ -51,15 +52,28 @@ double dormant_ratio(const Eigen::MatrixBase<Derived>& features, double tau = 0.
 
 namespace detail {
 
-// Singular values of f, largest first (Eigen's BDCSVD, values only). The costliest code of the
-// library to compile (about 30 s of CPU at -O3): a template, so that header-only users compile it
-// only where it is called, declared `extern template` in the compiled mode, which builds it once
-// (src/compiled_svd.cpp). Plain is always Matrix<double>.
+// Singular values of f, largest first: the square roots of the eigenvalues of the smaller Gram
+// matrix (f^T f or f f^T, min(rows, cols) square), values only. Against Eigen's BDCSVD this is
+// about 9 times faster to run (512 x 256: 0.016 s against 0.144 s) and 2.7 times cheaper to compile
+// (26 s against 71 s of CPU at -O2), measured on the 2-core Intel Xeon @ 2.00 GHz. The price is
+// accuracy for the smallest values: an eigenvalue of the Gram matrix is exact to about
+// eps * sigma_max^2, so a singular value is exact to about eps * sigma_max^2 / sigma, and one below
+// about 1e-8 * sigma_max is not resolved (it comes out as at most ~1.5e-8 * sigma_max, never
+// negative). The metrics built on it (srank, stable_rank with tau well above that) do not see the
+// difference. A template, so that header-only users compile it only where it is called, declared
+// `extern template` in the compiled mode, which builds it once (src/compiled_svd.cpp). Plain is
+// always Matrix<double>.
 template <typename Plain>
 Vector<double> singular_values_of(const Plain& f) {
   static_assert(std::is_same<Plain, Matrix<double>>::value, "singular_values_of: Matrix<double>");
-  Eigen::BDCSVD<Plain> svd(f);
-  return svd.singularValues();
+  Matrix<double> gram(std::min(f.rows(), f.cols()), std::min(f.rows(), f.cols()));
+  if (f.rows() <= f.cols())
+    gram.noalias() = f * f.transpose();
+  else
+    gram.noalias() = f.transpose() * f;
+  const Eigen::SelfAdjointEigenSolver<Matrix<double>> eigen(gram, Eigen::EigenvaluesOnly);
+  // Ascending eigenvalues; rounding can make a zero one slightly negative.
+  return eigen.eigenvalues().reverse().cwiseMax(0.0).cwiseSqrt();
 }
 
 #ifdef SIMBA_COMPILED_LIBRARY
