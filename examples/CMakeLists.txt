@@ -1,7 +1,8 @@
-# Every examples/<name>.cpp is one program. simba_sac (the headline program, which the CLI tests
-# run) is part of the default build; the others are built by `cmake --build build --target
-# examples` (or by name), which keeps the README's test command within its time budget. CI builds
-# them all in its optional-packages-hidden phase.
+# Every examples/<name>.cpp is one program, outside the default build: `cmake --build build --target
+# examples` builds them all, `--target simba_sac` the headline program (the README's first
+# command), and `ctest -L cli` builds simba_sac for its tests (tests/simba_sac_cli.cmake). That keeps
+# the README's test command within its time budget. CI builds them all in its
+# optional-packages-hidden phase.
 #
 # Where simba::compiled is built, the programs are compiled at SIMBA_EXAMPLE_OPTIMIZATION: their
 # hot paths (GEMM, the layers, AdamW) are the library's, compiled at the build type's flags.
@@ -14,11 +15,7 @@ add_custom_target(examples)
 file(GLOB SIMBA_EXAMPLE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 foreach(source ${SIMBA_EXAMPLE_SOURCES})
   get_filename_component(name ${source} NAME_WE)
-  if(name STREQUAL "simba_sac")
-    add_executable(${name} ${source})
-  else()
-    add_executable(${name} EXCLUDE_FROM_ALL ${source})
-  endif()
+  add_executable(${name} EXCLUDE_FROM_ALL ${source})
   add_dependencies(examples ${name})
   target_link_libraries(${name} PRIVATE simba_project_programs)
   if(SIMBA_EXAMPLE_OPTIMIZATION AND TARGET simba_compiled)

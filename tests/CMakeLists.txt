@@ -29,7 +29,8 @@ endfunction()
 # Compiled-mode groups: they link simba::compiled where it is built.
 set(SIMBA_TEST_GROUP_nn_tests
     init_test parameter_store_test layer_test layer_norm_test relu_test residual_block_test
-    running_norm_test sequential_test heads_test mlp_encoder_test network_test denormals_test)
+    running_norm_test sequential_test heads_test mlp_encoder_test network_test denormals_test
+    linear_test simba_encoder_test)
 # The RL stack, its checkpoints, the task registry and the analyses in one program: they all
 # instantiate SAC, the trainer, the environments and the checkpoint archive, which one translation
 # unit compiles once.
@@ -38,17 +39,16 @@ set(SIMBA_TEST_GROUP_rl_tests
     checkpoint_test atomic_file_test agent_checkpoint_test
     env_registry_test examples_presets_test envs_environment_test envs_lqr_policy_report_test
     analysis_plasticity_test analysis_simplicity_test)
-# SimbaV2's layers (include/simba/v2/) and agent (rl/simbav2_*.hpp); simba::compiled holds their
-# GEMM kernels, not them.
-set(SIMBA_TEST_GROUP_simbav2_tests
+# The agents beyond SAC and their parts: SimbaV2's layers (include/simba/v2/) and agent
+# (rl/simbav2_*.hpp), the off-policy heads, TD3/DDPG and PPO (issue 13), and the training loop with
+# each. One program: they share the trainer, the replay buffer, the environments and the checkpoint
+# archive. simba::compiled holds their GEMM kernels.
+set(SIMBA_TEST_GROUP_agents_tests
     v2_hyper_normalize_test v2_hyper_dense_test v2_scaler_test v2_hyper_embedder_test
     v2_hyper_lerp_block_test v2_simbav2_encoder_test v2_hyper_head_branch_test
     v2_hyper_tanh_gaussian_head_test v2_hyper_categorical_value_head_test
     v2_simbav2_networks_test v2_categorical_projection_test v2_reward_scaler_test
-    v2_simbav2_sac_test v2_torch_agreement_test trainer_simbav2_test)
-# The off-policy heads and TD3/DDPG (issue 13), and the training loop with Td3: compiled at -O0
-# like simbav2_tests (below).
-set(SIMBA_TEST_GROUP_offpolicy_tests
+    v2_simbav2_sac_test v2_torch_agreement_test trainer_simbav2_test
     tanh_test deterministic_tanh_head_test gaussian_policy_head_test td3_test trainer_td3_test
     ppo_test)
 # Header-only group: these files count Eigen's allocations (support/eigen_allocation_check.hpp
@@ -64,15 +64,16 @@ set(SIMBA_TEST_GROUP_no_allocation_tests
     no_allocation_test v2_no_allocation_test offpolicy_no_allocation_test)
 # Largest first: programs are defined in this order, before the single-file ones, so that
 # `make -j` starts the longest compiles first and ends on short ones.
-set(SIMBA_TEST_GROUPS rl_tests nn_tests simbav2_tests offpolicy_tests envs_tests
-    no_allocation_tests header_only_tests)
-# Header-only programs, so that the header-only mode's kernels are tested too (both modes run the
-# same code from the same headers; only where it is instantiated differs). Programs with a file
-# that redefines eigen_assert or counts allocations (support/allocation_counter.hpp,
-# support/eigen_allocation_check.hpp), such as envs_tests, are header-only too, for the reason
-# given above: found below by reading the files.
-set(SIMBA_TEST_GROUP_header_only_tests linear_test simba_encoder_test)
-set(SIMBA_HEADER_ONLY_TESTS header_only_tests)
+set(SIMBA_TEST_GROUPS agents_tests rl_tests nn_tests envs_tests
+    no_allocation_tests)
+# Programs with a file that redefines eigen_assert or counts allocations
+# (support/allocation_counter.hpp, support/eigen_allocation_check.hpp), envs_tests and
+# no_allocation_tests, are header-only, for the reason given above (found below by reading the
+# files); they are also what tests the header-only mode's kernels (no_allocation_tests runs every
+# layer, both heads and SAC's update instantiated in its own program). Both modes run the same code
+# from the same headers; only where it is instantiated differs. A separate header-only program for
+# linear_test and simba_encoder_test cost 49 s of compile CPU and tested nothing more.
+set(SIMBA_HEADER_ONLY_TESTS)
 
 file(GLOB SIMBA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 set(simba_test_targets)
@@ -128,19 +129,19 @@ foreach(target ${simba_ordered_targets})
   simba_test_optimization(${target})
   set_target_properties(${target} PROPERTIES UNITY_BUILD ${SIMBA_TEST_UNITY}
                                              UNITY_BUILD_BATCH_SIZE 0)
-  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
+  # simba_sac_cli_test is a slow check, registered in tests/simba_sac_cli.cmake.
+  if(NOT target STREQUAL "simba_sac_cli_test")
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
+  endif()
 endforeach()
 
-# SimbaV2's group at -O0 (after SIMBA_TEST_OPTIMIZATION, so it wins): a quarter less compile time
-# than -O1 (47 s against 62 s of CPU, measured back to back on a loaded 2-core machine), and its
-# gradient checks at tiny widths still run in a fraction of a second; its GEMM kernels come from
-# simba::compiled. The allocation tests (no_allocation_tests) stay at -O1.
-if(TARGET simbav2_tests)
-  target_compile_options(simbav2_tests PRIVATE -O0)
-endif()
-# The same for the off-policy group: small gradient checks and tiny agents.
-if(TARGET offpolicy_tests)
-  target_compile_options(offpolicy_tests PRIVATE -O0)
+# The agents' group at -O0 (after SIMBA_TEST_OPTIMIZATION, so it wins): a quarter less compile
+# time than -O1 (SimbaV2's part: 47 s against 62 s of CPU, measured back to back on a loaded 2-core
+# machine), and its gradient checks at tiny widths and tiny agents still run in a fraction of a
+# second; its GEMM kernels come from simba::compiled. The allocation tests (no_allocation_tests)
+# stay at -O1.
+if(TARGET agents_tests)
+  target_compile_options(agents_tests PRIVATE -O0)
 endif()
 
 # Extra test registrations (packaging, slow checks) live in their own files.

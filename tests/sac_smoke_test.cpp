@@ -41,7 +41,8 @@ Outcome train_pendulum(const SacConfig& config, std::int64_t steps, int eval_epi
   return o;
 }
 
-TEST(SacSmoke, PendulumSmallNetworksLearnInFiveThousandSteps) {
+// A slow check (tests/sac_smoke.cmake): 25 s of one core, a third of the unit tests' run time.
+TEST(SacSmoke, DISABLED_PendulumSmallNetworksLearnInFiveThousandSteps) {
 #if defined(__SANITIZE_ADDRESS__)
   // About 30 times slower under ASan/UBSan (two minutes); the loop's memory safety is covered by
   // trainer_test and agent_checkpoint_test, which run there.
