@@ -6,9 +6,15 @@
 //   critic261  SimbaEncoder(261, 512, 2 blocks) + ValueHead    a large input (DMC dog: 223 + 38)
 //   actor91    SimbaEncoder(91, 128, 1 block) + TanhGaussianHead(6 actions)
 //   tiny4      SimbaEncoder(4, 64, 1 block) + ValueHead        a Pendulum-sized critic (3 + 1)
+//   v2critic91 SimbaV2Critic(91, 512, 2 blocks): SimbaV2Encoder + HyperCategoricalValueHead
+//              (101 atoms), critic91's SimbaV2 counterpart
+//   v2critic261 the same with input 261
 // Names are <network>/<item>/threads:<n>; benchmarks/pytorch/simba_torch.py times the same items
 // under the same names. The critic's loss is mean((q - y)^2) against fixed targets; the actor's is
 // mean(alpha * log pi - w . a) with fixed noise and fixed w, the shape of SAC's actor loss.
+// The SimbaV2 critic's loss is the cross-entropy -mean_b sum_j t_jb log p_jb against a fixed target
+// distribution t; its optimiser is Adam (no decay), and its `adamw` item and training step
+// include the projection of its HyperDense rows onto the sphere (part of every SimbaV2 step).
 #include <benchmark/benchmark.h>
 
 #include <memory>
@@ -17,6 +23,7 @@
 #include "bench_support.hpp"
 #include "simba/optim/adamw.hpp"
 #include "simba/rl/networks.hpp"
+#include "simba/v2/simbav2_networks.hpp"
 
 namespace {
 
@@ -73,6 +80,56 @@ class CriticBench {
   simba::Critic<float> critic_;
   simba::AdamW<float> opt_;
   Mat x_, y_, dq_;
+  simba_bench::NetworkFlops flops_;
+};
+
+// A SimbaV2 critic with its Adam optimiser, inputs and a fixed target distribution.
+class V2CriticBench {
+ public:
+  explicit V2CriticBench(const CriticCase& c)
+      : rng_(1),
+        critic_(c.obs_dim + c.act_dim, simba::SimbaV2NetworkConfig{c.hidden, c.blocks, 4}, rng_),
+        opt_(critic_.params(), simba::AdamWConfig{1e-4, 0.9, 0.999, 1e-8, 0.0}),
+        x_(simba_bench::random_matrix(c.obs_dim + c.act_dim, kBatch, 2)),
+        d_log_probs_(simba_bench::random_matrix(critic_.atoms(), kBatch, 3)),
+        d_q_(Mat::Zero(1, kBatch)),
+        flops_(simba_bench::simbav2_critic_flops(c.obs_dim + c.act_dim, c.hidden, c.blocks,
+                                                 critic_.atoms(), kBatch)) {
+    // d loss / d log p = -t / B, t a softmax of random logits per sample.
+    for (Index j = 0; j < kBatch; ++j) {
+      auto col = d_log_probs_.col(j).array();
+      col = (col - col.maxCoeff()).exp();
+      col /= -col.sum() * static_cast<float>(kBatch);
+    }
+  }
+
+  void forward() { benchmark::DoNotOptimize(critic_.forward(x_).data()); }
+  void predict() {
+    Mat q = critic_.predict_q(x_);
+    benchmark::DoNotOptimize(q.data());
+  }
+  void forward_backward() {
+    critic_.params().zero_grad();
+    critic_.forward(x_);
+    benchmark::DoNotOptimize(critic_.backward(d_log_probs_, d_q_).data());
+  }
+  void adamw() {
+    opt_.step();
+    critic_.project();
+    benchmark::ClobberMemory();
+  }
+  void train_step() {
+    forward_backward();
+    adamw();
+  }
+  const simba_bench::NetworkFlops& flops() const { return flops_; }
+  Index parameters() const { return critic_.params().size(); }
+
+ private:
+  simba::Rng rng_;
+  simba::SimbaV2Critic<float> critic_;
+  simba::AdamW<float> opt_;
+  Mat x_, d_log_probs_, d_q_;
   simba_bench::NetworkFlops flops_;
 };
 
@@ -204,6 +261,8 @@ int main(int argc, char** argv) {
   register_network<CriticBench>(CriticCase{"critic261", 223, 38, 512, 2});
   register_network<ActorBench>(ActorCase{"actor91", 91, 6, 128, 1});
   register_network<CriticBench>(CriticCase{"tiny4", 3, 1, 64, 1});
+  register_network<V2CriticBench>(CriticCase{"v2critic91", 85, 6, 512, 2});
+  register_network<V2CriticBench>(CriticCase{"v2critic261", 223, 38, 512, 2});
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   simba_bench::add_build_context();

@@ -79,6 +79,30 @@ inline NetworkFlops critic_flops(Index in, Index hidden, Index blocks, Index bat
   return f;
 }
 
+// SimbaV2 critic: SimbaV2Encoder(in, h, blocks) (its embedder maps in + 1 -> h: the shift
+// feature) + HyperCategoricalValueHead (h -> h -> atoms). The projection, normalisations and
+// scalers are elementwise and not counted.
+inline NetworkFlops simbav2_critic_flops(Index in, Index hidden, Index blocks, Index atoms,
+                                         Index batch) {
+  NetworkFlops f;
+  f.forward = simba_encoder_forward_flops(in + 1, hidden, blocks, batch) +
+              linear_flops(hidden, hidden, batch) + linear_flops(hidden, atoms, batch);
+  f.first_layer = linear_flops(in + 1, hidden, batch);
+  f.backward = 2.0 * f.forward - f.first_layer;
+  return f;
+}
+
+// SimbaV2 actor: SimbaV2Encoder(in, h, blocks) + HyperTanhGaussianHead (two h -> h -> A branches).
+inline NetworkFlops simbav2_actor_flops(Index in, Index hidden, Index blocks, Index action_dim,
+                                        Index batch) {
+  NetworkFlops f;
+  f.forward = simba_encoder_forward_flops(in + 1, hidden, blocks, batch) +
+              2.0 * (linear_flops(hidden, hidden, batch) + linear_flops(hidden, action_dim, batch));
+  f.first_layer = linear_flops(in + 1, hidden, batch);
+  f.backward = 2.0 * f.forward - f.first_layer;
+  return f;
+}
+
 // Actor: SimbaEncoder(in, h, blocks) + TanhGaussianHead (two Linear h -> A).
 inline NetworkFlops actor_flops(Index in, Index hidden, Index blocks, Index action_dim,
                                 Index batch) {

@@ -11,6 +11,9 @@ benchmarks/compare.py can put the two side by side:
   tiny4      SimbaEncoder(4, 64, 1 block) + ValueHead
   sac_paper  SAC update, obs 85, act 6, actor h 128 / 1 block, critic h 512 / 2 blocks, 1 critic
   sac_small  SAC update, obs 3, act 1, actor and critic h 64 / 1 block, 1 critic
+  v2critic91   SimbaV2Critic(91, 512, 2 blocks), 101 atoms (simbav2_torch.py): cross-entropy
+               against a fixed target, Adam + the hyperspherical projection
+  v2critic261  the same with input 261
 
 Items: predict (inference mode), forward (building the autograd graph), fwd_bwd (zero_grad with
 set_to_none, forward, loss, backward), adamw (optimizer.step()), fwd_bwd_adamw, update (SAC).
@@ -51,6 +54,8 @@ import time
 import torch
 import torch.nn as nn
 import torch.nn.functional as F
+
+import simbav2_torch
 
 BATCH = 256
 LOG_STD_MIN, LOG_STD_MAX = -10.0, 2.0
@@ -368,6 +373,8 @@ CASES = {
     "tiny4": lambda fe: critic_items(4, 64, 1, fe),
     "sac_paper": lambda fe: sac_items(85, 6, 128, 1, 512, 2, fe),
     "sac_small": lambda fe: sac_items(3, 1, 64, 1, 64, 1, fe),
+    "v2critic91": lambda fe: simbav2_torch.v2critic_items(91, 512, 2, fe, randn, BATCH),
+    "v2critic261": lambda fe: simbav2_torch.v2critic_items(261, 512, 2, fe, randn, BATCH),
 }
 
 

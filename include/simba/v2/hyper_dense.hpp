@@ -63,6 +63,9 @@ class HyperDense {
 
   MatrixMap<Scalar> weight() { return weight_.value(); }
   ConstMatrixMap<Scalar> weight() const { return weight_.value(); }
+  // dL/dW in the store: for composites that fuse this layer's products with their own passes
+  // (HyperLerpBlock, HyperEmbedder, HyperHeadBranch) instead of calling forward/backward.
+  MatrixMap<Scalar> weight_grad() { return weight_.grad(); }
 
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) {
     require_shape(label_, "input", x, in_, kAnyDim);

@@ -56,6 +56,8 @@ class Scaler {
 
   MatrixMap<Scalar> value() { return value_.value(); }
   ConstMatrixMap<Scalar> value() const { return value_.value(); }
+  // dL/ds in the store: for composites that fuse the scaling into their own passes.
+  MatrixMap<Scalar> value_grad() { return value_.grad(); }
 
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) {
     require_shape(label_, "input", x, dim_, kAnyDim);
