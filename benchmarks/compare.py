@@ -61,7 +61,18 @@ ITEMS = {
     "tiny4/fwd_bwd_adamw": "tiny4",
     "sac_paper/update": "critic91",
     "sac_small/update": "tiny4",
+    # SimbaV2 (issue 11 item 6): no GEMM set of their own in bench_gemm, so no % SGEMM.
+    "v2critic91/fwd_bwd": None,
+    "v2critic91/fwd_bwd_adamw": None,
+    "v2sac_paper/update": None,
 }
+# --v2: SimBa against SimbaV2 at the same width (and the SimbaV2 critic in torch, simbav2_torch.py);
+# the SimbaV2 SAC update has no torch counterpart (ours only).
+V2_ITEMS = ["critic91/fwd_bwd", "v2critic91/fwd_bwd", "critic91/fwd_bwd_adamw",
+            "v2critic91/fwd_bwd_adamw", "sac_paper/update", "v2sac_paper/update"]
+V2_PAIRS = [("v2critic91/fwd_bwd", "critic91/fwd_bwd"),
+            ("v2critic91/fwd_bwd_adamw", "critic91/fwd_bwd_adamw"),
+            ("v2sac_paper/update", "sac_paper/update")]
 QUICK_ITEMS = ["critic91/fwd_bwd", "tiny4/fwd_bwd_adamw", "sac_small/update"]
 # bench_latency.cpp's items (batch 1, one thread) and simba_torch.py --latency's modes.
 LATENCY_ITEMS = [f"{case}/{item}" for case in ("latency_paper", "latency_small")
@@ -181,6 +192,11 @@ def main():
                              "--latency), at one thread")
     parser.add_argument("--latency-only", action="store_true",
                         help="only the latency items (no networks, no ceilings)")
+    parser.add_argument("--v2", action="store_true",
+                        help="SimbaV2 against SimBa: the V2_ITEMS only, and a SimbaV2 / SimBa "
+                             "ratio table (ours and torch, same rounds)")
+    parser.add_argument("--best-only", action="store_true",
+                        help="only the best environment (skip the default-environment runs)")
     parser.add_argument("--markdown", help="write the tables here")
     parser.add_argument("--json", help="write every round's raw numbers here")
     args = parser.parse_args()
@@ -189,11 +205,12 @@ def main():
     if CLOCK == "cpu" and args.threads != "1":
         parser.error("--clock cpu measures one thread only: use --threads 1")
 
-    names = [] if args.latency_only else QUICK_ITEMS if args.quick else list(ITEMS)
+    names = ([] if args.latency_only else QUICK_ITEMS if args.quick else V2_ITEMS if args.v2
+             else [n for n in ITEMS if not n.startswith("v2")])
     latency_names = LATENCY_ITEMS if args.latency or args.latency_only else []
     torch_latency_names = [f"{n}/{m}" for n in latency_names for m in TORCH_LATENCY_MODES]
-    ours_names = [n for n in names if not n.startswith("sac_")]
-    sac_names = [n for n in names if n.startswith("sac_")]
+    ours_names = [n for n in names if not n.startswith(("sac_", "v2sac_"))]
+    sac_names = [n for n in names if n.startswith(("sac_", "v2sac_"))]
     ceiling_names = ["fma_peak"] + [f"gemms_{b}/{n}" for b in ("openblas", "eigen")
                                     for n in sorted({ITEMS[x] for x in names if ITEMS[x]})]
     threads_list = [int(t) for t in args.threads.split(",")]
@@ -243,7 +260,7 @@ def main():
             jobs = []
             if names:
                 jobs.append(("ceilings", ceilings(threads)))
-                for config in ("best", "default"):
+                for config in ("best",) if args.best_only else ("best", "default"):
                     for label, build in builds.items():
                         jobs.append((f"{label}/{config}", ours(build, config, threads)))
                     jobs.append((f"torch/{config}", torch(config, threads)))
@@ -277,7 +294,8 @@ def main():
              ""]
     columns = [c for c in ["ours/best", "ours/default", "ours-blas/best", "ours-blas/default",
                            "torch/best", "torch/default"]
-               if c.split("/")[0] in builds or c.startswith("torch")]
+               if (c.split("/")[0] in builds or c.startswith("torch")) and
+               not (args.best_only and c.endswith("/default"))]
     for threads in threads_list if names else []:
         rs = [x for x in rounds if x["threads"] == threads]
 
@@ -314,7 +332,7 @@ def main():
             o = med("ours/best", name)
             gflop = med("ours/best", name, "gflop")
             ceiling_set = ITEMS[name]
-            if gflop and o:
+            if gflop and o and ceiling_set:
                 rate = gflop / o * 1e3
                 set_rate = median([x["runs"]["ceilings"][f"gemms_openblas/{ceiling_set}"]["gflop"] /
                                    x["runs"]["ceilings"][f"gemms_openblas/{ceiling_set}"]["ms"] * 1e3
@@ -352,6 +370,24 @@ def main():
             ratios = [v / vals[-1] if v and vals[-1] else None for v in vals[:-1]]
             lines.append("| " + " | ".join([name] + [fmt(v) for v in vals + ratios]) + " |")
         lines.append("")
+        if args.v2:
+            lines.append(f"SimbaV2 / SimBa at the same width, {threads} thread"
+                         f"{'s' if threads > 1 else ''}: ratio of the medians above, best "
+                         "environment (all measured in the same rounds):")
+            lines.append("")
+            labels = ["ours"] + (["ours-blas"] if "ours-blas" in builds else []) + ["torch"]
+            lines.append("| SimbaV2 item / SimBa item | " + " | ".join(labels) +
+                         " | ours SimbaV2 / torch SimbaV2 |")
+            lines.append("|" + "---|" * (len(labels) + 2))
+            for v2, v1 in V2_PAIRS:
+                cells = [f"{v2} / {v1}"]
+                for label in labels:
+                    a, b = med(f"{label}/best", v2), med(f"{label}/best", v1)
+                    cells.append(fmt(a / b if a and b else None, 3))
+                a, b = med("ours/best", v2), med("torch/best", v2)
+                cells.append(fmt(a / b if a and b else None, 3))
+                lines.append("| " + " | ".join(cells) + " |")
+            lines.append("")
 
     if latency_names:
         rs = [x for x in rounds if x["threads"] == 1]

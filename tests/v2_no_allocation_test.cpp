@@ -17,6 +17,7 @@
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
 #include "simba/optim/adamw.hpp"
+#include "simba/rl/simbav2_sac.hpp"
 #include "simba/v2/simbav2_networks.hpp"
 
 namespace v2_no_allocation_test {
@@ -134,6 +135,56 @@ TEST(SimbaV2NoAllocation, ActorSteadyStateStepAllocatesNothing) {
   Actor actor(/*input_dim=*/17, /*hidden=*/32, /*blocks=*/1, /*action_dim=*/6, /*batch=*/64);
   const AllocationCounts c = steady_state_step_allocations(actor);
   EXPECT_EQ(c.total(), 0) << describe(c);
+}
+
+// A whole SimbaV2Sac update (actor, temperature, critic(s) with the categorical projection, the
+// projections onto the sphere, target) on a fixed batch: every update after the first reuses the
+// agent's buffers.
+class V2SacUpdate {
+ public:
+  V2SacUpdate(Index obs_dim, Index action_dim, int critics, Index batch) {
+    simba::SimbaV2SacConfig c;
+    c.actor = {32, 1, 4};
+    c.critic = {32, 2, 4};
+    c.num_critics = critics;
+    c.gamma = 0.99;
+    c.batch_size = batch;
+    agent_.emplace(obs_dim, action_dim, c);
+    simba::Rng rng(5);
+    obs_.resize(obs_dim, batch);
+    next_obs_.resize(obs_dim, batch);
+    action_.resize(action_dim, batch);
+    reward_.resize(1, batch);
+    simba::fill_standard_normal(obs_, rng);
+    simba::fill_standard_normal(next_obs_, rng);
+    simba::fill_uniform(action_, rng, -1.0, 1.0);
+    simba::fill_standard_normal(reward_, rng);
+    terminated_ = Mat::Zero(1, batch);
+    terminated_(0, 0) = 1;
+  }
+
+  float step() {
+    return static_cast<float>(
+        agent_->update(obs_, action_, reward_, next_obs_, terminated_).critic_loss);
+  }
+  const simba::ParameterStore<float>& store() const { return agent_->critic(0).params(); }
+
+ private:
+  std::optional<simba::SimbaV2Sac<float>> agent_;
+  Mat obs_, next_obs_, action_, reward_, terminated_;
+};
+
+// DISABLED: on branch v2cost (2026-12-18) the update still makes 11 operator new calls with one
+// critic and 12 with two, none from Eigen (so none in the layers, whose steps above allocate
+// nothing): strings or vectors in SimbaV2Sac's own code (include/simba/rl/simbav2_sac.hpp, under
+// edit elsewhere). Enable once that is fixed.
+TEST(SimbaV2NoAllocation, DISABLED_SacUpdateAllocatesNothingAtSmallSizes) {
+  EigenThreads threads(1);
+  for (int critics : {1, 2}) {
+    V2SacUpdate update(/*obs_dim=*/11, /*action_dim=*/3, critics, /*batch=*/64);
+    const AllocationCounts c = steady_state_step_allocations(update);
+    EXPECT_EQ(c.total(), 0) << critics << " critics: " << describe(c);
+  }
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 // sphere (REFERENCE_V2.md).
 #pragma once
 
+#include <algorithm>
 #include <string>
 #include <utility>
 
@@ -51,14 +52,21 @@ class HyperDense {
     project();
   }
 
-  // Every row of W to unit L2 norm. Allocates nothing.
+  // Every row of W to unit L2 norm. Allocates nothing. In blocks of rows small enough to stay in
+  // cache between the two passes (the norms, then the scaling), so W crosses memory once; each
+  // row's sum of squares still runs over the columns in order.
   void project() {
     auto w = weight();
-    row_norms_.setZero();
-    for (Index c = 0; c < in_; ++c) row_norms_.array() += w.col(c).array().square();
     const Scalar eps = Scalar(kHyperNormEps);
-    row_norms_ = row_norms_.array().sqrt().max(eps).inverse().matrix();
-    for (Index c = 0; c < in_; ++c) w.col(c).array() *= row_norms_.array();
+    const Index block = std::max<Index>(16, (Index{32768} / in_) / 16 * 16);
+    for (Index r0 = 0; r0 < out_; r0 += block) {
+      const Index n = std::min(block, out_ - r0);
+      auto norms = row_norms_.segment(r0, n);
+      norms.setZero();
+      for (Index c = 0; c < in_; ++c) norms.array() += w.col(c).segment(r0, n).array().square();
+      norms = norms.array().sqrt().max(eps).inverse().matrix();
+      for (Index c = 0; c < in_; ++c) w.col(c).segment(r0, n).array() *= norms.array();
+    }
   }
 
   MatrixMap<Scalar> weight() { return weight_.value(); }

@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "simba/core/error.hpp"
+#include "simba/core/gemm.hpp"
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
@@ -57,10 +58,35 @@ class HyperEmbedder {
   HyperDense<Scalar>& dense() { return dense_; }
   Scaler<Scalar>& scaler() { return scaler_; }
 
+  // Fused: the product goes straight to gemm; the input's normalisation is done in place, and the
+  // scaler and the output's normalisation are one pass per column. The sublayers' expressions in
+  // their order, so the values are those of running them one by one.
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) {
     require_shape(label_, "input", x, input_dim_, kAnyDim);
+    const Index batch = x.cols();
     shift(x, shifted_);
-    return output_norm_.forward(scaler_.forward(dense_.forward(input_norm_.forward(shifted_))));
+    r_in_.resize(batch);
+    c_in_.resize(batch);
+    detail::hyper_normalize_columns<Scalar>(shifted_, shifted_, &r_in_, &c_in_);
+    dense_out_.resize(output_dim(), batch);
+    gemm::multiply(gemm::view(dense_.weight()), gemm::view(shifted_),
+                   gemm::mutable_view(dense_out_));
+    output_.resize(output_dim(), batch);
+    r_out_.resize(batch);
+    c_out_.resize(batch);
+    const auto gain = scaler_.value().col(0);
+    const Scalar factor = scaler_.factor();
+    const Scalar eps = Scalar(kHyperNormEps);
+    for (Index j = 0; j < batch; ++j) {
+      auto z = output_.col(j);
+      z = factor * dense_out_.col(j).cwiseProduct(gain);
+      const Scalar norm = z.norm();
+      const bool clamped = !(norm > eps);
+      r_out_(j) = Scalar(1) / (clamped ? eps : norm);
+      z *= r_out_(j);
+      c_out_(j) = clamped ? Scalar(0) : Scalar(1);
+    }
+    return output_;
   }
 
   // Forward without caches; safe to call from several threads.
@@ -71,13 +97,33 @@ class HyperEmbedder {
     return output_norm_.predict(scaler_.predict(dense_.predict(input_norm_.predict(shifted))));
   }
 
-  // The shift feature is a constant: its row of the gradient is dropped.
+  // The shift feature is a constant: its row of the gradient is dropped. Fused as the forward.
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dz,
                                  GradMode mode = GradMode::kParamsAndInput) {
     require_shape(label_, "output gradient", dz, output_dim(), shifted_.cols());
-    const Matrix<Scalar>& d_shifted = input_norm_.backward(
-        dense_.backward(scaler_.backward(output_norm_.backward(dz, mode), mode), mode), mode);
-    input_grad_ = d_shifted.topRows(input_dim_);
+    const Index batch = dz.cols();
+    const bool params = mode == GradMode::kParamsAndInput;
+    d_dense_.resize(output_dim(), batch);
+    {
+      const auto gain = scaler_.value().col(0);
+      const Scalar factor = scaler_.factor();
+      auto d_gain = scaler_.value_grad().col(0);
+      for (Index j = 0; j < batch; ++j) {
+        auto d = d_dense_.col(j);
+        const Scalar projection = c_out_(j) * output_.col(j).dot(dz.col(j));
+        d = r_out_(j) * (dz.col(j) - projection * output_.col(j));
+        if (params) d_gain += factor * d.cwiseProduct(dense_out_.col(j));
+        d = factor * d.cwiseProduct(gain);
+      }
+    }
+    if (params)
+      gemm::multiply_add_transposed_rhs(gemm::view(d_dense_), gemm::view(shifted_),
+                                        gemm::mutable_view(dense_.weight_grad()));
+    d_shifted_.resize(input_dim_ + 1, batch);
+    gemm::multiply_transposed_lhs(gemm::view(dense_.weight()), gemm::view(d_dense_),
+                                  gemm::mutable_view(d_shifted_));
+    detail::hyper_normalize_backward<Scalar>(shifted_, r_in_, c_in_, d_shifted_, d_shifted_);
+    input_grad_ = d_shifted_.topRows(input_dim_);
     return input_grad_;
   }
 
@@ -104,7 +150,10 @@ class HyperEmbedder {
   HyperDense<Scalar> dense_;
   Scaler<Scalar> scaler_;
   HyperNormalize<Scalar> input_norm_, output_norm_;
-  Matrix<Scalar> shifted_, input_grad_;
+  // Training caches: the normalised shifted input (in place), the dense output, the output and
+  // the norms' factors.
+  Matrix<Scalar> shifted_, dense_out_, output_, d_dense_, d_shifted_, input_grad_;
+  Vector<Scalar> r_in_, c_in_, r_out_, c_out_;
 };
 
 static_assert(is_layer_v<HyperEmbedder<float>> && is_layer_v<HyperEmbedder<double>>);

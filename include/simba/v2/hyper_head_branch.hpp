@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "simba/core/error.hpp"
+#include "simba/core/gemm.hpp"
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
@@ -54,11 +55,22 @@ class HyperHeadBranch {
   MatrixMap<Scalar> bias() { return bias_.value(); }
   ConstMatrixMap<Scalar> bias() const { return bias_.value(); }
 
+  // Fused: the products go straight to gemm (no copies of their inputs), the scaler is done in
+  // place on W1's output and the bias is added into W2's. The sublayers' expressions in order.
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& z) {
     require_shape(label_, "input", z, input_dim(), kAnyDim);
-    output_ = w2_.forward(scaler_.forward(w1_.forward(z)));
+    const Index batch = z.cols();
+    z_ = z;
+    h_.resize(w1_.output_dim(), batch);
+    gemm::multiply(gemm::view(w1_.weight()), gemm::view(z_), gemm::mutable_view(h_));
+    s_.resize(w1_.output_dim(), batch);
+    const auto gain = scaler_.value().col(0);
+    const Scalar factor = scaler_.factor();
+    for (Index j = 0; j < batch; ++j) s_.col(j) = factor * h_.col(j).cwiseProduct(gain);
+    output_.resize(output_dim(), batch);
+    gemm::multiply(gemm::view(w2_.weight()), gemm::view(s_), gemm::mutable_view(output_));
     output_.colwise() += bias().col(0);
-    batch_ = z.cols();
+    batch_ = batch;
     return output_;
   }
 
@@ -73,8 +85,32 @@ class HyperHeadBranch {
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
                                  GradMode mode = GradMode::kParamsAndInput) {
     require_shape(label_, "output gradient", dy, output_dim(), batch_);
-    if (mode == GradMode::kParamsAndInput) bias_.grad().col(0) += dy.rowwise().sum();
-    return w1_.backward(scaler_.backward(w2_.backward(dy, mode), mode), mode);
+    const bool params = mode == GradMode::kParamsAndInput;
+    if (params) {
+      bias_.grad().col(0) += dy.rowwise().sum();
+      gemm::multiply_add_transposed_rhs(gemm::view(dy), gemm::view(s_),
+                                        gemm::mutable_view(w2_.weight_grad()));
+    }
+    d_hidden_.resize(w1_.output_dim(), batch_);
+    gemm::multiply_transposed_lhs(gemm::view(w2_.weight()), gemm::view(dy),
+                                  gemm::mutable_view(d_hidden_));
+    {
+      const auto gain = scaler_.value().col(0);
+      const Scalar factor = scaler_.factor();
+      auto d_gain = scaler_.value_grad().col(0);
+      for (Index j = 0; j < batch_; ++j) {
+        auto d = d_hidden_.col(j);
+        if (params) d_gain += factor * d.cwiseProduct(h_.col(j));
+        d = factor * d.cwiseProduct(gain);
+      }
+    }
+    if (params)
+      gemm::multiply_add_transposed_rhs(gemm::view(d_hidden_), gemm::view(z_),
+                                        gemm::mutable_view(w1_.weight_grad()));
+    input_grad_.resize(input_dim(), batch_);
+    gemm::multiply_transposed_lhs(gemm::view(w1_.weight()), gemm::view(d_hidden_),
+                                  gemm::mutable_view(input_grad_));
+    return input_grad_;
   }
 
  private:
@@ -84,7 +120,8 @@ class HyperHeadBranch {
   Scaler<Scalar> scaler_;
   HyperDense<Scalar> w2_;
   Parameter<Scalar> bias_;
-  Matrix<Scalar> output_;
+  // Training caches: the input, W1's output, the scaled hidden, the output.
+  Matrix<Scalar> z_, h_, s_, output_, d_hidden_, input_grad_;
   Index batch_ = 0;  // batch size of the last forward
 };
 

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "simba/core/error.hpp"
+#include "simba/core/gemm.hpp"
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
@@ -68,14 +69,44 @@ class HyperLerpBlock {
     fc2_.project();
   }
 
+  // Fused: the two products go straight to gemm, and every elementwise step between them is one
+  // pass (scaler, ReLU and offset over fc1's output; n, the LERP and n again per column, while
+  // the column is in cache). The same operations in the same order as predict(), so the values
+  // are identical to running the sublayers one by one.
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& z) {
     require_shape(label_, "input", z, dim_, kAnyDim);
-    const Matrix<Scalar>& s = scaler_.forward(fc1_.forward(z));
-    relu_offset(s, u_);
-    const Matrix<Scalar>& v = branch_norm_.forward(fc2_.forward(u_));
-    diff_ = v - z;
-    mixed_ = z + alpha_.forward(diff_);
-    return output_norm_.forward(mixed_);
+    const Index batch = z.cols();
+    z_ = z;
+    h1_.resize(hidden_, batch);
+    gemm::multiply(gemm::view(fc1_.weight()), gemm::view(z_), gemm::mutable_view(h1_));
+    // u = max(factor * (h1 .* s), 0) + 1e-8, the Scaler's and relu_offset's expressions.
+    u_.resize(hidden_, batch);
+    {
+      const auto gain = scaler_.value().col(0);
+      const Scalar factor = scaler_.factor();
+      for (Index j = 0; j < batch; ++j)
+        u_.col(j) = ((factor * h1_.col(j).cwiseProduct(gain)).array().max(Scalar(0)) +
+                     Scalar(kHyperReluOffset))
+                        .matrix();
+    }
+    v_.resize(dim_, batch);
+    gemm::multiply(gemm::view(fc2_.weight()), gemm::view(u_), gemm::mutable_view(v_));
+    output_.resize(dim_, batch);
+    r_branch_.resize(batch);
+    c_branch_.resize(batch);
+    r_out_.resize(batch);
+    c_out_.resize(batch);
+    const auto gain = alpha_.value().col(0);
+    const Scalar factor = alpha_.factor();
+    for (Index j = 0; j < batch; ++j) {
+      // v = n(fc2 u), in place.
+      normalize_column(v_.col(j), v_.col(j), r_branch_(j), c_branch_(j));
+      // w = z + a .* (v - z), then y = n(w).
+      auto y = output_.col(j);
+      y = z_.col(j) + factor * (v_.col(j) - z_.col(j)).cwiseProduct(gain);
+      normalize_column(y, y, r_out_(j), c_out_(j));
+    }
+    return output_;
   }
 
   // Forward without caches; safe to call from several threads.
@@ -90,15 +121,56 @@ class HyperLerpBlock {
   // With dw the gradient at w = z + a .* (v - z): dz = dw - d(v - z) + (the branch's dz), where
   // d(v - z) = a .* dw goes back through n, fc2, the ReLU mask, the scaler and fc1. The mask is
   // u > 1e-8, which is s > 0 except where s + 1e-8 rounds to 1e-8 (s below 1e-8 * epsilon).
+  // Fused as the forward: per column the two normalisations' and the LERP's backward (and the
+  // alpha gradient) in one pass; over fc2's input gradient the mask and the scaler's backward (and
+  // its gradient) in one pass, in place. The sublayers' expressions in their order.
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
                                  GradMode mode = GradMode::kParamsAndInput) {
-    require_shape(label_, "output gradient", dy, dim_, mixed_.cols());
-    const Matrix<Scalar>& dw = output_norm_.backward(dy, mode);
-    const Matrix<Scalar>& d_diff = alpha_.backward(dw, mode);
-    input_grad_ = dw - d_diff;
-    const Matrix<Scalar>& du = fc2_.backward(branch_norm_.backward(d_diff, mode), mode);
-    d_scaled_ = (u_.array() > Scalar(kHyperReluOffset)).select(du, Scalar(0));
-    input_grad_ += fc1_.backward(scaler_.backward(d_scaled_, mode), mode);
+    require_shape(label_, "output gradient", dy, dim_, output_.cols());
+    const Index batch = dy.cols();
+    const bool params = mode == GradMode::kParamsAndInput;
+    input_grad_.resize(dim_, batch);
+    d_branch_.resize(dim_, batch);
+    {
+      const auto gain = alpha_.value().col(0);
+      const Scalar factor = alpha_.factor();
+      auto d_gain = alpha_.value_grad().col(0);
+      for (Index j = 0; j < batch; ++j) {
+        // dw = n's backward at the output; kept in input_grad_ until dz is formed.
+        auto dw = input_grad_.col(j);
+        normalize_backward_column(output_.col(j), r_out_(j), c_out_(j), dy.col(j), dw);
+        if (params) d_gain += factor * dw.cwiseProduct(v_.col(j) - z_.col(j));
+        // d(v - z) = factor * (dw .* a), kept in d_branch_, then through n(fc2 u) in place.
+        auto dd = d_branch_.col(j);
+        dd = factor * dw.cwiseProduct(gain);
+        dw -= dd;
+        normalize_backward_column(v_.col(j), r_branch_(j), c_branch_(j), dd, dd);
+      }
+    }
+    if (params)
+      gemm::multiply_add_transposed_rhs(gemm::view(d_branch_), gemm::view(u_),
+                                        gemm::mutable_view(fc2_.weight_grad()));
+    du_.resize(hidden_, batch);
+    gemm::multiply_transposed_lhs(gemm::view(fc2_.weight()), gemm::view(d_branch_),
+                                  gemm::mutable_view(du_));
+    {
+      const auto gain = scaler_.value().col(0);
+      const Scalar factor = scaler_.factor();
+      auto d_gain = scaler_.value_grad().col(0);
+      for (Index j = 0; j < batch; ++j) {
+        auto d = du_.col(j);
+        d = (u_.col(j).array() > Scalar(kHyperReluOffset)).select(d, Scalar(0));
+        if (params) d_gain += factor * d.cwiseProduct(h1_.col(j));
+        d = factor * d.cwiseProduct(gain);
+      }
+    }
+    if (params)
+      gemm::multiply_add_transposed_rhs(gemm::view(du_), gemm::view(z_),
+                                        gemm::mutable_view(fc1_.weight_grad()));
+    dz_branch_.resize(dim_, batch);
+    gemm::multiply_transposed_lhs(gemm::view(fc1_.weight()), gemm::view(du_),
+                                  gemm::mutable_view(dz_branch_));
+    input_grad_ += dz_branch_;
     return input_grad_;
   }
 
@@ -108,6 +180,23 @@ class HyperLerpBlock {
     require(num_blocks >= 1, label, "the encoder's number of blocks must be at least 1");
     require(expansion > 0, label, "expansion must be positive");
     return dim;
+  }
+
+  // hyper_normalize_columns / hyper_normalize_backward for one column (the same expressions).
+  template <typename In, typename Out>
+  static void normalize_column(const In& x, Out&& y, Scalar& inv_norm, Scalar& unclamped) {
+    const Scalar eps = Scalar(kHyperNormEps);
+    const Scalar norm = x.norm();
+    const bool clamped = !(norm > eps);
+    inv_norm = Scalar(1) / (clamped ? eps : norm);
+    y = x * inv_norm;
+    unclamped = clamped ? Scalar(0) : Scalar(1);
+  }
+  template <typename Y, typename DY, typename DX>
+  static void normalize_backward_column(const Y& y, Scalar inv_norm, Scalar unclamped, const DY& dy,
+                                        DX&& dx) {
+    const Scalar projection = unclamped * y.dot(dy);
+    dx = inv_norm * (dy - projection * y);
   }
 
   // u = max(s, 0) + 1e-8.
@@ -124,7 +213,10 @@ class HyperLerpBlock {
   HyperDense<Scalar> fc2_;
   Scaler<Scalar> alpha_;
   HyperNormalize<Scalar> branch_norm_, output_norm_;
-  Matrix<Scalar> u_, diff_, mixed_, d_scaled_, input_grad_;
+  // Training caches: the input, fc1's output, u, v = n(fc2 u), the output and the norms' factors.
+  Matrix<Scalar> z_, h1_, u_, v_, output_;
+  Vector<Scalar> r_branch_, c_branch_, r_out_, c_out_;
+  Matrix<Scalar> d_branch_, du_, dz_branch_, input_grad_;
 };
 
 static_assert(is_layer_v<HyperLerpBlock<float>> && is_layer_v<HyperLerpBlock<double>>);
