@@ -174,11 +174,11 @@ class V2SacUpdate {
   Mat obs_, next_obs_, action_, reward_, terminated_;
 };
 
-// DISABLED: on branch v2cost (2026-12-18) the update still makes 11 operator new calls with one
-// critic and 12 with two, none from Eigen (so none in the layers, whose steps above allocate
-// nothing): strings or vectors in SimbaV2Sac's own code (include/simba/rl/simbav2_sac.hpp, under
-// edit elsewhere). Enable once that is fixed.
-TEST(SimbaV2NoAllocation, DISABLED_SacUpdateAllocatesNothingAtSmallSizes) {
+// The update's 11 (one critic) / 12 (two critics) allocations were all std::string copies of
+// `where` literals longer than the small-string buffer ("SimbaV2Sac::update",
+// "project_categorical", "categorical_cross_entropy") in passing shape checks; require_shape now
+// has a C-string overload that builds the string only on failure.
+TEST(SimbaV2NoAllocation, SacUpdateAllocatesNothingAtSmallSizes) {
   EigenThreads threads(1);
   for (int critics : {1, 2}) {
     V2SacUpdate update(/*obs_dim=*/11, /*action_dim=*/3, critics, /*batch=*/64);

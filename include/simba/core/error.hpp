@@ -39,6 +39,23 @@ void require_shape(const std::string& where, const char* what, const Eigen::Eige
   require_shape(where, what, m.rows(), m.cols(), expected_rows, expected_cols);
 }
 
+// The same for a `where` given as a C string (a literal): the std::string is built only when the
+// check fails, so a passing check allocates nothing (a literal longer than the small-string buffer
+// would otherwise be copied to the heap at every call, e.g. "SimbaV2Sac::update").
+inline void require_shape(const char* where, const char* what, Index rows, Index cols,
+                          Index expected_rows, Index expected_cols) {
+  const bool rows_ok = expected_rows == kAnyDim || rows == expected_rows;
+  const bool cols_ok = expected_cols == kAnyDim || cols == expected_cols;
+  if (rows_ok && cols_ok) return;
+  require_shape(std::string(where), what, rows, cols, expected_rows, expected_cols);
+}
+
+template <typename Derived>
+void require_shape(const char* where, const char* what, const Eigen::EigenBase<Derived>& m,
+                   Index expected_rows, Index expected_cols) {
+  require_shape(where, what, m.rows(), m.cols(), expected_rows, expected_cols);
+}
+
 // Throws std::invalid_argument with `where: message` unless `condition` holds.
 inline void require(bool condition, const std::string& where, const std::string& message) {
   if (!condition) throw std::invalid_argument(where + ": " + message);

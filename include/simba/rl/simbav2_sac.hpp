@@ -96,9 +96,10 @@ class SimbaV2Sac {
   void observe(const Eigen::Ref<const Eigen::VectorXd>& obs) {
     require_shape("SimbaV2Sac::observe", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
     for (Index i = 0; i < obs_dim_; ++i)
-      require(std::isfinite(obs(i)), "SimbaV2Sac::observe",
-              "observation(" + std::to_string(i) + ") is not finite (" + std::to_string(obs(i)) +
-                  "); the statistics are unchanged");
+      if (!std::isfinite(obs(i)))  // the message is built only on failure (no allocation per call)
+        require(false, "SimbaV2Sac::observe",
+                "observation(" + std::to_string(i) + ") is not finite (" + std::to_string(obs(i)) +
+                    "); the statistics are unchanged");
     rsnorm_.update(obs);
   }
   // One environment step's reward and done (terminated or truncated) into the reward scaler
