@@ -5,7 +5,6 @@
 #pragma once
 
 #include "simba/rl/agent_checkpoint.hpp"
-#include "simba/rl/agent_config_section.hpp"
 #include "simba/rl/critic_plasticity.hpp"
 #include "simba/rl/deterministic_actor.hpp"
 #include "simba/rl/env_registry.hpp"

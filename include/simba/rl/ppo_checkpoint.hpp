@@ -1,11 +1,13 @@
 // Checkpoint sections for a whole Ppo agent: its configuration, actor and critic parameters, both
 // optimisers' moments and step counts, the RSNorm statistics, the agent's random engine and its
-// counters. Staged like Td3's (td3_checkpoint.hpp): read_ppo() validates everything without
-// touching the agent, apply_ppo() assigns and cannot fail, so a refused image leaves the agent
-// unchanged. The rollout buffer is not saved: save between update() and the next collect().
+// counters. Staged with the off-policy agents' code (staged_agent_checkpoint.hpp): read_ppo()
+// validates everything without touching the agent, apply_ppo() assigns and cannot fail, so a
+// refused image leaves the agent unchanged. The rollout buffer is not saved: save between update()
+// and the next collect().
 //
 // Sections (prefix "ppo."):
-//   config            agent_config_section.hpp, with every PpoConfig field (ppo_config_fields())
+//   config            staged_agent_checkpoint.hpp's format, with every PpoConfig field
+//                     (ppo_config_fields())
 //   actor.parameters / actor.adamw / critic.parameters / critic.adamw / rsnorm
 //                     (network_checkpoint.hpp formats)
 //   state             string random engine state, i64 update count, i64 environment step count
@@ -27,9 +29,9 @@
 #include "simba/layers/running_norm_checkpoint.hpp"
 #include "simba/optim/adamw_checkpoint.hpp"
 #include "simba/rl/agent_checkpoint.hpp"
-#include "simba/rl/agent_config_section.hpp"
 #include "simba/rl/ppo.hpp"
 #include "simba/rl/ppo_config.hpp"
+#include "simba/rl/staged_agent_checkpoint.hpp"
 
 namespace simba {
 
@@ -109,11 +111,7 @@ PpoCheckpointState<Scalar> ppo_state(const Ppo<Scalar>& agent) {
 // Appends the agent's sections, named `prefix` + the names above.
 template <typename Scalar>
 void write_ppo(CheckpointWriter& w, const Ppo<Scalar>& agent, const std::string& prefix = "ppo.") {
-  write_agent_config<Scalar>(w, prefix + "config", agent.observation_dim(), agent.action_dim(),
-                             ppo_config_fields(agent.config()));
-  PpoCheckpointState<Scalar> s = ppo_state(agent);
-  CheckpointOutArchive out(w, prefix);
-  describe(out, s, agent);
+  write_staged_agent<Scalar>(w, agent, prefix, ppo_config_fields(agent.config()), ppo_state(agent));
 }
 
 // Reads and validates the agent's sections against `agent` (not modified). Throws CheckpointError
@@ -122,13 +120,8 @@ void write_ppo(CheckpointWriter& w, const Ppo<Scalar>& agent, const std::string&
 template <typename Scalar>
 PpoCheckpointState<Scalar> read_ppo(const CheckpointReader& reader, const Ppo<Scalar>& agent,
                                     const std::string& prefix = "ppo.") {
-  check_agent_config<Scalar>(reader, prefix + "config", agent.observation_dim(), agent.action_dim(),
-                             ppo_config_fields(agent.config()));
-  PpoCheckpointState<Scalar> s;
-  CheckpointInArchive in(reader, prefix);
-  describe(in, s, agent);
-  in.finish();
-  return s;
+  return read_staged_agent<Scalar, PpoCheckpointState<Scalar>>(reader, agent, prefix,
+                                                               ppo_config_fields(agent.config()));
 }
 
 // Assigns a state read_ppo() validated against this agent (or one of the same configuration).
@@ -137,9 +130,8 @@ template <typename Scalar>
 void apply_ppo(Ppo<Scalar>& agent, const PpoCheckpointState<Scalar>& s) {
   agent.actor().params().values() = s.actor;
   agent.critic().params().values() = s.critic;
-  agent.actor_optimizer().set_state(s.actor_opt.exp_avg, s.actor_opt.exp_avg_sq, s.actor_opt.step);
-  agent.critic_optimizer().set_state(s.critic_opt.exp_avg, s.critic_opt.exp_avg_sq,
-                                     s.critic_opt.step);
+  apply_adamw_state(agent.actor_optimizer(), s.actor_opt);
+  apply_adamw_state(agent.critic_optimizer(), s.critic_opt);
   agent.rsnorm().set_statistics(s.rsnorm.mean, s.rsnorm.var, s.rsnorm.count);
   agent.rng() = s.rng;
   agent.set_counters(s.updates, s.steps);
@@ -176,11 +168,8 @@ void load_agent(std::istream& in, Ppo<Scalar>& agent) {
 template <typename Scalar>
 std::uint32_t parameter_checksum(const Ppo<Scalar>& agent) {
   std::uint32_t crc = 0;
-  const auto add = [&](const Vector<Scalar>& v) {
-    crc = crc32(v.data(), static_cast<std::size_t>(v.size()) * sizeof(Scalar), crc);
-  };
-  add(agent.actor().params().values());
-  add(agent.critic().params().values());
+  detail::crc32_add(crc, agent.actor().params().values());
+  detail::crc32_add(crc, agent.critic().params().values());
   return crc;
 }
 
