@@ -492,7 +492,12 @@ RunConfig make_config(const Options& o) {
     if (o.paper_sizes) refuse("--paper-sizes", "the paper has no PPO networks");
     if (o.log_plasticity) refuse("--log-plasticity", "the probe reads a replay buffer");
     if (o.checkpoint_every) refuse("--checkpoint-every", "only the final agent is saved");
-    if (!o.resume.empty()) refuse("--resume", "PPO runs are not resumable from the CLI yet");
+    // The agent checkpoint holds no environment state (the lockstep environments' states and
+    // random engines, the episodes in progress), so a resumed run could not continue the same one.
+    if (!o.resume.empty())
+      refuse("--resume",
+             "the final checkpoint holds the agent only, no environment state (the lockstep "
+             "environments and their episodes in progress), so the run cannot be continued");
     simba_examples::PpoPreset pp = simba_examples::ppo_preset(o.env);
     rc.ppo = pp.ppo;
     p.steps = o.steps ? *o.steps : pp.steps;
