@@ -458,8 +458,9 @@ TEST_F(SimbaSacCli, PpoRunsOnItsPresetAndRefusesReplayFlags) {
     EXPECT_EQ(refused.status, 2) << flag;
     EXPECT_TRUE(contains(refused.err, "does not apply to --algo ppo"))
         << flag << ": " << refused.err;
-    if (flag.rfind("--resume", 0) == 0)  // says why: the checkpoint is the agent alone
+    if (flag.rfind("--resume", 0) == 0) {  // says why: the checkpoint is the agent alone
       EXPECT_TRUE(contains(refused.err, "no environment state")) << refused.err;
+    }
   }
   EXPECT_FALSE(fs::exists(dir_ / "never"));
 }
