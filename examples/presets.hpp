@@ -120,7 +120,10 @@ inline EnvPreset env_preset(const std::string& name, bool paper_sizes = false) {
 // 0.95, clip 0.2, no entropy bonus) with a state-independent log-std instead of its gSDE; the
 // initial log-std of -0.5 (std 0.61) measured better than 0 on Pendulum (seed 0: -191 against
 // -225 at 100k steps). The other tasks keep the same shape with the horizon discount heuristic and
-// lr 3e-4: untuned starting points.
+// lr 3e-4: untuned starting points. Measured at 100k steps (final eval, seeds 0/1/2): Pendulum
+// SimBa -197.1/-225.5/-101.3; Pendulum MLP of the same parameter counts (actor 3 x 128, critic
+// 3 x 256: 33,666 and 132,865) -801.0/-223.1/-509.7 (seed 0 reached -198 at 33k, then fell);
+// MountainCar SimBa 92.6/0.0/0.0 (seeds 1 and 2 never reach the goal).
 struct PpoPreset {
   simba::PpoConfig ppo;
   std::int64_t steps = 0;

@@ -496,8 +496,8 @@ RunConfig make_config(const Options& o) {
     // random engines, the episodes in progress), so a resumed run could not continue the same one.
     if (!o.resume.empty())
       refuse("--resume",
-             "the final checkpoint holds the agent only, no environment state (the lockstep "
-             "environments and their episodes in progress), so the run cannot be continued");
+             "the final checkpoint holds the agent only, no environment state: not the lockstep "
+             "environments or their episodes in progress, so the run cannot be continued");
     simba_examples::PpoPreset pp = simba_examples::ppo_preset(o.env);
     rc.ppo = pp.ppo;
     p.steps = o.steps ? *o.steps : pp.steps;
