@@ -75,6 +75,8 @@ set(SIMBA_TEST_GROUPS agents_tests rl_tests nn_tests envs_tests
 # linear_test and simba_encoder_test cost 49 s of compile CPU and tested nothing more.
 set(SIMBA_HEADER_ONLY_TESTS)
 
+set(SIMBA_SLOW_TEST_PROGRAMS simba_sac_cli_test no_allocation_tests)
+
 file(GLOB SIMBA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 set(simba_test_targets)
 foreach(source ${SIMBA_TEST_SOURCES})
@@ -129,8 +131,10 @@ foreach(target ${simba_ordered_targets})
   simba_test_optimization(${target})
   set_target_properties(${target} PROPERTIES UNITY_BUILD ${SIMBA_TEST_UNITY}
                                              UNITY_BUILD_BATCH_SIZE 0)
-  # simba_sac_cli_test is a slow check, registered in tests/simba_sac_cli.cmake.
-  if(NOT target STREQUAL "simba_sac_cli_test")
+  # Slow checks, registered as one test each with a build fixture instead (outside the default
+  # build): simba_sac_cli_test (tests/simba_sac_cli.cmake), no_allocation_tests
+  # (tests/no_allocation.cmake).
+  if(NOT target IN_LIST SIMBA_SLOW_TEST_PROGRAMS)
     gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
   endif()
 endforeach()

@@ -15,6 +15,14 @@ function(simba_allocation_variant target)
   set_tests_properties(${target} PROPERTIES
     FIXTURES_REQUIRED ${target}_built LABELS "slow;allocation")
 endfunction()
+# The allocation program itself (no_allocation_tests: the SimBa networks and SAC, SimbaV2, the heads,
+# TD3 and PPO) is a slow check too, outside the default build: 53 s of compile CPU, a tenth of the
+# README's test command, which was over its 5-minute budget, and its cases are the slowest unit
+# tests (6-9 s each at the paper's sizes). `ctest -L allocation` builds and runs it; CI runs it in
+# its slow phase and in the optional-packages-hidden, sanitizer and BLAS builds.
+if(TARGET no_allocation_tests)
+  simba_allocation_variant(no_allocation_tests)
+endif()
 if(NOT SIMBA_TEST_TARGET_no_allocation_test)  # left out by SIMBA_TEST_PROGRAMS
   return()
 endif()
