@@ -6,6 +6,7 @@
 
 #include "simba/v2/hyper_categorical_value_head.hpp"
 #include "support/gradient_check.hpp"
+#include "support/infer_check.hpp"
 #include "support/shape_error.hpp"
 
 // Every member compiles for both scalar types.
@@ -164,6 +165,25 @@ TEST(HyperCategoricalValueHead, FloatMatchesDouble) {
   const Eigen::MatrixXf dz = head.backward(dlp.cast<float>(), dq.cast<float>());
   EXPECT_LT((dz.cast<double>() - f.head.backward(dlp, dq)).cwiseAbs().maxCoeff(), 1e-4);
   EXPECT_LT((store.grads().cast<double>() - f.store.grads()).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+// infer() (layers/layer.hpp): predict's bits at two batch sizes, forward's caches untouched;
+// inferred_q() is predict_q's.
+TEST(HyperCategoricalValueHead, InferIsPredictBitForBit) {
+  Fixture f;
+  Rng rng(9);
+  testing::expect_infer_matches_predict(f.head, rng);
+  ParameterStore<float> store;
+  HyperCategoricalValueHead<float> head(store, "q", kIn, kSmall);
+  store.allocate();
+  head.reset_parameters(rng);
+  store.values() += 0.3f * random_matrix(store.size(), 1, rng).cast<float>();
+  testing::expect_infer_matches_predict(head, rng);
+  for (const Index batch : {1, 4}) {
+    const Matrix<float> z = random_matrix(kIn, batch, rng).cast<float>();
+    EXPECT_TRUE(testing::same_bits(head.infer(z), head.predict(z)));
+    EXPECT_TRUE(testing::same_bits(head.inferred_q(), head.predict_q(z)));
+  }
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include "simba/v2/hyper_dense.hpp"
 #include "support/gradient_check.hpp"
+#include "support/infer_check.hpp"
 #include "support/shape_error.hpp"
 
 // Every member compiles for both scalar types.
@@ -120,6 +121,18 @@ TEST(HyperDense, FloatMatchesDouble) {
                 .maxCoeff(),
             1e-5);
   EXPECT_LT((store.grads().cast<double>() - f.store.grads()).cwiseAbs().maxCoeff(), 1e-5);
+}
+
+// infer() (layers/layer.hpp): predict's bits at two batch sizes, forward's caches untouched.
+TEST(HyperDense, InferIsPredictBitForBit) {
+  Fixture f(5, 3);
+  Rng rng(9);
+  testing::expect_infer_matches_predict(f.layer, rng);
+  ParameterStore<float> store;
+  HyperDense<float> layer(store, "d", 5, 7);
+  store.allocate();
+  layer.reset_parameters(rng);
+  testing::expect_infer_matches_predict(layer, rng);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 
 #include "simba/v2/hyper_embedder.hpp"
 #include "support/gradient_check.hpp"
+#include "support/infer_check.hpp"
 #include "support/shape_error.hpp"
 
 // Every member compiles for both scalar types.
@@ -115,6 +116,21 @@ TEST(HyperEmbedder, FloatMatchesDouble) {
                 .maxCoeff(),
             1e-4);
   EXPECT_LT((store.grads().cast<double>() - f.store.grads()).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+// infer() (layers/layer.hpp): predict's bits at two batch sizes, forward's caches untouched; and
+// forward's output is predict's too (the maths is written once, evaluate()).
+TEST(HyperEmbedder, InferIsPredictBitForBit) {
+  Fixture f(3, 6);
+  Rng rng(9);
+  testing::expect_infer_matches_predict(f.embed, rng);
+  ParameterStore<float> store;
+  HyperEmbedder<float> embed(store, "e", 5, 8);
+  store.allocate();
+  embed.reset_parameters(rng);
+  testing::expect_infer_matches_predict(embed, rng);
+  const Matrix<float> x = random_matrix(5, 4, rng).cast<float>();
+  EXPECT_TRUE(testing::same_bits(embed.forward(x), embed.predict(x)));
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include "simba/v2/hyper_head_branch.hpp"
 #include "support/gradient_check.hpp"
+#include "support/infer_check.hpp"
 #include "support/shape_error.hpp"
 
 // Every member compiles for both scalar types.
@@ -88,6 +89,22 @@ TEST(HyperHeadBranch, ShapeErrorsNameLayerAndShapes) {
   f.branch.forward(Eigen::MatrixXd::Zero(4, 2));
   testing::expect_invalid_argument([&] { f.branch.backward(Eigen::MatrixXd::Zero(3, 1)); },
                                    {"HyperHeadBranch 'h'", "3x1", "3x2"});
+}
+
+// infer() (layers/layer.hpp): predict's bits at two batch sizes, forward's caches untouched; and
+// forward's output is predict's too (the maths is written once, evaluate()).
+TEST(HyperHeadBranch, InferIsPredictBitForBit) {
+  Fixture f;
+  Rng rng(9);
+  testing::expect_infer_matches_predict(f.branch, rng);
+  ParameterStore<float> store;
+  HyperHeadBranch<float> branch(store, "h", 6, 6, 2);
+  store.allocate();
+  branch.reset_parameters(rng);
+  store.values() += 0.1f * random_matrix(store.size(), 1, rng).cast<float>();
+  testing::expect_infer_matches_predict(branch, rng);
+  const Matrix<float> z = random_matrix(6, 4, rng).cast<float>();
+  EXPECT_TRUE(testing::same_bits(branch.forward(z), branch.predict(z)));
 }
 
 }  // namespace

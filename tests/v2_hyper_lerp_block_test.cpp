@@ -6,6 +6,7 @@
 
 #include "simba/v2/hyper_lerp_block.hpp"
 #include "support/gradient_check.hpp"
+#include "support/infer_check.hpp"
 #include "support/shape_error.hpp"
 
 // Every member compiles for both scalar types.
@@ -128,6 +129,22 @@ TEST(HyperLerpBlock, FloatMatchesDouble) {
                 .maxCoeff(),
             1e-4);
   EXPECT_LT((store.grads().cast<double>() - f.store.grads()).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+// infer() (layers/layer.hpp): predict's bits at two batch sizes, forward's caches untouched; and
+// forward's output is predict's too (the maths is written once, evaluate()).
+TEST(HyperLerpBlock, InferIsPredictBitForBit) {
+  Fixture f;
+  Rng rng(9);
+  testing::expect_infer_matches_predict(f.block, rng);
+  ParameterStore<float> store;
+  HyperLerpBlock<float> block(store, "b", 8, 1, 4);
+  store.allocate();
+  block.reset_parameters(rng);
+  store.values() += 0.1f * random_matrix(store.size(), 1, rng).cast<float>();
+  testing::expect_infer_matches_predict(block, rng);
+  const Matrix<float> z = random_matrix(8, 4, rng).cast<float>();
+  EXPECT_TRUE(testing::same_bits(block.forward(z), block.predict(z)));
 }
 
 }  // namespace

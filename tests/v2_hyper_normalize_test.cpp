@@ -2,6 +2,7 @@
 
 #include "simba/v2/hyper_normalize.hpp"
 #include "support/gradient_check.hpp"
+#include "support/infer_check.hpp"
 #include "support/shape_error.hpp"
 
 // Every member compiles for both scalar types.
@@ -72,6 +73,15 @@ TEST(HyperNormalize, FloatMatchesDouble) {
             1e-6);
   EXPECT_LT((nf.backward(dy.cast<float>()).cast<double>() - nd.backward(dy)).cwiseAbs().maxCoeff(),
             1e-5);
+}
+
+// infer() (layers/layer.hpp): predict's bits at two batch sizes, forward's caches untouched.
+TEST(HyperNormalize, InferIsPredictBitForBit) {
+  HyperNormalize<double> nd("n", 6);
+  HyperNormalize<float> nf("n", 6);
+  Rng rng(9);
+  testing::expect_infer_matches_predict(nd, rng);
+  testing::expect_infer_matches_predict(nf, rng);
 }
 
 }  // namespace

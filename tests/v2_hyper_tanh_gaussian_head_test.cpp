@@ -7,6 +7,7 @@
 
 #include "simba/v2/hyper_tanh_gaussian_head.hpp"
 #include "support/gradient_check.hpp"
+#include "support/infer_check.hpp"
 #include "support/shape_error.hpp"
 
 // Every member compiles for both scalar types.
@@ -187,6 +188,39 @@ TEST(HyperTanhGaussianHead, FloatMatchesDouble) {
   const Eigen::MatrixXf dz = head.backward(da.cast<float>(), dl.cast<float>());
   EXPECT_LT((dz.cast<double>() - f.head.backward(da, dl)).cwiseAbs().maxCoeff(), 1e-4);
   EXPECT_LT((store.grads().cast<double>() - f.store.grads()).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+// infer_deterministic() and infer_sample() give deterministic()'s and sample()'s bits at two
+// batch sizes, and leave forward's caches (and so backward) alone.
+TEST(HyperTanhGaussianHead, InferIsDeterministicAndSampleBitForBit) {
+  ParameterStore<float> store;
+  HyperTanhGaussianHead<float> head(store, "pi", 6, 3);
+  store.allocate();
+  Rng rng(9);
+  head.reset_parameters(rng);
+  store.values() += 0.3f * random_matrix(store.size(), 1, rng).cast<float>();
+  const Matrix<float> z_train = random_matrix(6, 3, rng).cast<float>();
+  const Matrix<float> noise_train = random_matrix(3, 3, rng).cast<float>();
+  const Matrix<float> d_action = random_matrix(3, 3, rng).cast<float>();
+  const Matrix<float> d_log_prob = random_matrix(1, 3, rng).cast<float>();
+  head.forward(z_train, noise_train);
+  const Matrix<float> dz_before = head.backward(d_action, d_log_prob, GradMode::kInputOnly);
+  head.forward(z_train, noise_train);
+  for (const Index batch : {1, 5, 1}) {
+    const Matrix<float> z = random_matrix(6, batch, rng).cast<float>();
+    const Matrix<float> noise = random_matrix(3, batch, rng).cast<float>();
+    EXPECT_TRUE(testing::same_bits(head.infer_deterministic(z), head.deterministic(z))) << batch;
+    const auto sample = head.sample(z, noise);
+    EXPECT_TRUE(testing::same_bits(head.infer_sample(z, noise), sample.action)) << batch;
+    EXPECT_TRUE(testing::same_bits(head.inferred_log_prob(), sample.log_prob)) << batch;
+  }
+  EXPECT_TRUE(
+      testing::same_bits(head.backward(d_action, d_log_prob, GradMode::kInputOnly), dz_before));
+  testing::expect_invalid_argument(
+      [&] { head.infer_sample(Matrix<float>::Zero(6, 2), Matrix<float>::Zero(3, 1)); },
+      {"HyperTanhGaussianHead 'pi'", "3x1", "3x2"});
+  testing::expect_invalid_argument([&] { head.infer_deterministic(Matrix<float>::Zero(5, 1)); },
+                                   {"HyperTanhGaussianHead 'pi'", "5x1"});
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include "simba/v2/scaler.hpp"
 #include "support/gradient_check.hpp"
+#include "support/infer_check.hpp"
 #include "support/shape_error.hpp"
 
 // Every member compiles for both scalar types.
@@ -98,6 +99,17 @@ TEST(Scaler, FloatMatchesDouble) {
   EXPECT_LT((f.backward(dy.cast<float>()).cast<double>() - d.backward(dy)).cwiseAbs().maxCoeff(),
             1e-6);
   EXPECT_LT((sf.grads().cast<double>() - sd.grads()).cwiseAbs().maxCoeff(), 1e-5);
+}
+
+// infer() (layers/layer.hpp): predict's bits at two batch sizes, forward's caches untouched.
+TEST(Scaler, InferIsPredictBitForBit) {
+  ParameterStore<float> store;
+  Scaler<float> s(store, "s", 5, 0.3, 0.7);
+  store.allocate();
+  Rng rng(9);
+  s.reset_parameters(rng);
+  store.values() += 0.2f * random_matrix(store.size(), 1, rng).cast<float>();
+  testing::expect_infer_matches_predict(s, rng);
 }
 
 }  // namespace

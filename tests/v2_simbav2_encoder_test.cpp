@@ -7,6 +7,7 @@
 #include "simba/models/network.hpp"
 #include "simba/v2/simbav2_encoder.hpp"
 #include "support/gradient_check.hpp"
+#include "support/infer_check.hpp"
 #include "support/shape_error.hpp"
 
 // Every member compiles for both scalar types.
@@ -150,6 +151,22 @@ TEST(SimbaV2Encoder, FloatMatchesDouble) {
                 .maxCoeff(),
             1e-4);
   EXPECT_LT((store.grads().cast<double>() - f.store.grads()).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+// infer() (layers/layer.hpp): predict's bits at two batch sizes, forward's caches untouched, also
+// through the Encoder interface.
+TEST(SimbaV2Encoder, InferIsPredictBitForBit) {
+  Fixture f(3, 4, 2, 2);
+  Rng rng(9);
+  testing::expect_infer_matches_predict(f.encoder, rng);
+  ParameterStore<float> store;
+  SimbaV2Encoder<float> encoder(store, "enc", 5, 8, 2, 4);
+  store.allocate();
+  encoder.reset_parameters(rng);
+  testing::expect_infer_matches_predict(encoder, rng);
+  Encoder<float>& base = encoder;
+  const Matrix<float> x = random_matrix(5, 2, rng).cast<float>();
+  EXPECT_TRUE(testing::same_bits(base.infer(x), encoder.predict(x)));
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include "simba/optim/adamw.hpp"
 #include "simba/v2/simbav2_networks.hpp"
 #include "support/gradient_check.hpp"
+#include "support/infer_check.hpp"
 
 namespace simba {
 namespace v2_simbav2_networks_test {
@@ -147,6 +148,24 @@ TEST(SimbaV2Networks, CloneIsIndependentAndMoves) {
   actors.push_back(std::move(actor));
   const Eigen::MatrixXf obs = Eigen::MatrixXf::Ones(3, 2);
   EXPECT_TRUE(actors[0].deterministic(obs).allFinite());
+}
+
+// The networks' infer paths give their predicts' bits at two batch sizes (float, the agent's).
+TEST(SimbaV2Networks, InferIsPredictBitForBit) {
+  Rng rng(9);
+  SimbaV2Actor<float> actor(5, 2, {16, 1, 4}, rng);
+  SimbaV2Critic<float> critic(7, {16, 2, 4}, rng);
+  for (const Index batch : {1, 6, 1}) {
+    const Matrix<float> obs = random_matrix(5, batch, rng).cast<float>();
+    const Matrix<float> noise = random_matrix(2, batch, rng).cast<float>();
+    const Matrix<float> obs_action = random_matrix(7, batch, rng).cast<float>();
+    EXPECT_TRUE(testing::same_bits(actor.infer_deterministic(obs), actor.deterministic(obs)));
+    const auto sample = actor.sample(obs, noise);
+    EXPECT_TRUE(testing::same_bits(actor.infer_sample(obs, noise), sample.action));
+    EXPECT_TRUE(testing::same_bits(actor.inferred_log_prob(), sample.log_prob));
+    EXPECT_TRUE(testing::same_bits(critic.infer(obs_action), critic.predict(obs_action)));
+    EXPECT_TRUE(testing::same_bits(critic.infer_q(obs_action), critic.predict_q(obs_action)));
+  }
 }
 
 }  // namespace

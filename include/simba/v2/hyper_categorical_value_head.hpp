@@ -84,6 +84,20 @@ class HyperCategoricalValueHead {
     return q;
   }
 
+  // predict's result (log_p) in buffers owned by the head, apart from forward's caches; Q of the
+  // same call in inferred_q() (predict_q's bits). Resized only when the batch changes, so a
+  // steady-state call allocates nothing; not thread-safe; valid until the next infer().
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& z) {
+    require_shape(label_, "input", z, input_dim(), kAnyDim);
+    const Matrix<Scalar>& logits = branch_.infer(z);
+    inference_log_p_.resize(atoms(), z.cols());
+    inference_p_.resize(atoms(), z.cols());
+    inference_q_.resize(1, z.cols());
+    distribution(logits, inference_log_p_, inference_p_, inference_q_);
+    return inference_log_p_;
+  }
+  const Matrix<Scalar>& inferred_q() const { return inference_q_; }
+
   // The gradient wrt log_p only (the layer shape's backward).
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& d_log_probs,
                                  GradMode mode = GradMode::kParamsAndInput) {
@@ -126,7 +140,7 @@ class HyperCategoricalValueHead {
     return branch_.backward(d_logits_, mode);
   }
 
-  // The head's maths, shared by forward and the predicts; outputs sized by the caller. Per
+  // The head's maths, shared by forward, the predicts and infer; outputs sized by the caller. Per
   // column, log_p = logits - (m + log(sum exp(logits - m))), m the column's maximum.
   void distribution(const Matrix<Scalar>& logits, Matrix<Scalar>& log_p, Matrix<Scalar>& p,
                     Matrix<Scalar>& q) const {
@@ -144,6 +158,7 @@ class HyperCategoricalValueHead {
   Vector<Scalar> support_;
   HyperHeadBranch<Scalar> branch_;
   Matrix<Scalar> log_probs_, probs_, q_, d_logits_;
+  Matrix<Scalar> inference_log_p_, inference_p_, inference_q_;  // infer()'s, apart from forward's
 };
 
 static_assert(is_layer_v<HyperCategoricalValueHead<float>> &&

@@ -90,6 +90,15 @@ class HyperDense {
     return y;
   }
 
+  // predict's result in a buffer owned by the layer, apart from forward's caches: resized only
+  // when the batch changes, so steady-state acting allocates nothing. Valid until the next infer();
+  // not safe to call from several threads (layers/layer.hpp).
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x) {
+    require_shape(label_, "input", x, in_, kAnyDim);
+    apply(x, inference_);
+    return inference_;
+  }
+
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
                                  GradMode mode = GradMode::kParamsAndInput) {
     require_shape(label_, "output gradient", dy, out_, input_.cols());
@@ -103,7 +112,7 @@ class HyperDense {
   }
 
  private:
-  // The layer's maths, shared by forward and predict: y = W x.
+  // The layer's maths, shared by forward, predict and infer: y = W x.
   void apply(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) const {
     y.resize(out_, x.cols());
     gemm::multiply(gemm::view(weight()), gemm::view(x), gemm::mutable_view(y));
@@ -114,7 +123,7 @@ class HyperDense {
   Index in_, out_;
   Parameter<Scalar> weight_;
   Vector<Scalar> row_norms_;  // project()'s scratch, sized at construction
-  Matrix<Scalar> input_, output_, input_grad_;
+  Matrix<Scalar> input_, output_, input_grad_, inference_;
 };
 
 static_assert(is_layer_v<HyperDense<float>> && is_layer_v<HyperDense<double>>);

@@ -41,9 +41,7 @@ class HyperEmbedder {
         shift_(static_cast<Scalar>(shift)),
         dense_(store, name_ + ".dense", input_dim + 1, hidden),
         scaler_(store, name_ + ".scaler", hidden, std::sqrt(2.0 / static_cast<double>(hidden)),
-                std::sqrt(2.0 / static_cast<double>(hidden))),
-        input_norm_(name_ + ".input_norm", input_dim + 1),
-        output_norm_(name_ + ".output_norm", hidden) {}
+                std::sqrt(2.0 / static_cast<double>(hidden))) {}
 
   Index input_dim() const { return input_dim_; }
   Index output_dim() const { return dense_.output_dim(); }
@@ -58,43 +56,31 @@ class HyperEmbedder {
   HyperDense<Scalar>& dense() { return dense_; }
   Scaler<Scalar>& scaler() { return scaler_; }
 
-  // Fused: the product goes straight to gemm; the input's normalisation is done in place, and the
-  // scaler and the output's normalisation are one pass per column. The sublayers' expressions in
-  // their order, so the values are those of running them one by one.
+  // Fused (evaluate()): the product goes straight to gemm; the input's normalisation is done in
+  // place, and the scaler and the output's normalisation are one pass per column. The sublayers'
+  // expressions in their order, so the values are those of running them one by one.
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x) {
     require_shape(label_, "input", x, input_dim_, kAnyDim);
-    const Index batch = x.cols();
-    shift(x, shifted_);
-    r_in_.resize(batch);
-    c_in_.resize(batch);
-    detail::hyper_normalize_columns<Scalar>(shifted_, shifted_, &r_in_, &c_in_);
-    dense_out_.resize(output_dim(), batch);
-    gemm::multiply(gemm::view(dense_.weight()), gemm::view(shifted_),
-                   gemm::mutable_view(dense_out_));
-    output_.resize(output_dim(), batch);
-    r_out_.resize(batch);
-    c_out_.resize(batch);
-    const auto gain = scaler_.value().col(0);
-    const Scalar factor = scaler_.factor();
-    const Scalar eps = Scalar(kHyperNormEps);
-    for (Index j = 0; j < batch; ++j) {
-      auto z = output_.col(j);
-      z = factor * dense_out_.col(j).cwiseProduct(gain);
-      const Scalar norm = z.norm();
-      const bool clamped = !(norm > eps);
-      r_out_(j) = Scalar(1) / (clamped ? eps : norm);
-      z *= r_out_(j);
-      c_out_(j) = clamped ? Scalar(0) : Scalar(1);
-    }
+    evaluate(x, shifted_, dense_out_, output_, &r_in_, &c_in_, &r_out_, &c_out_);
     return output_;
   }
 
   // Forward without caches; safe to call from several threads.
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& x) const {
     require_shape(label_, "input", x, input_dim_, kAnyDim);
-    Matrix<Scalar> shifted;
-    shift(x, shifted);
-    return output_norm_.predict(scaler_.predict(dense_.predict(input_norm_.predict(shifted))));
+    Matrix<Scalar> shifted, dense_out, z;
+    evaluate(x, shifted, dense_out, z, nullptr, nullptr, nullptr, nullptr);
+    return z;
+  }
+
+  // predict's result in buffers owned by the layer, apart from forward's caches: resized only
+  // when the batch changes, so steady-state acting allocates nothing. Valid until the next infer();
+  // not safe to call from several threads (layers/layer.hpp).
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x) {
+    require_shape(label_, "input", x, input_dim_, kAnyDim);
+    evaluate(x, inference_shifted_, inference_dense_, inference_, nullptr, nullptr, nullptr,
+             nullptr);
+    return inference_;
   }
 
   // The shift feature is a constant: its row of the gradient is dropped. Fused as the forward.
@@ -137,6 +123,38 @@ class HyperEmbedder {
     return input_dim;
   }
 
+  // The layer's maths, shared by forward, predict and infer: the shifted input normalised in place
+  // into `shifted`, the dense layer's output into `dense_out`, z into `z` (all sized here); the
+  // norms' factors (1 / max(norm, eps) and 1 where the floor did not apply, per column) into
+  // r_in, c_in (the input's) and r_out, c_out (the output's) when given.
+  void evaluate(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& shifted, Matrix<Scalar>& dense_out,
+                Matrix<Scalar>& z, Vector<Scalar>* r_in, Vector<Scalar>* c_in,
+                Vector<Scalar>* r_out, Vector<Scalar>* c_out) const {
+    const Index batch = x.cols();
+    shift(x, shifted);
+    if (r_in) r_in->resize(batch);
+    if (c_in) c_in->resize(batch);
+    detail::hyper_normalize_columns<Scalar>(shifted, shifted, r_in, c_in);
+    dense_out.resize(output_dim(), batch);
+    gemm::multiply(gemm::view(dense_.weight()), gemm::view(shifted), gemm::mutable_view(dense_out));
+    z.resize(output_dim(), batch);
+    if (r_out) r_out->resize(batch);
+    if (c_out) c_out->resize(batch);
+    const auto gain = scaler_.value().col(0);
+    const Scalar factor = scaler_.factor();
+    const Scalar eps = Scalar(kHyperNormEps);
+    for (Index j = 0; j < batch; ++j) {
+      auto y = z.col(j);
+      y = factor * dense_out.col(j).cwiseProduct(gain);
+      const Scalar norm = y.norm();
+      const bool clamped = !(norm > eps);
+      const Scalar r = Scalar(1) / (clamped ? eps : norm);
+      y *= r;
+      if (r_out) (*r_out)(j) = r;
+      if (c_out) (*c_out)(j) = clamped ? Scalar(0) : Scalar(1);
+    }
+  }
+
   void shift(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& shifted) const {
     shifted.resize(input_dim_ + 1, x.cols());
     shifted.topRows(input_dim_) = x;
@@ -149,11 +167,12 @@ class HyperEmbedder {
   Scalar shift_;
   HyperDense<Scalar> dense_;
   Scaler<Scalar> scaler_;
-  HyperNormalize<Scalar> input_norm_, output_norm_;
   // Training caches: the normalised shifted input (in place), the dense output, the output and
   // the norms' factors.
   Matrix<Scalar> shifted_, dense_out_, output_, d_dense_, d_shifted_, input_grad_;
   Vector<Scalar> r_in_, c_in_, r_out_, c_out_;
+  // infer()'s buffers: the same quantities as forward's first three, kept apart.
+  Matrix<Scalar> inference_shifted_, inference_dense_, inference_;
 };
 
 static_assert(is_layer_v<HyperEmbedder<float>> && is_layer_v<HyperEmbedder<double>>);

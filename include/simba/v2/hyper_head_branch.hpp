@@ -55,31 +55,32 @@ class HyperHeadBranch {
   MatrixMap<Scalar> bias() { return bias_.value(); }
   ConstMatrixMap<Scalar> bias() const { return bias_.value(); }
 
-  // Fused: the products go straight to gemm (no copies of their inputs), the scaler is done in
-  // place on W1's output and the bias is added into W2's. The sublayers' expressions in order.
+  // Fused (evaluate()): the products go straight to gemm (no copies of their inputs), the scaler
+  // is done in place on W1's output and the bias is added into W2's. The sublayers' expressions
+  // in order.
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& z) {
     require_shape(label_, "input", z, input_dim(), kAnyDim);
-    const Index batch = z.cols();
     z_ = z;
-    h_.resize(w1_.output_dim(), batch);
-    gemm::multiply(gemm::view(w1_.weight()), gemm::view(z_), gemm::mutable_view(h_));
-    s_.resize(w1_.output_dim(), batch);
-    const auto gain = scaler_.value().col(0);
-    const Scalar factor = scaler_.factor();
-    for (Index j = 0; j < batch; ++j) s_.col(j) = factor * h_.col(j).cwiseProduct(gain);
-    output_.resize(output_dim(), batch);
-    gemm::multiply(gemm::view(w2_.weight()), gemm::view(s_), gemm::mutable_view(output_));
-    output_.colwise() += bias().col(0);
-    batch_ = batch;
+    evaluate(z_, h_, s_, output_);
+    batch_ = z.cols();
     return output_;
   }
 
   // Forward without caches; safe to call from several threads.
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& z) const {
     require_shape(label_, "input", z, input_dim(), kAnyDim);
-    Matrix<Scalar> y = w2_.predict(scaler_.predict(w1_.predict(z)));
-    y.colwise() += bias().col(0);
+    Matrix<Scalar> h, s, y;
+    evaluate(z, h, s, y);
     return y;
+  }
+
+  // predict's result in buffers owned by the layer, apart from forward's caches: resized only
+  // when the batch changes, so steady-state acting allocates nothing. Valid until the next infer();
+  // not safe to call from several threads (layers/layer.hpp).
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& z) {
+    require_shape(label_, "input", z, input_dim(), kAnyDim);
+    evaluate(z, inference_h_, inference_s_, inference_);
+    return inference_;
   }
 
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
@@ -114,6 +115,22 @@ class HyperHeadBranch {
   }
 
  private:
+  // The layer's maths, shared by forward, predict and infer: W1 z into h, the scaled hidden
+  // s .* h * factor into s, y = W2 s + b into y (all sized here).
+  void evaluate(const ConstMatrixRef<Scalar>& z, Matrix<Scalar>& h, Matrix<Scalar>& s,
+                Matrix<Scalar>& y) const {
+    const Index batch = z.cols();
+    h.resize(w1_.output_dim(), batch);
+    gemm::multiply(gemm::view(w1_.weight()), gemm::view(z), gemm::mutable_view(h));
+    s.resize(w1_.output_dim(), batch);
+    const auto gain = scaler_.value().col(0);
+    const Scalar factor = scaler_.factor();
+    for (Index j = 0; j < batch; ++j) s.col(j) = factor * h.col(j).cwiseProduct(gain);
+    y.resize(output_dim(), batch);
+    gemm::multiply(gemm::view(w2_.weight()), gemm::view(s), gemm::mutable_view(y));
+    y.colwise() += bias().col(0);
+  }
+
   std::string name_;
   std::string label_;
   HyperDense<Scalar> w1_;
@@ -122,6 +139,8 @@ class HyperHeadBranch {
   Parameter<Scalar> bias_;
   // Training caches: the input, W1's output, the scaled hidden, the output.
   Matrix<Scalar> z_, h_, s_, output_, d_hidden_, input_grad_;
+  // infer()'s buffers: the same quantities as forward's, kept apart.
+  Matrix<Scalar> inference_h_, inference_s_, inference_;
   Index batch_ = 0;  // batch size of the last forward
 };
 

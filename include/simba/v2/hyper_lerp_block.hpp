@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <initializer_list>
 #include <string>
 #include <utility>
 
@@ -49,9 +50,7 @@ class HyperLerpBlock {
             std::sqrt(2.0 / static_cast<double>(dim_)) / std::sqrt(static_cast<double>(expansion))),
         fc2_(store, name_ + ".fc2", hidden_, dim_),
         alpha_(store, name_ + ".alpha", dim_, 1.0 / (static_cast<double>(num_blocks) + 1.0),
-               1.0 / std::sqrt(static_cast<double>(dim_))),
-        branch_norm_(name_ + ".branch_norm", dim_),
-        output_norm_(name_ + ".output_norm", dim_) {}
+               1.0 / std::sqrt(static_cast<double>(dim_))) {}
 
   Index input_dim() const { return dim_; }
   Index output_dim() const { return dim_; }
@@ -69,53 +68,33 @@ class HyperLerpBlock {
     fc2_.project();
   }
 
-  // Fused: the two products go straight to gemm, and every elementwise step between them is one
-  // pass (scaler, ReLU and offset over fc1's output; n, the LERP and n again per column, while
-  // the column is in cache). The same operations in the same order as predict(), so the values
-  // are identical to running the sublayers one by one.
+  // Fused (evaluate()): the two products go straight to gemm, and every elementwise step between
+  // them is one pass (scaler, ReLU and offset over fc1's output; n, the LERP and n again per
+  // column, while the column is in cache). The sublayers' expressions in their order, so the
+  // values are identical to running the sublayers one by one.
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& z) {
     require_shape(label_, "input", z, dim_, kAnyDim);
-    const Index batch = z.cols();
     z_ = z;
-    h1_.resize(hidden_, batch);
-    gemm::multiply(gemm::view(fc1_.weight()), gemm::view(z_), gemm::mutable_view(h1_));
-    // u = max(factor * (h1 .* s), 0) + 1e-8, the Scaler's and relu_offset's expressions.
-    u_.resize(hidden_, batch);
-    {
-      const auto gain = scaler_.value().col(0);
-      const Scalar factor = scaler_.factor();
-      for (Index j = 0; j < batch; ++j)
-        u_.col(j) = ((factor * h1_.col(j).cwiseProduct(gain)).array().max(Scalar(0)) +
-                     Scalar(kHyperReluOffset))
-                        .matrix();
-    }
-    v_.resize(dim_, batch);
-    gemm::multiply(gemm::view(fc2_.weight()), gemm::view(u_), gemm::mutable_view(v_));
-    output_.resize(dim_, batch);
-    r_branch_.resize(batch);
-    c_branch_.resize(batch);
-    r_out_.resize(batch);
-    c_out_.resize(batch);
-    const auto gain = alpha_.value().col(0);
-    const Scalar factor = alpha_.factor();
-    for (Index j = 0; j < batch; ++j) {
-      // v = n(fc2 u), in place.
-      normalize_column(v_.col(j), v_.col(j), r_branch_(j), c_branch_(j));
-      // w = z + a .* (v - z), then y = n(w).
-      auto y = output_.col(j);
-      y = z_.col(j) + factor * (v_.col(j) - z_.col(j)).cwiseProduct(gain);
-      normalize_column(y, y, r_out_(j), c_out_(j));
-    }
+    evaluate(z_, h1_, u_, v_, output_, &r_branch_, &c_branch_, &r_out_, &c_out_);
     return output_;
   }
 
   // Forward without caches; safe to call from several threads.
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& z) const {
     require_shape(label_, "input", z, dim_, kAnyDim);
-    Matrix<Scalar> u;
-    relu_offset(scaler_.predict(fc1_.predict(z)), u);
-    const Matrix<Scalar> diff = branch_norm_.predict(fc2_.predict(u)) - z;
-    return output_norm_.predict(z + alpha_.predict(diff));
+    Matrix<Scalar> h1, u, v, y;
+    evaluate(z, h1, u, v, y, nullptr, nullptr, nullptr, nullptr);
+    return y;
+  }
+
+  // predict's result in buffers owned by the layer, apart from forward's caches: resized only
+  // when the batch changes, so steady-state acting allocates nothing. Valid until the next infer();
+  // not safe to call from several threads (layers/layer.hpp).
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& z) {
+    require_shape(label_, "input", z, dim_, kAnyDim);
+    evaluate(z, inference_h1_, inference_u_, inference_v_, inference_, nullptr, nullptr, nullptr,
+             nullptr);
+    return inference_;
   }
 
   // With dw the gradient at w = z + a .* (v - z): dz = dw - d(v - z) + (the branch's dz), where
@@ -199,9 +178,46 @@ class HyperLerpBlock {
     dx = inv_norm * (dy - projection * y);
   }
 
-  // u = max(s, 0) + 1e-8.
-  static void relu_offset(const Matrix<Scalar>& s, Matrix<Scalar>& u) {
-    u = (s.array().max(Scalar(0)) + Scalar(kHyperReluOffset)).matrix();
+  // The layer's maths, shared by forward, predict and infer: fc1's output into h1, u, v = n(fc2 u)
+  // and the output y (all sized here); the norms' factors (1 / max(norm, eps) and 1 where the
+  // floor did not apply, per column) of the branch's and the output's normalisations into
+  // r_branch, c_branch, r_out, c_out when given.
+  void evaluate(const ConstMatrixRef<Scalar>& z, Matrix<Scalar>& h1, Matrix<Scalar>& u,
+                Matrix<Scalar>& v, Matrix<Scalar>& y, Vector<Scalar>* r_branch,
+                Vector<Scalar>* c_branch, Vector<Scalar>* r_out, Vector<Scalar>* c_out) const {
+    const Index batch = z.cols();
+    h1.resize(hidden_, batch);
+    gemm::multiply(gemm::view(fc1_.weight()), gemm::view(z), gemm::mutable_view(h1));
+    // u = max(factor * (h1 .* s), 0) + 1e-8, the Scaler's and the offset ReLU's expressions.
+    u.resize(hidden_, batch);
+    {
+      const auto gain = scaler_.value().col(0);
+      const Scalar factor = scaler_.factor();
+      for (Index j = 0; j < batch; ++j)
+        u.col(j) = ((factor * h1.col(j).cwiseProduct(gain)).array().max(Scalar(0)) +
+                    Scalar(kHyperReluOffset))
+                       .matrix();
+    }
+    v.resize(dim_, batch);
+    gemm::multiply(gemm::view(fc2_.weight()), gemm::view(u), gemm::mutable_view(v));
+    y.resize(dim_, batch);
+    for (Vector<Scalar>* f : {r_branch, c_branch, r_out, c_out})
+      if (f) f->resize(batch);
+    const auto gain = alpha_.value().col(0);
+    const Scalar factor = alpha_.factor();
+    for (Index j = 0; j < batch; ++j) {
+      Scalar r = 0, c = 0;
+      // v = n(fc2 u), in place.
+      normalize_column(v.col(j), v.col(j), r, c);
+      if (r_branch) (*r_branch)(j) = r;
+      if (c_branch) (*c_branch)(j) = c;
+      // w = z + a .* (v - z), then y = n(w).
+      auto out = y.col(j);
+      out = z.col(j) + factor * (v.col(j) - z.col(j)).cwiseProduct(gain);
+      normalize_column(out, out, r, c);
+      if (r_out) (*r_out)(j) = r;
+      if (c_out) (*c_out)(j) = c;
+    }
   }
 
   std::string name_;
@@ -212,11 +228,12 @@ class HyperLerpBlock {
   Scaler<Scalar> scaler_;
   HyperDense<Scalar> fc2_;
   Scaler<Scalar> alpha_;
-  HyperNormalize<Scalar> branch_norm_, output_norm_;
   // Training caches: the input, fc1's output, u, v = n(fc2 u), the output and the norms' factors.
   Matrix<Scalar> z_, h1_, u_, v_, output_;
   Vector<Scalar> r_branch_, c_branch_, r_out_, c_out_;
   Matrix<Scalar> d_branch_, du_, dz_branch_, input_grad_;
+  // infer()'s buffers: the same quantities as forward's, kept apart.
+  Matrix<Scalar> inference_h1_, inference_u_, inference_v_, inference_;
 };
 
 static_assert(is_layer_v<HyperLerpBlock<float>> && is_layer_v<HyperLerpBlock<double>>);

@@ -92,6 +92,16 @@ class HyperNormalize {
     return y;
   }
 
+  // predict's result in a buffer owned by the layer, apart from forward's caches: resized only
+  // when the batch changes, so steady-state acting allocates nothing. Valid until the next infer();
+  // not safe to call from several threads (layers/layer.hpp).
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x) {
+    require_shape(label_, "input", x, dim_, kAnyDim);
+    inference_.resize(dim_, x.cols());
+    detail::hyper_normalize_columns<Scalar>(x, inference_, nullptr, nullptr);
+    return inference_;
+  }
+
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
                                  GradMode /*mode*/ = GradMode::kParamsAndInput) {
     require_shape(label_, "output gradient", dy, dim_, output_.cols());
@@ -104,7 +114,7 @@ class HyperNormalize {
   Index dim_;
   std::string name_;
   std::string label_;  // built once: forward/backward must not allocate
-  Matrix<Scalar> output_, input_grad_;
+  Matrix<Scalar> output_, input_grad_, inference_;
   Vector<Scalar> inv_norm_, unclamped_;
 };
 

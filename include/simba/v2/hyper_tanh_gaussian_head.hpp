@@ -86,6 +86,24 @@ class HyperTanhGaussianHead {
     return {std::move(c.action), std::move(c.log_prob)};
   }
 
+  // deterministic() and sample() into buffers owned by the head, apart from forward's caches:
+  // allocation-free in steady state, not thread-safe. Both return the action (A x B), valid until
+  // the next infer_*() call; inferred_log_prob() (1 x B) is infer_sample()'s log-density.
+  const Matrix<Scalar>& infer_deterministic(const ConstMatrixRef<Scalar>& z) {
+    require_shape(label_, "input", z, input_dim(), kAnyDim);
+    inference_.action.resize(action_dim(), z.cols());
+    inference_.action = mean_branch_.infer(z).array().tanh().matrix();
+    return inference_.action;
+  }
+  const Matrix<Scalar>& infer_sample(const ConstMatrixRef<Scalar>& z,
+                                     const ConstMatrixRef<Scalar>& noise) {
+    require_inputs(z, noise);
+    SquashedGaussian<Scalar>::forward(mean_branch_.infer(z), log_std_branch_.infer(z), noise,
+                                      kLogStdMin, kLogStdMax, inference_);
+    return inference_.action;
+  }
+  const Matrix<Scalar>& inferred_log_prob() const { return inference_.log_prob; }
+
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& d_action,
                                  const ConstMatrixRef<Scalar>& d_log_prob,
                                  GradMode mode = GradMode::kParamsAndInput) {
@@ -109,6 +127,7 @@ class HyperTanhGaussianHead {
   std::string label_;
   HyperHeadBranch<Scalar> mean_branch_, log_std_branch_;
   typename SquashedGaussian<Scalar>::Cache cache_;
+  typename SquashedGaussian<Scalar>::Cache inference_;  // infer_*(): kept apart from forward's
   Matrix<Scalar> mean_, noise_, d_mean_, d_raw_, input_grad_;
 };
 

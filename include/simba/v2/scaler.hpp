@@ -74,6 +74,15 @@ class Scaler {
     return y;
   }
 
+  // predict's result in a buffer owned by the layer, apart from forward's caches: resized only
+  // when the batch changes, so steady-state acting allocates nothing. Valid until the next infer();
+  // not safe to call from several threads (layers/layer.hpp).
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x) {
+    require_shape(label_, "input", x, dim_, kAnyDim);
+    apply(x, inference_);
+    return inference_;
+  }
+
   // dX = dY .* s * factor; ds += factor * sum over the batch of dY .* X.
   const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& dy,
                                  GradMode mode = GradMode::kParamsAndInput) {
@@ -90,7 +99,7 @@ class Scaler {
   }
 
  private:
-  // The layer's maths, shared by forward and predict: y = (s * factor) .* x per column.
+  // The layer's maths, shared by forward, predict and infer: y = (s * factor) .* x per column.
   void apply(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) const {
     const auto gain = value().col(0);
     y.resize(dim_, x.cols());
@@ -103,7 +112,7 @@ class Scaler {
   double init_, scale_;
   Scalar factor_;
   Parameter<Scalar> value_;
-  Matrix<Scalar> input_, output_, input_grad_;
+  Matrix<Scalar> input_, output_, input_grad_, inference_;
 };
 
 static_assert(is_layer_v<Scaler<float>> && is_layer_v<Scaler<double>>);

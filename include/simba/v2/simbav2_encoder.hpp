@@ -68,6 +68,15 @@ class SimbaV2Encoder final : public Encoder<Scalar> {
     return z;
   }
 
+  // predict's result through the layers' infer(), in the last layer's buffer: allocation-free in
+  // steady state, not thread-safe; valid until the next infer().
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& x) override {
+    require_shape(label_, "input", x, input_dim(), kAnyDim);
+    const Matrix<Scalar>* z = &embed_.infer(x);
+    for (auto& b : blocks_) z = &b.infer(*z);
+    return *z;
+  }
+
  private:
   const Matrix<Scalar>& backward_impl(const ConstMatrixRef<Scalar>& dz, GradMode mode) override {
     require_shape(label_, "output gradient", dz, output_dim(), batch_);

@@ -96,6 +96,18 @@ class SimbaV2Actor {
     return head_.sample(encoder_.predict(obs), noise);
   }
 
+  // deterministic() and sample() through the layers' infer(), in the head's buffers: allocation-
+  // free once a batch size has been seen, not thread-safe; valid until the next infer_*() call.
+  // inferred_log_prob() (1 x B) is infer_sample()'s log-density.
+  const Matrix<Scalar>& infer_deterministic(const ConstMatrixRef<Scalar>& obs) {
+    return head_.infer_deterministic(encoder_.infer(obs));
+  }
+  const Matrix<Scalar>& infer_sample(const ConstMatrixRef<Scalar>& obs,
+                                     const ConstMatrixRef<Scalar>& noise) {
+    return head_.infer_sample(encoder_.infer(obs), noise);
+  }
+  const Matrix<Scalar>& inferred_log_prob() const { return head_.inferred_log_prob(); }
+
  private:
   // Built and allocated, parameters zero.
   SimbaV2Actor(Index obs_dim, Index act_dim, const SimbaV2NetworkConfig& config)
@@ -177,6 +189,16 @@ class SimbaV2Critic {
   }
   Matrix<Scalar> predict_q(const ConstMatrixRef<Scalar>& obs_action) const {
     return head_.predict_q(encoder_.predict(obs_action));
+  }
+  // predict's and predict_q's results through the layers' infer(), in the head's buffers:
+  // allocation-free once a batch size has been seen, not thread-safe; valid until the next
+  // infer*() call. infer_q() is infer() returning the Q of the same pass.
+  const Matrix<Scalar>& infer(const ConstMatrixRef<Scalar>& obs_action) {
+    return head_.infer(encoder_.infer(obs_action));
+  }
+  const Matrix<Scalar>& infer_q(const ConstMatrixRef<Scalar>& obs_action) {
+    infer(obs_action);
+    return head_.inferred_q();
   }
 
  private:
