@@ -469,6 +469,72 @@ TEST(SimbaV2Sac, RejectsBadInputAndStaysUnchanged) {
   EXPECT_THROW(SimbaV2Sac<float>(kObs, kAct, bad), std::invalid_argument);
 }
 
+// act() into the caller's vector (issue 11): the returning call's bits and draws, which are the
+// actor's predict path on the RSNorm-normalised observation with act_dim draws from the engine,
+// as before acting went through infer(); updates in between (other batch sizes in the networks'
+// training buffers) change nothing in the acting buffers' results.
+TEST(SimbaV2Sac, ActIntoTheCallersVectorIsTheReturningCallBitForBit) {
+  const SimbaV2SacConfig config = tiny_config(2);
+  SimbaV2Sac<float> a(kObs, kAct, config), b(kObs, kAct, config);
+  feed(a, 3);
+  feed(b, 3);
+  Eigen::VectorXd out(kAct);
+  for (std::uint64_t k = 0; k < 3; ++k) {
+    Eigen::VectorXd obs(kObs);
+    Rng obs_rng(20 + k);
+    fill_standard_normal(obs, obs_rng);
+    const Matrix<float> normalized = a.rsnorm().predict(obs).cast<float>();
+    for (const bool deterministic : {true, false, false}) {
+      Rng engine = a.rng();
+      Matrix<float> noise(kAct, 1);
+      fill_standard_normal(noise, engine);
+      const Eigen::VectorXd expected =
+          deterministic ? a.actor().deterministic(normalized).col(0).cast<double>().eval()
+                        : a.actor().sample(normalized, noise).action.col(0).cast<double>().eval();
+      const Eigen::VectorXd returned = a.act(obs, deterministic);
+      b.act(obs, deterministic, out);
+      EXPECT_EQ(returned, expected) << k << deterministic;
+      EXPECT_EQ(out, returned) << k << deterministic;
+      if (!deterministic) {
+        EXPECT_EQ(a.rng(), engine);
+      }
+    }
+    a.update(random_batch<float>(30 + k));
+    b.update(random_batch<float>(30 + k));
+  }
+  EXPECT_EQ(a.rng(), b.rng());
+  EXPECT_EQ(all_parameters(a), all_parameters(b));
+}
+
+// The overload's checks: shapes std::invalid_argument (the action left as it was), a NaN
+// observation std::invalid_argument, an observation so large that the actor overflows float
+// std::domain_error; the engine unchanged by every refusal.
+TEST(SimbaV2Sac, ActIntoRefusesBadArgumentsAndChangesNothing) {
+  SimbaV2Sac<float> agent(kObs, kAct, tiny_config(1));
+  feed(agent, 4);
+  const Rng before = agent.rng();
+  Eigen::VectorXd wrong = Eigen::VectorXd::Constant(kAct + 1, 5.0);
+  const Eigen::VectorXd obs = Eigen::VectorXd::Constant(kObs, 0.2);
+  EXPECT_THROW(agent.act(obs, false, wrong), std::invalid_argument);
+  EXPECT_TRUE((wrong.array() == 5.0).all());
+  Eigen::VectorXd out = Eigen::VectorXd::Constant(kAct, 5.0);
+  EXPECT_THROW(agent.act(Eigen::VectorXd::Zero(kObs + 1), false, out), std::invalid_argument);
+  Eigen::VectorXd nan_obs = obs;
+  nan_obs(1) = std::nan("");
+  EXPECT_THROW(agent.act(nan_obs, false, out), std::invalid_argument);
+  Eigen::VectorXd huge = obs;
+  huge(0) = 1e300;
+  for (const bool deterministic : {true, false}) {
+    EXPECT_THROW(agent.act(huge, deterministic, out), std::domain_error) << deterministic;
+    EXPECT_THROW(agent.act(huge, deterministic), std::domain_error) << deterministic;
+  }
+  EXPECT_TRUE((out.array() == 5.0).all());
+  EXPECT_EQ(agent.rng(), before);
+  agent.act(obs, false, out);
+  EXPECT_TRUE(out.allFinite());
+  EXPECT_TRUE((out.array().abs() <= 1.0).all());
+}
+
 }  // namespace
 }  // namespace v2_simbav2_sac_test
 }  // namespace simba

@@ -107,16 +107,46 @@ class SimbaV2Sac {
   void observe_reward(double reward, double done) { reward_scaler_.observe(reward, done); }
 
   // An action in [-1, 1]^A for one raw observation: tanh(mean) when deterministic, else a sample
-  // with act_dim standard normal draws from the agent's engine. A NaN or infinite observation
-  // throws std::invalid_argument and changes nothing.
+  // with act_dim standard normal draws from the agent's engine. Does not change the RSNorm
+  // statistics. A wrong size or a NaN or infinite observation throws std::invalid_argument; an
+  // observation so large that the networks overflow (a non-finite action) throws
+  // std::domain_error. Nothing changes when it throws (the engine is restored).
+  // Allocates the returned vector; the overload below writes into the caller's.
   Eigen::VectorXd act(const Eigen::Ref<const Eigen::VectorXd>& obs, bool deterministic) {
+    Eigen::VectorXd action(act_dim_);
+    act(obs, deterministic, action);
+    return action;
+  }
+
+  // The same action written into `action` (act_dim values; std::invalid_argument otherwise,
+  // leaving it unchanged), bit for bit. Allocation-free once the agent has acted on one
+  // observation: the normalisation (in double), the conversion, the noise and the actor's passes
+  // (infer()) reuse acting buffers resized only when the batch changes, kept apart from update()'s.
+  void act(const Eigen::Ref<const Eigen::VectorXd>& obs, bool deterministic,
+           Eigen::Ref<Eigen::VectorXd> action) {
     require_shape("SimbaV2Sac::act", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
+    require_shape("SimbaV2Sac::act", "action", action.rows(), action.cols(), act_dim_, 1);
     require(obs.allFinite(), "SimbaV2Sac::act", "observation contains NaN or infinite values");
-    const Matrix<Scalar> normalized = rsnorm_.predict(obs).template cast<Scalar>();
-    if (deterministic) return actor_.deterministic(normalized).col(0).template cast<double>();
-    Matrix<Scalar> noise(act_dim_, 1);
-    fill_standard_normal(noise, rng_);
-    return actor_.sample(normalized, noise).action.col(0).template cast<double>();
+    act_raw_.resize(obs_dim_, 1);
+    act_raw_ = obs;
+    const Eigen::MatrixXd& normalized_d = rsnorm_.infer(act_raw_);
+    act_obs_.resize(obs_dim_, 1);
+    act_obs_ = normalized_d.template cast<Scalar>();
+    if (deterministic) {
+      const Matrix<Scalar>& a = actor_.infer_deterministic(act_obs_);
+      if (!a.allFinite()) throw_non_finite_action();
+      action = a.col(0).template cast<double>();
+      return;
+    }
+    act_noise_.resize(act_dim_, 1);
+    const Rng before = rng_;
+    fill_standard_normal(act_noise_, rng_);
+    const Matrix<Scalar>& a = actor_.infer_sample(act_obs_, act_noise_);
+    if (!a.allFinite()) {
+      rng_ = before;
+      throw_non_finite_action();
+    }
+    action = a.col(0).template cast<double>();
   }
 
   // One update on a batch of raw transitions (columns are samples; reward and terminated 1 x B;
@@ -357,6 +387,12 @@ class SimbaV2Sac {
     opt.step();
   }
 
+  [[noreturn]] static void throw_non_finite_action() {
+    throw std::domain_error(
+        "SimbaV2Sac::act: the action is not finite (the observation is so large that the "
+        "networks overflow the agent's scalar); nothing changed");
+  }
+
   // Forward of every network on x; min_q_ (1 x B) the lowest expected Q, argmin_ which network
   // (ties: the first). Each network keeps its own caches (probs(), backward).
   void lower_q(std::vector<std::unique_ptr<CriticNet>>& nets, const Matrix<Scalar>& x) {
@@ -391,6 +427,10 @@ class SimbaV2Sac {
   double q_mean_ = 0;
 
   Eigen::MatrixXd raw_d_;
+  // act()'s buffers (the raw observation in double, normalised in Scalar, the noise), resized
+  // only when the number of observations changes; apart from update()'s.
+  Eigen::MatrixXd act_raw_;
+  Matrix<Scalar> act_obs_, act_noise_;
   Matrix<Scalar> obs_n_, next_n_, reward_s_, noise_, next_noise_, critic_in_, min_q_, entropy_term_,
       target_probs_, projected_, d_log_p_, zero_q_, zero_log_p_, d_q_, d_action_, d_log_prob_;
   Eigen::Matrix<int, 1, Eigen::Dynamic> argmin_;
