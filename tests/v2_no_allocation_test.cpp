@@ -187,5 +187,68 @@ TEST(SimbaV2NoAllocation, SacUpdateAllocatesNothingAtSmallSizes) {
   }
 }
 
+// Acting on one observation (SimbaV2Sac::act into the caller's vector, deterministic and
+// stochastic) allocates nothing once the agent has acted, also with update()s in between (their
+// batch lives in other buffers), and one critic's infer_q at batch 1 neither. At the reference's
+// sizes (actor h128 with 1 block, critic h512 with 2) and a small one: at batch 1 every product is
+// a matrix-vector product, which needs no packing buffer, so the rule holds in every build.
+TEST(SimbaV2NoAllocation, SacActAtBatchOneAllocatesNothing) {
+  EigenThreads threads(1);
+  struct Size {
+    Index obs, act;
+    simba::SimbaV2NetworkConfig actor, critic;
+  };
+  for (const Size& size :
+       {Size{3, 1, {32, 1, 4}, {32, 1, 4}}, Size{17, 6, {128, 1, 4}, {512, 2, 4}}}) {
+    SCOPED_TRACE("actor h" + std::to_string(size.actor.hidden));
+    simba::SimbaV2SacConfig c;
+    c.actor = size.actor;
+    c.critic = size.critic;
+    c.num_critics = 1;  // one critic: the agent's construction is most of the test's time
+    c.gamma = 0.99;
+    simba::SimbaV2Sac<float> agent(size.obs, size.act, c);
+    simba::Rng rng(8);
+    Eigen::VectorXd obs(size.obs), action(size.act);
+    for (int i = 0; i < 10; ++i) {
+      simba::fill_standard_normal(obs, rng);
+      agent.observe(obs);
+      agent.observe_reward(obs(0), 0.0);
+    }
+    const Index batch = 16;
+    Mat b_obs(size.obs, batch), b_next(size.obs, batch), b_action(size.act, batch),
+        b_reward(1, batch);
+    simba::fill_standard_normal(b_obs, rng);
+    simba::fill_standard_normal(b_next, rng);
+    simba::fill_uniform(b_action, rng, -1.0, 1.0);
+    simba::fill_standard_normal(b_reward, rng);
+    const Mat b_terminated = Mat::Zero(1, batch);
+    Mat obs_action(size.obs + size.act, 1);
+    simba::fill_standard_normal(obs_action, rng);
+
+    for (bool deterministic : {true, false}) agent.act(obs, deterministic, action);
+    agent.critic(0).infer_q(obs_action);
+    for (int round = 0; round < 2; ++round) {
+      for (bool deterministic : {true, false}) {
+        const Eigen::VectorXd before = action;
+        const AllocationCounts counts =
+            count_allocations([&] { agent.act(obs, deterministic, action); });
+        EXPECT_EQ(counts.total(), 0) << (deterministic ? "deterministic" : "stochastic")
+                                     << " act, round " << round << ": " << describe(counts);
+        EXPECT_TRUE(action.allFinite());
+        if (!deterministic) {
+          EXPECT_TRUE((action.array() != before.array()).any()) << "the sample is tanh(mean)";
+        }
+      }
+      float q = 0;
+      const AllocationCounts critic_counts =
+          count_allocations([&] { q = agent.critic(0).infer_q(obs_action)(0, 0); });
+      EXPECT_EQ(critic_counts.total(), 0)
+          << "critic infer_q, round " << round << ": " << describe(critic_counts);
+      EXPECT_TRUE(std::isfinite(q));
+      agent.update(b_obs, b_action, b_reward, b_next, b_terminated);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace v2_no_allocation_test
