@@ -5,8 +5,12 @@
 //   <case>/actor               the actor alone on a normalised observation: tanh(mean)
 //   <case>/critic              one critic alone: Q(s, a) on a normalised (obs, action) column
 // Cases (the sizes of bench_sac.cpp):
-//   latency_paper  obs 85, act 6: actor SimBa h 128 / 1 block, critic SimBa h 512 / 2 blocks
-//   latency_small  obs 3, act 1: actor and critic SimBa h 64 / 1 block
+//   latency_paper     obs 85, act 6: actor SimBa h 128 / 1 block, critic SimBa h 512 / 2 blocks
+//   latency_small     obs 3, act 1: actor and critic SimBa h 64 / 1 block
+//   latency_v2_paper  SimbaV2Sac (RSNorm in double, HyperTanhGaussianHead, distributional critic
+//                     with 101 atoms, Q its expectation) at the reference's sizes: obs 85, act 6,
+//                     actor h 128 / 1 block, critic h 512 / 2 blocks, expansion 4
+//   latency_v2_small  SimbaV2Sac, obs 3, act 1: actor and critic h 64 / 1 block
 // Names are <case>/<item>/threads:1, as in benchmarks/pytorch/simba_torch.py. Times in us.
 //
 // The counter `allocs` is the number of heap allocations per call, counted over the timed loop
@@ -19,10 +23,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <type_traits>
 
 #include "bench_support.hpp"
 #include "simba/core/random.hpp"
 #include "simba/rl/sac.hpp"
+#include "simba/rl/simbav2_sac.hpp"
 
 // --- Counting malloc: the replacement functions glibc documents ("Replacing malloc"), forwarding
 // to glibc's own implementation. Every allocation of the process passes here.
@@ -80,6 +86,11 @@ struct LatencyCase {
   Index obs_dim, act_dim;
   simba::NetworkConfig actor, critic;
 };
+struct LatencyCaseV2 {
+  const char* name;
+  Index obs_dim, act_dim;
+  simba::SimbaV2NetworkConfig actor, critic;
+};
 
 enum class Item { kActDeterministic, kActStochastic, kActor, kCritic };
 
@@ -97,21 +108,29 @@ const char* item_name(Item item) {
   return "?";
 }
 
-// One agent with RSNorm statistics from 64 observations, one raw observation, its normalised
-// version and a normalised (obs, action) column.
+// One agent (Sac or SimbaV2Sac) with RSNorm statistics from 64 observations, one raw
+// observation, its normalised version and a normalised (obs, action) column.
+template <typename Agent>
 class Latency {
  public:
-  explicit Latency(const LatencyCase& c) : sac_(c.obs_dim, c.act_dim, config(c)) {
+  static constexpr bool kV2 = std::is_same_v<Agent, simba::SimbaV2Sac<float>>;
+  using Case = std::conditional_t<kV2, LatencyCaseV2, LatencyCase>;
+
+  explicit Latency(const Case& c) : agent_(c.obs_dim, c.act_dim, config(c)) {
     simba::Rng rng(31);
     Eigen::VectorXd o(c.obs_dim);
     for (int i = 0; i < 64; ++i) {
       simba::fill_standard_normal(o, rng);
-      sac_.observe(o);
+      agent_.observe(o);
     }
     obs_ = Eigen::VectorXd(c.obs_dim);
     simba::fill_standard_normal(obs_, rng);
     action_ = Eigen::VectorXd::Zero(c.act_dim);
-    obs_n_ = sac_.rsnorm().predict(obs_.cast<float>());
+    if constexpr (kV2) {
+      obs_n_ = agent_.rsnorm().predict(obs_).template cast<float>();
+    } else {
+      obs_n_ = agent_.rsnorm().predict(obs_.cast<float>());
+    }
     obs_action_ = Mat(c.obs_dim + c.act_dim, 1);
     obs_action_.topRows(c.obs_dim) = obs_n_;
     auto action_rows = obs_action_.bottomRows(c.act_dim);
@@ -121,18 +140,22 @@ class Latency {
   void once(Item item) {
     switch (item) {
       case Item::kActDeterministic:
-        sac_.act(obs_, true, action_);
+        agent_.act(obs_, true, action_);
         benchmark::DoNotOptimize(action_.data());
         break;
       case Item::kActStochastic:
-        sac_.act(obs_, false, action_);
+        agent_.act(obs_, false, action_);
         benchmark::DoNotOptimize(action_.data());
         break;
       case Item::kActor:
-        benchmark::DoNotOptimize(sac_.actor().infer_deterministic(obs_n_).data());
+        benchmark::DoNotOptimize(agent_.actor().infer_deterministic(obs_n_).data());
         break;
       case Item::kCritic:
-        benchmark::DoNotOptimize(sac_.critic(0).infer(obs_action_).data());
+        if constexpr (kV2) {
+          benchmark::DoNotOptimize(agent_.critic(0).infer_q(obs_action_).data());
+        } else {
+          benchmark::DoNotOptimize(agent_.critic(0).infer(obs_action_).data());
+        }
         break;
     }
     benchmark::ClobberMemory();
@@ -147,21 +170,42 @@ class Latency {
     s.gamma = 0.99;
     return s;
   }
+  static simba::SimbaV2SacConfig config(const LatencyCaseV2& c) {
+    simba::SimbaV2SacConfig s;
+    s.actor = c.actor;
+    s.critic = c.critic;
+    s.num_critics = 1;
+    s.gamma = 0.99;
+    return s;
+  }
 
-  simba::Sac<float> sac_;
+  Agent agent_;
   Eigen::VectorXd obs_, action_;
   Mat obs_n_, obs_action_;
 };
 
-void run_item(benchmark::State& state, LatencyCase c, Item item) {
+template <typename Agent>
+void run_item(benchmark::State& state, typename Latency<Agent>::Case c, Item item) {
   simba_bench::set_threads(1);
-  Latency latency(c);
+  Latency<Agent> latency(c);
   latency.once(item);  // sizes every buffer
   const std::int64_t before = g_allocations.load(std::memory_order_relaxed);
   for (auto _ : state) latency.once(item);
   const std::int64_t allocations = g_allocations.load(std::memory_order_relaxed) - before;
   state.counters["allocs"] =
       benchmark::Counter(static_cast<double>(allocations), benchmark::Counter::kAvgIterations);
+}
+
+template <typename Agent>
+void register_case(const typename Latency<Agent>::Case& c) {
+  for (Item item : {Item::kActDeterministic, Item::kActStochastic, Item::kActor, Item::kCritic}) {
+    const std::string name = std::string(c.name) + "/" + item_name(item);
+    benchmark::RegisterBenchmark(name.c_str(), run_item<Agent>, c, item)
+        ->ArgName("threads")
+        ->Arg(1)
+        ->UseRealTime()
+        ->Unit(benchmark::kMicrosecond);
+  }
 }
 
 }  // namespace
@@ -171,16 +215,12 @@ int main(int argc, char** argv) {
       {"latency_paper", 85, 6, {"simba", 128, 1}, {"simba", 512, 2}},
       {"latency_small", 3, 1, {"simba", 64, 1}, {"simba", 64, 1}},
   };
-  for (const LatencyCase& c : cases) {
-    for (Item item : {Item::kActDeterministic, Item::kActStochastic, Item::kActor, Item::kCritic}) {
-      const std::string name = std::string(c.name) + "/" + item_name(item);
-      benchmark::RegisterBenchmark(name.c_str(), run_item, c, item)
-          ->ArgName("threads")
-          ->Arg(1)
-          ->UseRealTime()
-          ->Unit(benchmark::kMicrosecond);
-    }
-  }
+  const LatencyCaseV2 v2_cases[] = {
+      {"latency_v2_paper", 85, 6, {128, 1, 4}, {512, 2, 4}},
+      {"latency_v2_small", 3, 1, {64, 1, 4}, {64, 1, 4}},
+  };
+  for (const LatencyCase& c : cases) register_case<simba::Sac<float>>(c);
+  for (const LatencyCaseV2& c : v2_cases) register_case<simba::SimbaV2Sac<float>>(c);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   simba_bench::add_build_context();
