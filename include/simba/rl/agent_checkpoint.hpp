@@ -47,17 +47,20 @@ inline std::string exact_text(double v) {
   return buf;
 }
 
+// Appends a network section's fields (`name`.arch, `name`.hidden, `name`.depth) to f: the actor's
+// and the critic's of sac_config_fields(), td3_config_fields() and ppo_config_fields().
+inline void add_network_fields(ConfigFields& f, const std::string& name, const NetworkConfig& n) {
+  f.emplace_back(name + ".arch", n.arch);
+  f.emplace_back(name + ".hidden", std::to_string(n.hidden));
+  f.emplace_back(name + ".depth", std::to_string(n.depth));
+}
+
 // Every field of a SacConfig as (name, text) pairs, in declaration order. Used to store the
 // configuration in checkpoints (and to compare it on load) and to print it.
 inline ConfigFields sac_config_fields(const SacConfig& c) {
   ConfigFields f;
-  const auto net = [&](const std::string& name, const NetworkConfig& n) {
-    f.emplace_back(name + ".arch", n.arch);
-    f.emplace_back(name + ".hidden", std::to_string(n.hidden));
-    f.emplace_back(name + ".depth", std::to_string(n.depth));
-  };
-  net("actor", c.actor);
-  net("critic", c.critic);
+  add_network_fields(f, "actor", c.actor);
+  add_network_fields(f, "critic", c.critic);
   f.emplace_back("num_critics", c.num_critics ? std::to_string(*c.num_critics) : "unset");
   f.emplace_back("actor_lr", exact_text(c.actor_lr));
   f.emplace_back("critic_lr", exact_text(c.critic_lr));

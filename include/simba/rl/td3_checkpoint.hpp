@@ -39,13 +39,8 @@ namespace simba {
 // Every field of a Td3Config as (name, text) pairs, in declaration order.
 inline ConfigFields td3_config_fields(const Td3Config& c) {
   ConfigFields f;
-  const auto net = [&](const std::string& name, const NetworkConfig& n) {
-    f.emplace_back(name + ".arch", n.arch);
-    f.emplace_back(name + ".hidden", std::to_string(n.hidden));
-    f.emplace_back(name + ".depth", std::to_string(n.depth));
-  };
-  net("actor", c.actor);
-  net("critic", c.critic);
+  add_network_fields(f, "actor", c.actor);
+  add_network_fields(f, "critic", c.critic);
   f.emplace_back("num_critics", std::to_string(c.num_critics));
   f.emplace_back("actor_lr", exact_text(c.actor_lr));
   f.emplace_back("critic_lr", exact_text(c.critic_lr));
