@@ -420,13 +420,7 @@ class Ppo {
 
  private:
   static const PpoConfig& checked(const PpoConfig& c, Index obs_dim, Index act_dim) {
-    validate(c);
-    require(obs_dim > 0 && act_dim > 0, "Ppo",
-            "observation and action dimensions must be positive");
-    require(c.gamma.has_value(), "Ppo",
-            "PpoConfig.gamma is unset and no task is given: construct the agent from its "
-            "environment, Ppo(env, config), for the discount heuristic, or set it");
-    return c;
+    return detail::checked_agent_config(c, obs_dim, act_dim, "Ppo", "the discount heuristic");
   }
   AdamWConfig adamw(double lr) const {
     AdamWConfig c;

@@ -121,6 +121,24 @@ void validate_loop_sizes(const std::string& where, const Config& c) {
   require(c.warmup_action_repeat >= 1, where, "warmup_action_repeat must be >= 1");
 }
 
+// What the constructors of Td3 and Ppo check (their checked()): validate(c), positive dimensions,
+// and gamma set, its one task-dependent field. `agent` names the agent ("Td3"; its configuration
+// is `agent`Config), `heuristic` the discount rule the message offers. Returns c.
+// The message is built only on failure.
+template <class Config>
+const Config& checked_agent_config(const Config& c, Index obs_dim, Index act_dim, const char* agent,
+                                   const char* heuristic) {
+  validate(c);
+  require(obs_dim > 0 && act_dim > 0, agent, "observation and action dimensions must be positive");
+  if (!c.gamma.has_value())
+    require(false, agent,
+            std::string(agent) +
+                "Config.gamma is unset and no task is given: construct the agent from its "
+                "environment, " +
+                agent + "(env, config), for " + heuristic + ", or set it");
+  return c;
+}
+
 }  // namespace detail
 
 // The authors' discount heuristic: T = max_episode_steps / action_repeat,

@@ -276,13 +276,8 @@ class Td3 {
 
  private:
   static const Td3Config& checked(const Td3Config& c, Index obs_dim, Index act_dim) {
-    validate(c);
-    require(obs_dim > 0 && act_dim > 0, "Td3",
-            "observation and action dimensions must be positive");
-    require(c.gamma.has_value(), "Td3",
-            "Td3Config.gamma is unset and no task is given: construct the agent from its "
-            "environment, Td3(env, config), for the paper's discount heuristic, or set it");
-    return c;
+    return detail::checked_agent_config(c, obs_dim, act_dim, "Td3",
+                                        "the paper's discount heuristic");
   }
   AdamWConfig adamw(double lr, double wd) const {
     AdamWConfig c;
