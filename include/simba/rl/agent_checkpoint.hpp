@@ -159,47 +159,23 @@ void apply_sac(Sac<Scalar>& agent, const SacCheckpointState<Scalar>& s) {
   agent.set_updates(s.updates);
 }
 
-// Saves the agent alone (no replay buffer or training loop state) atomically to `path`: enough to
-// act, evaluate or keep training with a fresh buffer.
-template <typename Scalar>
-void save_agent(const std::string& path, const Sac<Scalar>& agent) {
-  CheckpointWriter w;
-  write_sac(w, agent);
-  w.save(path);
-}
-
-// The same image written at `out`'s current position (CheckpointError kIo if the stream fails).
-template <typename Scalar>
-void save_agent(std::ostream& out, const Sac<Scalar>& agent) {
-  CheckpointWriter w;
-  write_sac(w, agent);
-  w.write(out);
-}
-
-// Loads what save_agent (or a Trainer checkpoint) wrote into an agent of the same configuration.
-// Throws CheckpointError and leaves the agent unchanged when the file is unreadable, damaged,
-// holds another configuration or a value out of bounds (read_sac).
-template <typename Scalar>
-void load_agent(const std::string& path, Sac<Scalar>& agent) {
-  const CheckpointReader reader(path);
-  apply_sac(agent, read_sac(reader, agent));
-}
-
-// Loads one image from `in`'s current position and leaves `in` just after it.
-template <typename Scalar>
-void load_agent(std::istream& in, Sac<Scalar>& agent) {
-  apply_sac(agent, read_sac(CheckpointReader::from_stream(in), agent));
-}
-
-// CRC-32 over the parameter vectors of the actor, critics, target critics and temperature, in that
-// order: a short fingerprint to compare two agents (e.g. two runs) for bit-identical parameters.
-template <typename Scalar>
-std::uint32_t parameter_checksum(const Sac<Scalar>& agent) {
-  std::uint32_t crc = 0;
-  detail::crc32_add(crc, agent.actor().params().values());
-  detail::crc32_add_critics(crc, agent);
-  detail::crc32_add(crc, agent.temperature().values());
-  return crc;
-}
+// The checkpoint hooks of Sac (staged_agent_checkpoint.hpp): save_agent, load_agent,
+// parameter_checksum and the Trainer's (trainer_agent.hpp).
+template <typename S>
+struct AgentCheckpointTraits<Sac<S>> {
+  using Scalar = S;
+  using CheckpointState = SacCheckpointState<S>;
+  static constexpr const char* kPrefix = "sac.";  // the agent's sections are kPrefix + "..."
+  static void write(CheckpointWriter& w, const Sac<S>& agent) { write_sac(w, agent); }
+  static CheckpointState read(const CheckpointReader& reader, const Sac<S>& agent) {
+    return read_sac(reader, agent);
+  }
+  static void apply(Sac<S>& agent, const CheckpointState& s) { apply_sac(agent, s); }
+  static void add_parameters(std::uint32_t& crc, const Sac<S>& agent) {
+    detail::crc32_add(crc, agent.actor().params().values());
+    detail::crc32_add_critics(crc, agent);
+    detail::crc32_add(crc, agent.temperature().values());
+  }
+};
 
 }  // namespace simba

@@ -133,39 +133,22 @@ void apply_ppo(Ppo<Scalar>& agent, const PpoCheckpointState<Scalar>& s) {
   agent.discard_rollout();
 }
 
-// The agent alone, atomically to `path` or at `out`'s position.
-template <typename Scalar>
-void save_agent(const std::string& path, const Ppo<Scalar>& agent) {
-  CheckpointWriter w;
-  write_ppo(w, agent);
-  w.save(path);
-}
-template <typename Scalar>
-void save_agent(std::ostream& out, const Ppo<Scalar>& agent) {
-  CheckpointWriter w;
-  write_ppo(w, agent);
-  w.write(out);
-}
-
-// Loads what save_agent wrote into an agent of the same configuration; throws CheckpointError and
-// leaves the agent unchanged when the image is unreadable, damaged or of another configuration.
-template <typename Scalar>
-void load_agent(const std::string& path, Ppo<Scalar>& agent) {
-  const CheckpointReader reader(path);
-  apply_ppo(agent, read_ppo(reader, agent));
-}
-template <typename Scalar>
-void load_agent(std::istream& in, Ppo<Scalar>& agent) {
-  apply_ppo(agent, read_ppo(CheckpointReader::from_stream(in), agent));
-}
-
-// CRC-32 over the actor's and the critic's parameter vectors.
-template <typename Scalar>
-std::uint32_t parameter_checksum(const Ppo<Scalar>& agent) {
-  std::uint32_t crc = 0;
-  detail::crc32_add(crc, agent.actor().params().values());
-  detail::crc32_add(crc, agent.critic().params().values());
-  return crc;
-}
+// The checkpoint hooks of Ppo (staged_agent_checkpoint.hpp): save_agent, load_agent,
+// parameter_checksum.
+template <typename S>
+struct AgentCheckpointTraits<Ppo<S>> {
+  using Scalar = S;
+  using CheckpointState = PpoCheckpointState<S>;
+  static constexpr const char* kPrefix = "ppo.";  // the agent's sections are kPrefix + "..."
+  static void write(CheckpointWriter& w, const Ppo<S>& agent) { write_ppo(w, agent); }
+  static CheckpointState read(const CheckpointReader& reader, const Ppo<S>& agent) {
+    return read_ppo(reader, agent);
+  }
+  static void apply(Ppo<S>& agent, const CheckpointState& s) { apply_ppo(agent, s); }
+  static void add_parameters(std::uint32_t& crc, const Ppo<S>& agent) {
+    detail::crc32_add(crc, agent.actor().params().values());
+    detail::crc32_add(crc, agent.critic().params().values());
+  }
+};
 
 }  // namespace simba

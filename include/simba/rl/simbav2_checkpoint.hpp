@@ -109,52 +109,14 @@ void apply_simbav2_sac(SimbaV2Sac<Scalar>& agent, const SimbaV2SacCheckpointStat
   agent.set_updates(s.updates);
 }
 
-// The whole agent (no replay buffer or loop state) as one image at `out`'s position, or
-// atomically to a file.
-template <typename Scalar>
-void save_agent(std::ostream& out, const SimbaV2Sac<Scalar>& agent) {
-  CheckpointWriter w;
-  write_simbav2_sac(w, agent);
-  w.write(out);
-}
-template <typename Scalar>
-void save_agent(const std::string& path, const SimbaV2Sac<Scalar>& agent) {
-  CheckpointWriter w;
-  write_simbav2_sac(w, agent);
-  w.save(path);
-}
-// Loads what save_agent wrote into an agent of the same configuration; CheckpointError and the
-// agent unchanged otherwise.
-template <typename Scalar>
-void load_agent(std::istream& in, SimbaV2Sac<Scalar>& agent) {
-  apply_simbav2_sac(agent, read_simbav2_sac(CheckpointReader::from_stream(in), agent));
-}
-template <typename Scalar>
-void load_agent(const std::string& path, SimbaV2Sac<Scalar>& agent) {
-  const CheckpointReader reader(path);
-  apply_simbav2_sac(agent, read_simbav2_sac(reader, agent));
-}
-
-// CRC-32 over the parameter vectors of the actor, the critics, the target critics and the
-// temperature (as parameter_checksum of Sac and Td3: a fingerprint of a run's outcome).
-template <typename Scalar>
-std::uint32_t parameter_checksum(const SimbaV2Sac<Scalar>& agent) {
-  std::uint32_t crc = 0;
-  detail::crc32_add(crc, agent.actor().params().values());
-  detail::crc32_add_critics(crc, agent);
-  detail::crc32_add(crc, agent.temperature().values());
-  return crc;
-}
-
-// The training loop's hooks (trainer_agent.hpp): Trainer<Env, SimbaV2Sac<S>> saves the agent as
-// "simbav2_sac.*" (staged: read validates, apply cannot fail) and feeds its reward scaler through
-// observe_reward.
+// The checkpoint hooks of SimbaV2Sac (staged_agent_checkpoint.hpp): save_agent, load_agent,
+// parameter_checksum and the Trainer's.
 template <typename S>
-struct TrainerAgentTraits<SimbaV2Sac<S>> {
+struct AgentCheckpointTraits<SimbaV2Sac<S>> {
   using Scalar = S;
   using CheckpointState = SimbaV2SacCheckpointState<S>;
-  static constexpr const char* kName = "simbav2";
-  static constexpr const char* kPrefix = "simbav2_sac.";
+  static constexpr const char* kPrefix =
+      "simbav2_sac.";  // the agent's sections are kPrefix + "..."
   static void write(CheckpointWriter& w, const SimbaV2Sac<S>& agent) {
     write_simbav2_sac(w, agent);
   }
@@ -162,6 +124,19 @@ struct TrainerAgentTraits<SimbaV2Sac<S>> {
     return read_simbav2_sac(reader, agent);
   }
   static void apply(SimbaV2Sac<S>& agent, const CheckpointState& s) { apply_simbav2_sac(agent, s); }
+  static void add_parameters(std::uint32_t& crc, const SimbaV2Sac<S>& agent) {
+    detail::crc32_add(crc, agent.actor().params().values());
+    detail::crc32_add_critics(crc, agent);
+    detail::crc32_add(crc, agent.temperature().values());
+  }
+};
+
+// The training loop's hooks (trainer_agent.hpp): Trainer<Env, SimbaV2Sac<S>> saves the agent as
+// "simbav2_sac.*" (staged: read validates, apply cannot fail) and feeds its reward scaler through
+// observe_reward.
+template <typename S>
+struct TrainerAgentTraits<SimbaV2Sac<S>> : AgentCheckpointTraits<SimbaV2Sac<S>> {
+  static constexpr const char* kName = "simbav2";
 };
 
 }  // namespace simba

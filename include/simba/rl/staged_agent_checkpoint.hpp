@@ -12,12 +12,18 @@
 // The configuration section `prefix` + "config":
 //   string scalar type, i64 obs_dim, i64 act_dim, u64 n, n x (string key, string value)
 // with the agent's configuration fields (sac_config_fields(), td3_config_fields(),
-// simbav2_sac_config_fields()); on load every key and value must equal this agent's.
+// simbav2_sac_config_fields(), ppo_config_fields()); on load every key and value must equal this
+// agent's.
+//
+// save_agent, load_agent and parameter_checksum, written once here for every agent type with an
+// AgentCheckpointTraits specialisation (Sac, Td3, SimbaV2Sac, Ppo).
 #pragma once
 
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <istream>
+#include <ostream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -97,6 +103,67 @@ void crc32_add_critics(std::uint32_t& crc, const Agent& agent) {
 }
 
 }  // namespace detail
+
+// The checkpoint hooks of an agent type, specialised beside its sections (agent_checkpoint.hpp for
+// Sac, td3_checkpoint.hpp, simbav2_checkpoint.hpp, ppo_checkpoint.hpp); undefined otherwise:
+//   Scalar, CheckpointState (what read() validated and apply() assigns),
+//   kPrefix                      the prefix of its sections' names ("sac."),
+//   write(w, agent)              appends its sections,
+//   read(reader, agent)          reads and validates them against the agent, changes nothing,
+//                                throws CheckpointError,
+//   apply(agent, state)          assigns a state read() validated (cannot fail),
+//   add_parameters(crc, agent)   adds the parameter vectors parameter_checksum() covers.
+// The Trainer's hooks (TrainerAgentTraits, trainer_agent.hpp) are these and its name.
+template <typename Agent>
+struct AgentCheckpointTraits;
+
+// Saves the agent alone (no replay buffer or training loop state) atomically to `path`: enough to
+// act, evaluate or keep training with a fresh buffer.
+template <class Agent, class Traits = AgentCheckpointTraits<Agent>,
+          class = typename Traits::CheckpointState>
+void save_agent(const std::string& path, const Agent& agent) {
+  CheckpointWriter w;
+  Traits::write(w, agent);
+  w.save(path);
+}
+
+// The same image written at `out`'s current position (CheckpointError kIo if the stream fails).
+template <class Agent, class Traits = AgentCheckpointTraits<Agent>,
+          class = typename Traits::CheckpointState>
+void save_agent(std::ostream& out, const Agent& agent) {
+  CheckpointWriter w;
+  Traits::write(w, agent);
+  w.write(out);
+}
+
+// Loads what save_agent (or a Trainer checkpoint) wrote into an agent of the same configuration.
+// Throws CheckpointError and leaves the agent unchanged when the file is unreadable, damaged,
+// holds another configuration or a value out of bounds (the agent's read_*()).
+template <class Agent, class Traits = AgentCheckpointTraits<Agent>,
+          class = typename Traits::CheckpointState>
+void load_agent(const std::string& path, Agent& agent) {
+  const CheckpointReader reader(path);
+  Traits::apply(agent, Traits::read(reader, agent));
+}
+
+// Loads one image from `in`'s current position and leaves `in` just after it.
+template <class Agent, class Traits = AgentCheckpointTraits<Agent>,
+          class = typename Traits::CheckpointState>
+void load_agent(std::istream& in, Agent& agent) {
+  Traits::apply(agent, Traits::read(CheckpointReader::from_stream(in), agent));
+}
+
+// CRC-32 over the agent's parameter vectors (Traits::add_parameters: Sac's and SimbaV2Sac's actor,
+// critics, target critics and temperature; Td3's actor, target actor, critics and target critics;
+// Ppo's actor and critic), in that order: a short fingerprint to compare two agents (e.g. two
+// runs) for bit-identical parameters.
+template <class Agent, class Traits = AgentCheckpointTraits<Agent>,
+          class = typename Traits::CheckpointState>
+std::uint32_t parameter_checksum(const Agent& agent) {
+  std::uint32_t crc = 0;
+  Traits::add_parameters(crc, agent);
+  return crc;
+}
 
 // Appends the agent's configuration section and its state sections (describe(archive, s, agent)),
 // all named `prefix` + the section's name.

@@ -133,54 +133,29 @@ void apply_td3(Td3<Scalar>& agent, const Td3CheckpointState<Scalar>& s) {
   agent.set_updates(s.updates, s.actor_updates);
 }
 
-// The agent alone (no replay buffer or loop state), atomically to `path` or at `out`'s position.
-template <typename Scalar>
-void save_agent(const std::string& path, const Td3<Scalar>& agent) {
-  CheckpointWriter w;
-  write_td3(w, agent);
-  w.save(path);
-}
-template <typename Scalar>
-void save_agent(std::ostream& out, const Td3<Scalar>& agent) {
-  CheckpointWriter w;
-  write_td3(w, agent);
-  w.write(out);
-}
-
-// Loads what save_agent wrote into an agent of the same configuration; throws CheckpointError and
-// leaves the agent unchanged when the image is unreadable, damaged or of another configuration.
-template <typename Scalar>
-void load_agent(const std::string& path, Td3<Scalar>& agent) {
-  const CheckpointReader reader(path);
-  apply_td3(agent, read_td3(reader, agent));
-}
-template <typename Scalar>
-void load_agent(std::istream& in, Td3<Scalar>& agent) {
-  apply_td3(agent, read_td3(CheckpointReader::from_stream(in), agent));
-}
-
-// CRC-32 over the parameter vectors of the actor, target actor, critics and target critics.
-template <typename Scalar>
-std::uint32_t parameter_checksum(const Td3<Scalar>& agent) {
-  std::uint32_t crc = 0;
-  detail::crc32_add(crc, agent.actor().params().values());
-  detail::crc32_add(crc, agent.target_actor().params().values());
-  detail::crc32_add_critics(crc, agent);
-  return crc;
-}
-
-// The training loop's hooks (trainer_agent.hpp): Trainer<Env, Td3<S>> saves the agent as "td3.*".
+// The checkpoint hooks of Td3 (staged_agent_checkpoint.hpp): save_agent, load_agent,
+// parameter_checksum and the Trainer's.
 template <typename S>
-struct TrainerAgentTraits<Td3<S>> {
+struct AgentCheckpointTraits<Td3<S>> {
   using Scalar = S;
   using CheckpointState = Td3CheckpointState<S>;
-  static constexpr const char* kName = "td3";
-  static constexpr const char* kPrefix = "td3.";
+  static constexpr const char* kPrefix = "td3.";  // the agent's sections are kPrefix + "..."
   static void write(CheckpointWriter& w, const Td3<S>& agent) { write_td3(w, agent); }
   static CheckpointState read(const CheckpointReader& reader, const Td3<S>& agent) {
     return read_td3(reader, agent);
   }
   static void apply(Td3<S>& agent, const CheckpointState& s) { apply_td3(agent, s); }
+  static void add_parameters(std::uint32_t& crc, const Td3<S>& agent) {
+    detail::crc32_add(crc, agent.actor().params().values());
+    detail::crc32_add(crc, agent.target_actor().params().values());
+    detail::crc32_add_critics(crc, agent);
+  }
+};
+
+// The training loop's hooks (trainer_agent.hpp): Trainer<Env, Td3<S>> saves the agent as "td3.*".
+template <typename S>
+struct TrainerAgentTraits<Td3<S>> : AgentCheckpointTraits<Td3<S>> {
+  static constexpr const char* kName = "td3";
 };
 
 }  // namespace simba

@@ -51,17 +51,11 @@ namespace simba {
 template <typename Agent>
 struct TrainerAgentTraits;
 
+// Each agent's are its checkpoint hooks (AgentCheckpointTraits, staged_agent_checkpoint.hpp) and
+// kName, the algorithm's name in messages.
 template <typename S>
-struct TrainerAgentTraits<Sac<S>> {
-  using Scalar = S;
-  using CheckpointState = SacCheckpointState<S>;
+struct TrainerAgentTraits<Sac<S>> : AgentCheckpointTraits<Sac<S>> {
   static constexpr const char* kName = "sac";
-  static constexpr const char* kPrefix = "sac.";  // the agent's sections are kPrefix + "..."
-  static void write(CheckpointWriter& w, const Sac<S>& agent) { write_sac(w, agent); }
-  static CheckpointState read(const CheckpointReader& reader, const Sac<S>& agent) {
-    return read_sac(reader, agent);
-  }
-  static void apply(Sac<S>& agent, const CheckpointState& s) { apply_sac(agent, s); }
 };
 
 namespace detail {
