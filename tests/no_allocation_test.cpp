@@ -32,19 +32,10 @@ namespace {
 using simba::Index;
 using simba_test::AllocationCounts;
 using simba_test::count_allocations;
+using simba_test::describe;
+using simba_test::EigenThreads;
+using simba_test::steady_state_step_allocations;
 using Mat = simba::Matrix<float>;
-
-// Restores Eigen's thread count on scope exit.
-class EigenThreads {
- public:
-  explicit EigenThreads(int n) : saved_(Eigen::nbThreads()) { Eigen::setNbThreads(n); }
-  ~EigenThreads() { Eigen::setNbThreads(saved_); }
-  EigenThreads(const EigenThreads&) = delete;
-  EigenThreads& operator=(const EigenThreads&) = delete;
-
- private:
-  int saved_;
-};
 
 // A critic: SimbaEncoder + ValueHead trained on a squared error against fixed targets.
 class Critic {
@@ -124,24 +115,6 @@ class Actor {
   std::optional<simba::AdamW<float>> optimizer_;
   Mat x_, noise_, d_action_, d_log_prob_;
 };
-
-// Warm-up step, then the allocations of one more step. Checks the measured step trained.
-template <typename Network>
-AllocationCounts steady_state_step_allocations(Network& net) {
-  net.step();
-  const simba::Vector<float> before = net.store().values();
-  float result = 0;
-  const AllocationCounts counts = count_allocations([&] { result = net.step(); });
-  EXPECT_TRUE(std::isfinite(result));
-  EXPECT_GT((net.store().values() - before).cwiseAbs().maxCoeff(), 0.0f)
-      << "the measured step did not change the parameters";
-  return counts;
-}
-
-std::string describe(const AllocationCounts& c) {
-  return std::to_string(c.operator_new) + " operator new, " + std::to_string(c.eigen_heap) +
-         " Eigen heap";
-}
 
 void record(const std::string& key, const AllocationCounts& c) {
   std::printf("%s: %s\n", key.c_str(), describe(c).c_str());

@@ -29,23 +29,9 @@ namespace {
 using simba::Index;
 using simba_test::AllocationCounts;
 using simba_test::count_allocations;
+using simba_test::describe;
+using simba_test::EigenThreads;
 using Mat = simba::Matrix<float>;
-
-std::string describe(const AllocationCounts& c) {
-  return std::to_string(c.operator_new) + " operator new, " + std::to_string(c.eigen_heap) +
-         " Eigen heap";
-}
-
-class EigenThreads {
- public:
-  explicit EigenThreads(int n) : saved_(Eigen::nbThreads()) { Eigen::setNbThreads(n); }
-  ~EigenThreads() { Eigen::setNbThreads(saved_); }
-  EigenThreads(const EigenThreads&) = delete;
-  EigenThreads& operator=(const EigenThreads&) = delete;
-
- private:
-  int saved_;
-};
 
 TEST(NoAllocation, PolicyHeadsSteadyStateForwardBackward) {
   EigenThreads threads(1);

@@ -18,12 +18,16 @@
 #error "support/allocation_counter.hpp must be included before any Eigen header"
 #endif
 
+#include <gtest/gtest.h>
+
 #include <atomic>
+#include <cmath>
 #include <cstddef>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <new>
+#include <string>
 
 namespace simba_test {
 
@@ -90,6 +94,41 @@ AllocationCounts count_allocations(F&& f) {
     f();
   }
   return {detail::operator_new_calls.load(), detail::eigen_heap_calls.load()};
+}
+
+// The harness the allocation tests share (no_allocation_test.cpp, v2_no_allocation_test.cpp,
+// offpolicy_no_allocation_test.cpp).
+
+// "N operator new, M Eigen heap", for failure messages.
+inline std::string describe(const AllocationCounts& c) {
+  return std::to_string(c.operator_new) + " operator new, " + std::to_string(c.eigen_heap) +
+         " Eigen heap";
+}
+
+// Restores Eigen's thread count on scope exit.
+class EigenThreads {
+ public:
+  explicit EigenThreads(int n) : saved_(Eigen::nbThreads()) { Eigen::setNbThreads(n); }
+  ~EigenThreads() { Eigen::setNbThreads(saved_); }
+  EigenThreads(const EigenThreads&) = delete;
+  EigenThreads& operator=(const EigenThreads&) = delete;
+
+ private:
+  int saved_;
+};
+
+// Warm-up step, then the allocations of one more step. `net` has float step() (the step's loss
+// or objective) and store() (its parameter store); checks the measured step trained.
+template <typename Network>
+AllocationCounts steady_state_step_allocations(Network& net) {
+  net.step();
+  const auto before = net.store().values();  // a copy
+  float result = 0;
+  const AllocationCounts counts = count_allocations([&] { result = net.step(); });
+  EXPECT_TRUE(std::isfinite(result));
+  EXPECT_GT((net.store().values() - before).cwiseAbs().maxCoeff(), 0.0f)
+      << "the measured step did not change the parameters";
+  return counts;
 }
 
 namespace detail {
