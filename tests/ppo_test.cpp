@@ -13,6 +13,7 @@
 #include "simba/rl/ppo_checkpoint.hpp"
 #include "simba/rl/vector_env.hpp"
 #include "support/gradient_check.hpp"
+#include "support/trainer_agents.hpp"
 
 namespace simba {
 namespace ppo_test {
@@ -401,26 +402,14 @@ TEST(Ppo, CheckpointRoundTripAndBitExactResume) {
   std::stringstream full;
   save_agent(full, first);
   const std::string bytes = full.str();
-  std::stringstream truncated(bytes.substr(0, bytes.size() / 2));
-  const auto sum = parameter_checksum(resumed);
-  EXPECT_THROW(load_agent(truncated, resumed), CheckpointError);
-  EXPECT_EQ(parameter_checksum(resumed), sum);
+  testing::expect_load_refused(resumed, bytes.substr(0, bytes.size() / 2));
   expect_same_state(resumed, straight);
 
   // Another configuration is refused, naming the field, and leaves the agent unchanged.
   PpoConfig other = tiny(11);
   other.clip_range = 0.3;
   Ppo<double> different(kObs, kAct, other);
-  const auto before = parameter_checksum(different);
-  std::stringstream again;
-  save_agent(again, first);
-  try {
-    load_agent(again, different);
-    ADD_FAILURE() << "a checkpoint of another configuration must be refused";
-  } catch (const CheckpointError& e) {
-    EXPECT_NE(std::string(e.what()).find("clip_range"), std::string::npos) << e.what();
-  }
-  EXPECT_EQ(parameter_checksum(different), before);
+  testing::expect_load_refused(different, bytes, "clip_range");
   EXPECT_EQ(different.rng(), Ppo<double>(kObs, kAct, other).rng());
 }
 

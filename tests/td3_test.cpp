@@ -11,6 +11,7 @@
 #include "simba/rl/replay_buffer.hpp"
 #include "simba/rl/td3_checkpoint.hpp"
 #include "support/gradient_check.hpp"
+#include "support/trainer_agents.hpp"
 
 namespace simba {
 namespace td3_test {
@@ -524,26 +525,14 @@ TEST(Td3, CheckpointRoundTripAndBitExactResume) {
   std::stringstream full;
   save_agent(full, first);
   const std::string bytes = full.str();
-  std::stringstream truncated(bytes.substr(0, bytes.size() / 2));
-  const auto resumed_sum = parameter_checksum(resumed);
-  EXPECT_THROW(load_agent(truncated, resumed), CheckpointError);
-  EXPECT_EQ(parameter_checksum(resumed), resumed_sum);
+  testing::expect_load_refused(resumed, bytes.substr(0, bytes.size() / 2));
   expect_same_state(resumed, straight);
 
   // Another configuration is refused, naming the field, and leaves the agent unchanged.
   Td3Config other = tiny(11);
   other.policy_delay = 3;
   Td3<float> different(kObs, kAct, other);
-  const auto before = parameter_checksum(different);
-  std::stringstream again;
-  save_agent(again, first);
-  try {
-    load_agent(again, different);
-    ADD_FAILURE() << "a checkpoint of another configuration must be refused";
-  } catch (const CheckpointError& e) {
-    EXPECT_NE(std::string(e.what()).find("policy_delay"), std::string::npos) << e.what();
-  }
-  EXPECT_EQ(parameter_checksum(different), before);
+  testing::expect_load_refused(different, bytes, "policy_delay");
 }
 
 // The environment concept's sizes and task facts (no dynamics needed here).

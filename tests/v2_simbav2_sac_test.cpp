@@ -12,6 +12,7 @@
 #include "simba/core/checkpoint.hpp"
 #include "simba/rl/simbav2_checkpoint.hpp"
 #include "simba/rl/simbav2_sac.hpp"
+#include "support/trainer_agents.hpp"
 
 namespace simba {
 namespace v2_simbav2_sac_test {
@@ -382,24 +383,12 @@ TEST(SimbaV2Sac, RefusedCheckpointLeavesTheAgentUnchanged) {
   SimbaV2SacConfig other = tiny_config(2);
   other.gamma = 0.8;
   SimbaV2Sac<float> different(kObs, kAct, other);
-  const auto before = all_parameters(different);
-  std::stringstream in(bytes);
-  try {
-    load_agent(in, different);
-    ADD_FAILURE() << "loaded an image of another gamma";
-  } catch (const CheckpointError& e) {
-    EXPECT_NE(std::string(e.what()).find("gamma"), std::string::npos) << e.what();
-  }
-  EXPECT_EQ(all_parameters(different), before);
+  testing::expect_load_refused(different, bytes, "gamma");
   SimbaV2Sac<float> one(kObs, kAct, tiny_config(1));
-  std::stringstream in1(bytes);
-  EXPECT_THROW(load_agent(in1, one), CheckpointError);
+  testing::expect_load_refused(one, bytes);
   bytes[bytes.size() - 40] = static_cast<char>(bytes[bytes.size() - 40] ^ 0x11);
   SimbaV2Sac<float> fresh(kObs, kAct, tiny_config(2));
-  const auto fresh_before = all_parameters(fresh);
-  std::stringstream damaged(bytes);
-  EXPECT_THROW(load_agent(damaged, fresh), CheckpointError);
-  EXPECT_EQ(all_parameters(fresh), fresh_before);
+  testing::expect_load_refused(fresh, bytes);
   EXPECT_EQ(fresh.updates(), 0);
 }
 

@@ -1,11 +1,13 @@
 // Shared setup and checks of the tests that train another agent than Sac through the Trainer
 // (trainer_td3_test.cpp, trainer_simbav2_test.cpp): a temporary path, the tiny Sac and the loop
 // settings they pit against it, the refusal of another algorithm's checkpoint, and the
-// bit-for-bit comparison of two trainers' agents and loops.
+// bit-for-bit comparison of two trainers' agents and loops. Also the refusal of a bad agent image
+// (td3_test.cpp, ppo_test.cpp).
 #pragma once
 
 #include <gtest/gtest.h>
 
+#include <sstream>
 #include <string>
 
 #include "simba/core/checkpoint.hpp"
@@ -58,6 +60,24 @@ void expect_refused(T& t, const std::string& path, const std::string& own,
     EXPECT_NE(what.find("'" + other_prefix + "*'"), std::string::npos) << what;
     EXPECT_NE(what.find("another algorithm"), std::string::npos) << what;
   }
+}
+
+// Loads the agent image `bytes` (save_agent's) into `agent`, expecting a CheckpointError whose
+// message names `field` (when given, e.g. the configuration field that differs) and the agent
+// unchanged (its parameter_checksum).
+template <typename Agent>
+void expect_load_refused(Agent& agent, const std::string& bytes, const std::string& field = "") {
+  const auto before = parameter_checksum(agent);
+  std::stringstream image(bytes);
+  try {
+    load_agent(image, agent);
+    ADD_FAILURE() << "a bad or other agent's image was accepted";
+  } catch (const CheckpointError& e) {
+    if (!field.empty()) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(parameter_checksum(agent), before);
 }
 
 // What every off-policy agent has: actor, critics and target critics, their optimisers, RSNorm,
