@@ -41,60 +41,78 @@ struct ActorCase {
   Index obs_dim, act_dim, hidden, blocks;
 };
 
-// A critic with its optimiser, inputs and regression targets.
-class CriticBench {
+// What every network bench shares: the network, built with its random engine, its optimiser and
+// its FLOP counts (set by the derived bench). The derived bench (CRTP) holds the inputs and gives
+// forward, predict and forward_backward; train_step() is its forward_backward() and adamw().
+template <class Derived, class Net>
+class NetworkBench {
  public:
-  explicit CriticBench(const CriticCase& c)
-      : rng_(1),
-        critic_(c.obs_dim, c.act_dim, simba::NetworkConfig{"simba", c.hidden, c.blocks}, rng_),
-        opt_(critic_.params(), simba::AdamWConfig{}),
-        x_(simba_bench::random_matrix(c.obs_dim + c.act_dim, kBatch, 2)),
-        y_(simba_bench::random_matrix(1, kBatch, 3)),
-        dq_(1, kBatch),
-        flops_(simba_bench::critic_flops(c.obs_dim + c.act_dim, c.hidden, c.blocks, kBatch)) {}
-
-  void forward() { benchmark::DoNotOptimize(critic_.forward(x_).data()); }
-  void predict() {
-    Mat q = critic_.predict(x_);
-    benchmark::DoNotOptimize(q.data());
-  }
-  void forward_backward() {
-    critic_.params().zero_grad();
-    const Mat& q = critic_.forward(x_);
-    dq_.noalias() = (q - y_) * (2.0f / static_cast<float>(kBatch));
-    benchmark::DoNotOptimize(critic_.backward(dq_).data());
-  }
   void adamw() {
     opt_.step();
     benchmark::ClobberMemory();
   }
   void train_step() {
-    forward_backward();
-    adamw();
+    self().forward_backward();
+    self().adamw();
   }
   const simba_bench::NetworkFlops& flops() const { return flops_; }
-  Index parameters() const { return critic_.params().size(); }
+  Index parameters() const { return net_.params().size(); }
+
+ protected:
+  // The network is Net(net_args..., rng_), rng_ seeded with `seed`.
+  template <class... NetArgs>
+  NetworkBench(simba::Rng::result_type seed, const simba::AdamWConfig& opt,
+               const NetArgs&... net_args)
+      : rng_(seed), net_(net_args..., rng_), opt_(net_.params(), opt) {}
+
+  simba::Rng rng_;
+  Net net_;
+  simba::AdamW<float> opt_;
+  simba_bench::NetworkFlops flops_;
 
  private:
-  simba::Rng rng_;
-  simba::Critic<float> critic_;
-  simba::AdamW<float> opt_;
+  Derived& self() { return static_cast<Derived&>(*this); }
+};
+
+// A critic with its optimiser, inputs and regression targets.
+class CriticBench : public NetworkBench<CriticBench, simba::Critic<float>> {
+ public:
+  explicit CriticBench(const CriticCase& c)
+      : NetworkBench(1, simba::AdamWConfig{}, c.obs_dim, c.act_dim,
+                     simba::NetworkConfig{"simba", c.hidden, c.blocks}),
+        x_(simba_bench::random_matrix(c.obs_dim + c.act_dim, kBatch, 2)),
+        y_(simba_bench::random_matrix(1, kBatch, 3)),
+        dq_(1, kBatch) {
+    flops_ = simba_bench::critic_flops(c.obs_dim + c.act_dim, c.hidden, c.blocks, kBatch);
+  }
+
+  void forward() { benchmark::DoNotOptimize(net_.forward(x_).data()); }
+  void predict() {
+    Mat q = net_.predict(x_);
+    benchmark::DoNotOptimize(q.data());
+  }
+  void forward_backward() {
+    net_.params().zero_grad();
+    const Mat& q = net_.forward(x_);
+    dq_.noalias() = (q - y_) * (2.0f / static_cast<float>(kBatch));
+    benchmark::DoNotOptimize(net_.backward(dq_).data());
+  }
+
+ private:
   Mat x_, y_, dq_;
-  simba_bench::NetworkFlops flops_;
 };
 
 // A SimbaV2 critic with its Adam optimiser, inputs and a fixed target distribution.
-class V2CriticBench {
+class V2CriticBench : public NetworkBench<V2CriticBench, simba::SimbaV2Critic<float>> {
  public:
   explicit V2CriticBench(const CriticCase& c)
-      : rng_(1),
-        critic_(c.obs_dim + c.act_dim, simba::SimbaV2NetworkConfig{c.hidden, c.blocks, 4}, rng_),
-        opt_(critic_.params(), simba::AdamWConfig{1e-4, 0.9, 0.999, 1e-8, 0.0}),
+      : NetworkBench(1, simba::AdamWConfig{1e-4, 0.9, 0.999, 1e-8, 0.0}, c.obs_dim + c.act_dim,
+                     simba::SimbaV2NetworkConfig{c.hidden, c.blocks, 4}),
         x_(simba_bench::random_matrix(c.obs_dim + c.act_dim, kBatch, 2)),
-        d_log_probs_(simba_bench::random_matrix(critic_.atoms(), kBatch, 3)),
-        d_q_(Mat::Zero(1, kBatch)),
-        flops_(simba_bench::simbav2_critic_flops(c.obs_dim + c.act_dim, c.hidden, c.blocks,
-                                                 critic_.atoms(), kBatch)) {
+        d_log_probs_(simba_bench::random_matrix(net_.atoms(), kBatch, 3)),
+        d_q_(Mat::Zero(1, kBatch)) {
+    flops_ = simba_bench::simbav2_critic_flops(c.obs_dim + c.act_dim, c.hidden, c.blocks,
+                                               net_.atoms(), kBatch);
     // d loss / d log p = -t / B, t a softmax of random logits per sample.
     for (Index j = 0; j < kBatch; ++j) {
       auto col = d_log_probs_.col(j).array();
@@ -103,77 +121,54 @@ class V2CriticBench {
     }
   }
 
-  void forward() { benchmark::DoNotOptimize(critic_.forward(x_).data()); }
+  void forward() { benchmark::DoNotOptimize(net_.forward(x_).data()); }
   void predict() {
-    Mat q = critic_.predict_q(x_);
+    Mat q = net_.predict_q(x_);
     benchmark::DoNotOptimize(q.data());
   }
   void forward_backward() {
-    critic_.params().zero_grad();
-    critic_.forward(x_);
-    benchmark::DoNotOptimize(critic_.backward(d_log_probs_, d_q_).data());
+    net_.params().zero_grad();
+    net_.forward(x_);
+    benchmark::DoNotOptimize(net_.backward(d_log_probs_, d_q_).data());
   }
+  // The Adam step, then the projection onto the sphere.
   void adamw() {
     opt_.step();
-    critic_.project();
+    net_.project();
     benchmark::ClobberMemory();
   }
-  void train_step() {
-    forward_backward();
-    adamw();
-  }
-  const simba_bench::NetworkFlops& flops() const { return flops_; }
-  Index parameters() const { return critic_.params().size(); }
 
  private:
-  simba::Rng rng_;
-  simba::SimbaV2Critic<float> critic_;
-  simba::AdamW<float> opt_;
   Mat x_, d_log_probs_, d_q_;
-  simba_bench::NetworkFlops flops_;
 };
 
-class ActorBench {
+class ActorBench : public NetworkBench<ActorBench, simba::Actor<float>> {
  public:
   explicit ActorBench(const ActorCase& c)
-      : rng_(4),
-        actor_(c.obs_dim, c.act_dim, simba::NetworkConfig{"simba", c.hidden, c.blocks}, rng_),
-        opt_(actor_.params(), simba::AdamWConfig{}),
+      : NetworkBench(4, simba::AdamWConfig{}, c.obs_dim, c.act_dim,
+                     simba::NetworkConfig{"simba", c.hidden, c.blocks}),
         x_(simba_bench::random_matrix(c.obs_dim, kBatch, 5)),
         noise_(simba_bench::random_matrix(c.act_dim, kBatch, 6)),
         // d loss / d action = -w / B, d loss / d log pi = alpha / B (alpha = 0.01).
         d_action_(simba_bench::random_matrix(c.act_dim, kBatch, 7) / -static_cast<float>(kBatch)),
-        d_log_prob_(Mat::Constant(1, kBatch, 0.01f / static_cast<float>(kBatch))),
-        flops_(simba_bench::actor_flops(c.obs_dim, c.hidden, c.blocks, c.act_dim, kBatch)) {}
+        d_log_prob_(Mat::Constant(1, kBatch, 0.01f / static_cast<float>(kBatch))) {
+    flops_ = simba_bench::actor_flops(c.obs_dim, c.hidden, c.blocks, c.act_dim, kBatch);
+  }
 
-  void forward() { benchmark::DoNotOptimize(actor_.forward(x_, noise_).data()); }
+  void forward() { benchmark::DoNotOptimize(net_.forward(x_, noise_).data()); }
   void predict() {
-    Mat a = actor_.sample(x_, noise_);
+    Mat a = net_.sample(x_, noise_);
     benchmark::DoNotOptimize(a.data());
   }
   void forward_backward() {
-    actor_.params().zero_grad();
-    actor_.forward(x_, noise_);
-    actor_.backward(d_action_, d_log_prob_);
+    net_.params().zero_grad();
+    net_.forward(x_, noise_);
+    net_.backward(d_action_, d_log_prob_);
     benchmark::ClobberMemory();
   }
-  void adamw() {
-    opt_.step();
-    benchmark::ClobberMemory();
-  }
-  void train_step() {
-    forward_backward();
-    adamw();
-  }
-  const simba_bench::NetworkFlops& flops() const { return flops_; }
-  Index parameters() const { return actor_.params().size(); }
 
  private:
-  simba::Rng rng_;
-  simba::Actor<float> actor_;
-  simba::AdamW<float> opt_;
   Mat x_, noise_, d_action_, d_log_prob_;
-  simba_bench::NetworkFlops flops_;
 };
 
 enum class Item { kPredict, kForward, kForwardBackward, kAdamW, kTrainStep };
