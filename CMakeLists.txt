@@ -12,6 +12,9 @@ option(SIMBA_BUILD_TESTS "Build the simba unit tests" ${SIMBA_IS_TOP_LEVEL})
 option(SIMBA_BUILD_EXAMPLES "Build the simba examples" ${SIMBA_IS_TOP_LEVEL})
 option(SIMBA_BUILD_BENCHMARKS "Build the simba benchmarks" ${SIMBA_IS_TOP_LEVEL})
 option(SIMBA_USE_BLAS "Build the project's own programs with EIGEN_USE_BLAS against OpenBLAS" OFF)
+option(SIMBA_USE_ONEDNN
+  "Send float products to oneDNN's dnnl_sgemm (SIMBA_USE_ONEDNN) in the project's programs and simba::compiled"
+  OFF)
 option(SIMBA_BUILD_COMPILED
   "Build simba::compiled, the optional compiled mode (float and double kernels built once)"
   ${SIMBA_IS_TOP_LEVEL})
@@ -53,6 +56,25 @@ if(SIMBA_BUILD_COMPILED)
     set(SIMBA_COMPILED_WITH_OPENMP ON)
   else()
     set(SIMBA_COMPILED_WITH_OPENMP OFF)
+  endif()
+endif()
+
+# The oneDNN backend (simba/core/gemm_onednn.hpp). Header-only users opt in themselves: define
+# SIMBA_USE_ONEDNN and link DNNL::dnnl. Here it is found once for the project's programs
+# (cmake/SimbaProjectOptions.cmake) and simba::compiled, whose products then call oneDNN: the
+# library carries the definition and the link to its users, and the installed package config
+# finds dnnl again (simbaConfig.cmake.in).
+set(SIMBA_COMPILED_WITH_ONEDNN OFF)
+if(SIMBA_USE_ONEDNN)
+  # Not REQUIRED: the option is opt-in, and the message says what to install.
+  find_package(dnnl CONFIG)
+  if(NOT dnnl_FOUND)
+    message(FATAL_ERROR "simba: SIMBA_USE_ONEDNN=ON needs oneDNN (apt-get install libdnnl-dev)")
+  endif()
+  if(TARGET simba_compiled)
+    target_compile_definitions(simba_compiled PUBLIC SIMBA_USE_ONEDNN)
+    target_link_libraries(simba_compiled PUBLIC DNNL::dnnl)
+    set(SIMBA_COMPILED_WITH_ONEDNN ON)
   endif()
 endif()
 

@@ -36,6 +36,12 @@ if(SIMBA_USE_BLAS)
   target_link_libraries(simba_project_options INTERFACE BLAS::BLAS)
 endif()
 
+if(SIMBA_USE_ONEDNN)
+  # dnnl was found in the top-level CMakeLists.txt, which stops if it is missing.
+  target_compile_definitions(simba_project_options INTERFACE SIMBA_USE_ONEDNN)
+  target_link_libraries(simba_project_options INTERFACE DNNL::dnnl)
+endif()
+
 # OFF exercises the portable file I/O (std::ofstream + std::rename, std::ifstream) that builds where
 # POSIX is absent; users select it by defining SIMBA_NO_POSIX themselves.
 if(NOT SIMBA_POSIX)

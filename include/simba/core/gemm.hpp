@@ -8,17 +8,21 @@
 //    which defines SIMBA_COMPILED_LIBRARY) they are declared `extern template` below and built once
 //    into the library, so a user's file compiles none of them.
 //  - One place to choose a backend: EIGEN_USE_BLAS (SIMBA_USE_BLAS) reroutes the Eigen products
-//    below to BLAS; a future backend changes only this file.
+//    below to BLAS; SIMBA_USE_ONEDNN sends the float products to oneDNN's dnnl_sgemm
+//    (simba/core/gemm_onednn.hpp), while double products stay on Eigen (oneDNN has no double
+//    GEMM, and double is what the gradient checks use, where speed does not matter).
 //
 // Contract of each function: column-major operands given as a pointer, their rows and columns
 // and their outer stride (distance between columns, >= rows); the output must not alias an
 // input; shapes are the caller's responsibility (the layers check them at their public entry
-// points). No allocation beyond what Eigen's GEMM itself does (packing buffers, see the README's
-// Limits).
+// points). No allocation beyond what the backend's GEMM itself does (Eigen's or OpenBLAS's packing
+// buffers, see the README's Limits; oneDNN's, see gemm_onednn.hpp).
 #pragma once
 
 #include <Eigen/Core>
+#include <type_traits>
 
+#include "simba/core/gemm_onednn.hpp"
 #include "simba/core/types.hpp"
 
 namespace simba {
@@ -77,21 +81,50 @@ void multiply_add_transposed_rhs(ConstOperand<Scalar> a, ConstOperand<Scalar> b,
 template <typename Scalar>
 void multiply_transposed_lhs(ConstOperand<Scalar> a, ConstOperand<Scalar> b, Operand<Scalar> c);
 
+// Whether a float product goes to oneDNN (false for double, and without SIMBA_USE_ONEDNN).
+template <typename Scalar>
+inline constexpr bool kUseOneDnn =
+#ifdef SIMBA_USE_ONEDNN
+    std::is_same_v<Scalar, float>;
+#else
+    false;
+#endif
+
 template <typename Scalar>
 void multiply(ConstOperand<Scalar> a, ConstOperand<Scalar> b, Operand<Scalar> c) {
-  auto out = detail::map(c);
-  out.noalias() = detail::map(a) * detail::map(b);
+  if constexpr (kUseOneDnn<Scalar>) {
+#ifdef SIMBA_USE_ONEDNN
+    onednn::multiply(a.data, a.stride, b.data, b.stride, c.data, c.stride, c.rows, c.cols, a.cols);
+#endif
+  } else {
+    auto out = detail::map(c);
+    out.noalias() = detail::map(a) * detail::map(b);
+  }
 }
 template <typename Scalar>
 void multiply_add_transposed_rhs(ConstOperand<Scalar> a, ConstOperand<Scalar> b,
                                  Operand<Scalar> c) {
-  auto out = detail::map(c);
-  out.noalias() += detail::map(a) * detail::map(b).transpose();
+  if constexpr (kUseOneDnn<Scalar>) {
+#ifdef SIMBA_USE_ONEDNN
+    onednn::multiply_add_transposed_rhs(a.data, a.stride, b.data, b.stride, c.data, c.stride,
+                                        c.rows, c.cols, a.cols);
+#endif
+  } else {
+    auto out = detail::map(c);
+    out.noalias() += detail::map(a) * detail::map(b).transpose();
+  }
 }
 template <typename Scalar>
 void multiply_transposed_lhs(ConstOperand<Scalar> a, ConstOperand<Scalar> b, Operand<Scalar> c) {
-  auto out = detail::map(c);
-  out.noalias() = detail::map(a).transpose() * detail::map(b);
+  if constexpr (kUseOneDnn<Scalar>) {
+#ifdef SIMBA_USE_ONEDNN
+    onednn::multiply_transposed_lhs(a.data, a.stride, b.data, b.stride, c.data, c.stride, c.rows,
+                                    c.cols, a.rows);
+#endif
+  } else {
+    auto out = detail::map(c);
+    out.noalias() = detail::map(a).transpose() * detail::map(b);
+  }
 }
 
 #ifdef SIMBA_COMPILED_LIBRARY
