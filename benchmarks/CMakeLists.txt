@@ -28,3 +28,14 @@ else()
   message(STATUS "simba: OpenBLAS not found: bench_gemm's and bench_scaling's OpenBLAS column "
                  "and SIMBA_USE_BLAS unavailable (apt-get install libopenblas-dev)")
 endif()
+
+# bench_gemm times oneDNN's dnnl_sgemm next to them (gemm_sets.hpp), linked directly whatever
+# SIMBA_USE_ONEDNN says. oneDNN is optional: without it bench_gemm has no onednn column.
+find_package(dnnl CONFIG QUIET)
+if(dnnl_FOUND)
+  target_link_libraries(bench_gemm PRIVATE DNNL::dnnl)
+  target_compile_definitions(bench_gemm PRIVATE SIMBA_BENCH_ONEDNN)
+else()
+  message(STATUS "simba: oneDNN not found: bench_gemm's onednn column and SIMBA_USE_ONEDNN "
+                 "unavailable (apt-get install libdnnl-dev)")
+endif()

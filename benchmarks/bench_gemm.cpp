@@ -5,7 +5,9 @@
 //   gemms_<backend>/<net>/...      every product of one forward+backward of a network, in order:
 //                                  the time a network would take if only its GEMMs cost anything
 // <backend> is `eigen` (Eigen's own kernels; in a SIMBA_USE_BLAS build these go to OpenBLAS too,
-// see the gemm_backend context) or `openblas` (cblas_sgemm, linked directly).
+// see the gemm_backend context), `openblas` (cblas_sgemm, linked directly) or `onednn`
+// (dnnl_sgemm, linked directly where CMake finds oneDNN, whatever SIMBA_USE_ONEDNN says).
+// Shapes tiny_* are a small network's (hidden 64, batch 100), where call overheads dominate.
 // OpenBLAS picks its kernels from OPENBLAS_CORETYPE: unset it to get the AVX-512 (SkylakeX /
 // Cooperlake) kernels on this machine, whose environment sets it to Haswell (AVX2).
 #include <benchmark/benchmark.h>
@@ -96,10 +98,10 @@ void fma_peak(benchmark::State& state) {
 #endif
 }
 
-void run_gemm(benchmark::State& state, Gemm g, bool openblas) {
+void run_gemm(benchmark::State& state, Gemm g, simba_bench::Backend backend) {
   simba_bench::set_gemm_threads(static_cast<int>(state.range(0)));
   Operands ops(g);
-  auto once = [&] { ops.run(openblas); };
+  auto once = [&] { ops.run(backend); };
   once();
   for (auto _ : state) {
     once();
@@ -108,8 +110,9 @@ void run_gemm(benchmark::State& state, Gemm g, bool openblas) {
   simba_bench::set_flop_counters(state, g.flops());
 }
 
-void run_network_gemms(benchmark::State& state, std::vector<Gemm> gemms, bool openblas) {
-  simba_bench::run_gemm_set(state, gemms, openblas, static_cast<int>(state.range(0)));
+void run_network_gemms(benchmark::State& state, std::vector<Gemm> gemms,
+                       simba_bench::Backend backend) {
+  simba_bench::run_gemm_set(state, gemms, backend, static_cast<int>(state.range(0)));
 }
 
 }  // namespace
@@ -126,12 +129,14 @@ int main(int argc, char** argv) {
       {"fc2_dw_512x2048x256", Op::kNT, h, e, b, true},
       {"fc1_dx_512x256x2048", Op::kTN, h, b, e, false},
       {"fc2_dx_2048x256x512", Op::kTN, e, b, h, false},
+      {"tiny_fwd_64x100x64", Op::kNN, 64, 100, 64, false},
+      {"tiny_dw_64x64x100", Op::kNT, 64, 64, 100, true},
+      {"tiny_dx_64x100x64", Op::kTN, 64, 100, 64, false},
   };
-  for (bool openblas : simba_bench::gemm_backends()) {
-    const std::string backend = openblas ? "openblas" : "eigen";
+  for (simba_bench::Backend backend : simba_bench::gemm_backends()) {
+    const std::string name = simba_bench::backend_name(backend);
     for (const Gemm& g : shapes)
-      benchmark::RegisterBenchmark(("sgemm_" + backend + "/" + g.name).c_str(), run_gemm, g,
-                                   openblas)
+      benchmark::RegisterBenchmark(("sgemm_" + name + "/" + g.name).c_str(), run_gemm, g, backend)
           ->Apply(simba_bench::thread_args);
   }
 
@@ -141,11 +146,11 @@ int main(int argc, char** argv) {
       {"actor91", network_gemms(simba_layers(91, 128, 1, 2, 6), kBatch)},
       {"tiny4", network_gemms(simba_layers(4, 64, 1, 1, 1), kBatch)},
   };
-  for (bool openblas : simba_bench::gemm_backends()) {
-    const std::string backend = openblas ? "openblas" : "eigen";
+  for (simba_bench::Backend backend : simba_bench::gemm_backends()) {
+    const std::string backend_name = simba_bench::backend_name(backend);
     for (const auto& [name, gemms] : nets)
-      benchmark::RegisterBenchmark(("gemms_" + backend + "/" + name).c_str(), run_network_gemms,
-                                   gemms, openblas)
+      benchmark::RegisterBenchmark(("gemms_" + backend_name + "/" + name).c_str(),
+                                   run_network_gemms, gemms, backend)
           ->Apply(simba_bench::thread_args);
   }
 

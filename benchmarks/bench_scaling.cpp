@@ -48,7 +48,8 @@ void gemms(benchmark::State& state, bool openblas) {
   simba_bench::run_gemm_set(
       state,
       simba_bench::network_gemms(simba_bench::simba_layers(kInput, width, kBlocks, 1, 1), batch),
-      openblas, static_cast<int>(state.range(2)));
+      openblas ? simba_bench::Backend::kOpenBlas : simba_bench::Backend::kEigen,
+      static_cast<int>(state.range(2)));
 }
 
 void shapes(benchmark::internal::Benchmark* b) {

@@ -1,11 +1,19 @@
-// The GEMMs a network's forward+backward performs, runnable through Eigen or OpenBLAS's
-// cblas_sgemm: the ceiling each network benchmark is compared against. Where CMake found OpenBLAS
-// it defines SIMBA_BENCH_OPENBLAS and links it directly (benchmarks/CMakeLists.txt); without it
-// only the Eigen column exists (kHaveOpenBlas is false and run(true) throws).
+// The GEMMs a network's forward+backward performs, runnable through Eigen, OpenBLAS's
+// cblas_sgemm or oneDNN's dnnl_sgemm: the ceiling each network benchmark is compared against.
+// Where CMake found OpenBLAS (oneDNN) it defines SIMBA_BENCH_OPENBLAS (SIMBA_BENCH_ONEDNN) and
+// links it directly (benchmarks/CMakeLists.txt), whatever SIMBA_USE_BLAS and SIMBA_USE_ONEDNN say;
+// without them only the Eigen column exists (gemm_backends() lists what this build has; running a
+// missing backend throws).
 #pragma once
 
 #ifdef SIMBA_BENCH_OPENBLAS
 #include <cblas.h>
+#endif
+#ifdef SIMBA_BENCH_ONEDNN
+#include <dnnl.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 #endif
 
 #include <stdexcept>
@@ -22,11 +30,35 @@ inline constexpr bool kHaveOpenBlas = true;
 #else
 inline constexpr bool kHaveOpenBlas = false;
 #endif
+#ifdef SIMBA_BENCH_ONEDNN
+inline constexpr bool kHaveOneDnn = true;
+#else
+inline constexpr bool kHaveOneDnn = false;
+#endif
 
-// The GEMM backends this build can time: Eigen always, OpenBLAS where it was found.
-inline std::vector<bool> gemm_backends() {
-  if (kHaveOpenBlas) return {false, true};
-  return {false};
+// Eigen's own products (raw expressions, not simba::gemm: in a SIMBA_USE_BLAS build they go to
+// OpenBLAS too), cblas_sgemm, dnnl_sgemm (row-major, called on the transposes as
+// simba/core/gemm_onednn.hpp does).
+enum class Backend { kEigen, kOpenBlas, kOneDnn };
+
+inline std::string backend_name(Backend b) {
+  switch (b) {
+    case Backend::kEigen:
+      return "eigen";
+    case Backend::kOpenBlas:
+      return "openblas";
+    case Backend::kOneDnn:
+      return "onednn";
+  }
+  return "?";
+}
+
+// The GEMM backends this build can time: Eigen always, OpenBLAS and oneDNN where they were found.
+inline std::vector<Backend> gemm_backends() {
+  std::vector<Backend> backends{Backend::kEigen};
+  if (kHaveOpenBlas) backends.push_back(Backend::kOpenBlas);
+  if (kHaveOneDnn) backends.push_back(Backend::kOneDnn);
+  return backends;
 }
 
 // C (m x n) = op(A) op(B) (+ C when accumulating), column-major, as the layers call them:
@@ -88,7 +120,30 @@ struct Operands {
 #endif
   }
 
-  void run(bool openblas) { openblas ? run_openblas() : run_eigen(); }
+  // Column-major C = op(A) op(B) as row-major C^T = op(B)^T op(A)^T (see gemm_onednn.hpp).
+  void run_onednn() {
+#ifndef SIMBA_BENCH_ONEDNN
+    throw std::logic_error("gemm_sets: this build has no oneDNN (SIMBA_BENCH_ONEDNN unset)");
+#else
+    const char ta = g.op == Op::kNT ? 'T' : 'N';  // applied to B's memory, read as B^T
+    const char tb = g.op == Op::kTN ? 'T' : 'N';  // applied to A's memory, read as A^T
+    const dnnl_status_t status =
+        dnnl_sgemm(ta, tb, g.n, g.m, g.k, 1.0f, b.data(), b.rows(), a.data(), a.rows(),
+                   g.accumulate ? 1.0f : 0.0f, c.data(), c.rows());
+    if (status != dnnl_success) throw std::runtime_error("gemm_sets: dnnl_sgemm failed");
+#endif
+  }
+
+  void run(Backend backend) {
+    switch (backend) {
+      case Backend::kEigen:
+        return run_eigen();
+      case Backend::kOpenBlas:
+        return run_openblas();
+      case Backend::kOneDnn:
+        return run_onednn();
+    }
+  }
 };
 
 // The GEMMs of one forward+backward of a network made of the Linear layers (in, out) listed in
@@ -122,16 +177,19 @@ inline std::vector<std::pair<Index, Index>> simba_layers(Index in, Index hidden,
   return layers;
 }
 
-// Both Eigen's and OpenBLAS's thread counts.
+// Eigen's, OpenBLAS's and oneDNN's (OpenMP's) thread counts.
 inline void set_gemm_threads(int threads) {
   set_threads(threads);
 #ifdef SIMBA_BENCH_OPENBLAS
   openblas_set_num_threads(threads);
 #endif
+#if defined(SIMBA_BENCH_ONEDNN) && defined(_OPENMP)
+  omp_set_num_threads(threads);
+#endif
 }
 
 // Times every GEMM of `gemms` in order, per iteration, on `threads` threads; reports their FLOPs.
-inline void run_gemm_set(benchmark::State& state, const std::vector<Gemm>& gemms, bool openblas,
+inline void run_gemm_set(benchmark::State& state, const std::vector<Gemm>& gemms, Backend backend,
                          int threads) {
   set_gemm_threads(threads);
   std::vector<Operands> ops;
@@ -141,7 +199,7 @@ inline void run_gemm_set(benchmark::State& state, const std::vector<Gemm>& gemms
     flops += g.flops();
   }
   auto once = [&] {
-    for (auto& o : ops) o.run(openblas);
+    for (auto& o : ops) o.run(backend);
   };
   once();
   for (auto _ : state) {

@@ -12,6 +12,7 @@
 #include "simba/core/denormals.hpp"
 #include "simba/core/error.hpp"
 #include "simba/core/gemm.hpp"
+#include "simba/core/gemm_bf16.hpp"
 #include "simba/core/gemm_onednn.hpp"
 #include "simba/core/init.hpp"
 #include "simba/core/network_checkpoint.hpp"

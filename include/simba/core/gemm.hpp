@@ -10,7 +10,8 @@
 //  - One place to choose a backend: EIGEN_USE_BLAS (SIMBA_USE_BLAS) reroutes the Eigen products
 //    below to BLAS; SIMBA_USE_ONEDNN sends the float products to oneDNN's dnnl_sgemm
 //    (simba/core/gemm_onednn.hpp), while double products stay on Eigen (oneDNN has no double
-//    GEMM, and double is what the gradient checks use, where speed does not matter).
+//    GEMM, and double is what the gradient checks use, where speed does not matter); there,
+//    simba::gemm::set_bf16(true) (simba/core/gemm_bf16.hpp) opts in to bfloat16 inputs.
 //
 // Contract of each function: column-major operands given as a pointer, their rows and columns
 // and their outer stride (distance between columns, >= rows); the output must not alias an
@@ -22,6 +23,7 @@
 #include <Eigen/Core>
 #include <type_traits>
 
+#include "simba/core/gemm_bf16.hpp"
 #include "simba/core/gemm_onednn.hpp"
 #include "simba/core/types.hpp"
 
@@ -94,7 +96,12 @@ template <typename Scalar>
 void multiply(ConstOperand<Scalar> a, ConstOperand<Scalar> b, Operand<Scalar> c) {
   if constexpr (kUseOneDnn<Scalar>) {
 #ifdef SIMBA_USE_ONEDNN
-    onednn::multiply(a.data, a.stride, b.data, b.stride, c.data, c.stride, c.rows, c.cols, a.cols);
+    if (bf16_enabled())
+      onednn::bf16::multiply(a.data, a.stride, b.data, b.stride, c.data, c.stride, c.rows, c.cols,
+                             a.cols);
+    else
+      onednn::multiply(a.data, a.stride, b.data, b.stride, c.data, c.stride, c.rows, c.cols,
+                       a.cols);
 #endif
   } else {
     auto out = detail::map(c);
@@ -106,8 +113,12 @@ void multiply_add_transposed_rhs(ConstOperand<Scalar> a, ConstOperand<Scalar> b,
                                  Operand<Scalar> c) {
   if constexpr (kUseOneDnn<Scalar>) {
 #ifdef SIMBA_USE_ONEDNN
-    onednn::multiply_add_transposed_rhs(a.data, a.stride, b.data, b.stride, c.data, c.stride,
-                                        c.rows, c.cols, a.cols);
+    if (bf16_enabled())
+      onednn::bf16::multiply_add_transposed_rhs(a.data, a.stride, b.data, b.stride, c.data,
+                                                c.stride, c.rows, c.cols, a.cols);
+    else
+      onednn::multiply_add_transposed_rhs(a.data, a.stride, b.data, b.stride, c.data, c.stride,
+                                          c.rows, c.cols, a.cols);
 #endif
   } else {
     auto out = detail::map(c);
@@ -118,8 +129,12 @@ template <typename Scalar>
 void multiply_transposed_lhs(ConstOperand<Scalar> a, ConstOperand<Scalar> b, Operand<Scalar> c) {
   if constexpr (kUseOneDnn<Scalar>) {
 #ifdef SIMBA_USE_ONEDNN
-    onednn::multiply_transposed_lhs(a.data, a.stride, b.data, b.stride, c.data, c.stride, c.rows,
-                                    c.cols, a.rows);
+    if (bf16_enabled())
+      onednn::bf16::multiply_transposed_lhs(a.data, a.stride, b.data, b.stride, c.data, c.stride,
+                                            c.rows, c.cols, a.rows);
+    else
+      onednn::multiply_transposed_lhs(a.data, a.stride, b.data, b.stride, c.data, c.stride, c.rows,
+                                      c.cols, a.rows);
 #endif
   } else {
     auto out = detail::map(c);

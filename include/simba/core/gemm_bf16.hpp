@@ -1,0 +1,243 @@
+// Opt-in bfloat16 products for simba/core/gemm.hpp's float functions (oneDNN builds only).
+//
+//   std::string why;
+//   bool on = simba::gemm::set_bf16(true, &why);  // false, with the reason in `why`, if
+//   unavailable
+//
+// When on, every float product (multiply, multiply_add_transposed_rhs, multiply_transposed_lhs)
+// rounds its two inputs to bfloat16 (8 significant bits, round to nearest even) and multiplies
+// them with oneDNN's matmul primitive, accumulating and writing in float: outputs, gradients and
+// the master weights stay float, only the products' inputs lose precision (relative error about
+// sqrt(k) 2^-8 of |A||B| per entry, see tests/gemm_bf16_test.cpp). Double products never use it.
+// Off by default; the switch is process-wide and meant to be set once at start-up, before products
+// run on other threads.
+//
+// Available when the program is built with SIMBA_USE_ONEDNN and oneDNN finds AVX512_BF16 or AMX
+// on the CPU (dnnl::get_effective_cpu_isa(), which DNNL_MAX_CPU_ISA can lower) and an optimised
+// (not reference) bf16 matmul kernel for it; otherwise set_bf16(true) returns false, says why, and
+// products stay float.
+//
+// Steady state: primitives are created once per (m, n, k, ldc, accumulate) and cached, per calling
+// thread, with their inputs' bf16 buffers and a user scratchpad (dnnl::scratchpad_mode::user) that
+// only grow; later calls of a seen shape create and allocate nothing in simba (see the README's
+// Limits for what oneDNN itself does).
+#pragma once
+
+#include <atomic>
+#include <string>
+
+#ifdef SIMBA_USE_ONEDNN
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <dnnl.hpp>
+#include <stdexcept>
+#include <unordered_map>
+#include <vector>
+
+#include "simba/core/gemm_onednn.hpp"
+#include "simba/core/types.hpp"
+#endif
+
+namespace simba {
+namespace gemm {
+
+namespace detail {
+inline std::atomic<bool>& bf16_flag() {
+  static std::atomic<bool> on{false};
+  return on;
+}
+}  // namespace detail
+
+// Whether float products currently run in bfloat16.
+inline bool bf16_enabled() { return detail::bf16_flag().load(std::memory_order_relaxed); }
+
+#ifdef SIMBA_USE_ONEDNN
+namespace onednn {
+namespace bf16 {
+
+using Bf16 = std::uint16_t;
+
+// Round to nearest even, as oneDNN's own conversion; NaN stays a (quiet) NaN.
+inline Bf16 to_bf16(float x) {
+  std::uint32_t u;
+  std::memcpy(&u, &x, sizeof u);
+  if ((u & 0x7fffffffu) > 0x7f800000u) return static_cast<Bf16>((u >> 16) | 0x0040u);
+  u += 0x7fffu + ((u >> 16) & 1u);
+  return static_cast<Bf16>(u >> 16);
+}
+
+inline const dnnl::engine& cpu_engine() {
+  static const dnnl::engine engine(dnnl::engine::kind::cpu, 0);
+  return engine;
+}
+
+// One cached product C^T (n x m, row stride ldc) = S (n x k) W (k x m) [+ C^T], S and W dense
+// row-major bf16 (see multiply below for how A, B and C map to them).
+struct Entry {
+  Index m, n, k, ldc;
+  bool accumulate;
+  dnnl::matmul primitive;
+  dnnl::memory src, weights, dst, scratchpad;
+  std::unordered_map<int, dnnl::memory> args;
+  std::string implementation;
+};
+
+// A thread's primitives and buffers (thread_local: products on several threads, e.g. predict
+// while acting, need no lock).
+struct ThreadState {
+  dnnl::stream stream{cpu_engine()};
+  std::vector<Entry> entries;
+  std::vector<Bf16> src, weights;
+  std::vector<unsigned char> scratchpad;
+};
+
+inline ThreadState& thread_state() {
+  thread_local ThreadState state;
+  return state;
+}
+
+inline Entry& entry_for(Index m, Index n, Index k, Index ldc, bool accumulate) {
+  ThreadState& t = thread_state();
+  for (Entry& e : t.entries)
+    if (e.m == m && e.n == n && e.k == k && e.ldc == ldc && e.accumulate == accumulate) return e;
+  using dt = dnnl::memory::data_type;
+  using dims = dnnl::memory::dims;
+  const dnnl::memory::desc src_md(dims{n, k}, dt::bf16, dims{k, 1});
+  const dnnl::memory::desc weights_md(dims{k, m}, dt::bf16, dims{m, 1});
+  const dnnl::memory::desc dst_md(dims{n, m}, dt::f32, dims{ldc, 1});
+  dnnl::primitive_attr attr;
+  attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);
+  if (accumulate) {
+    dnnl::post_ops ops;
+    ops.append_sum(1.0f);
+    attr.set_post_ops(ops);
+  }
+  const dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(src_md, weights_md, dst_md), attr,
+                                        cpu_engine());
+  Entry e{m, n, k, ldc, accumulate, dnnl::matmul(pd), {}, {}, {}, {}, {}, pd.impl_info_str()};
+  const dnnl::engine& engine = cpu_engine();
+  e.src = dnnl::memory(src_md, engine, nullptr);
+  e.weights = dnnl::memory(weights_md, engine, nullptr);
+  e.dst = dnnl::memory(dst_md, engine, nullptr);
+  e.args = {{DNNL_ARG_SRC, e.src}, {DNNL_ARG_WEIGHTS, e.weights}, {DNNL_ARG_DST, e.dst}};
+  const std::size_t scratch_bytes = pd.scratchpad_desc().get_size();
+  if (scratch_bytes > 0) {
+    e.scratchpad = dnnl::memory(pd.scratchpad_desc(), engine, nullptr);
+    e.args.insert({DNNL_ARG_SCRATCHPAD, e.scratchpad});
+    if (t.scratchpad.size() < scratch_bytes) t.scratchpad.resize(scratch_bytes);
+  }
+  const std::size_t src_size = static_cast<std::size_t>(n * k),
+                    weights_size = static_cast<std::size_t>(k * m);
+  if (t.src.size() < src_size) t.src.resize(src_size);
+  if (t.weights.size() < weights_size) t.weights.resize(weights_size);
+  t.entries.push_back(std::move(e));
+  return t.entries.back();
+}
+
+// The row-major problem C^T = S W [+ C^T] with S (n x k) and W (k x m) given by accessors
+// s(j, p) and w(p, i) into float memory, converted here into the thread's bf16 buffers.
+template <typename SrcAt, typename WeightsAt>
+void run(Index m, Index n, Index k, SrcAt s, WeightsAt w, float* c, Index ldc, bool accumulate) {
+  if (m == 0 || n == 0) return;
+  if (k == 0) {
+    if (!accumulate)
+      for (Index i = 0; i < m; ++i)
+        for (Index j = 0; j < n; ++j) c[i + j * ldc] = 0.0f;  // c is column-major m x n
+    return;
+  }
+  Entry& e = entry_for(m, n, k, ldc, accumulate);
+  ThreadState& t = thread_state();
+  Bf16* src = t.src.data();
+  Bf16* weights = t.weights.data();
+  for (Index j = 0; j < n; ++j)
+    for (Index p = 0; p < k; ++p) src[j * k + p] = to_bf16(s(j, p));
+  for (Index p = 0; p < k; ++p)
+    for (Index i = 0; i < m; ++i) weights[p * m + i] = to_bf16(w(p, i));
+  e.src.set_data_handle(src);
+  e.weights.set_data_handle(weights);
+  e.dst.set_data_handle(c);
+  if (e.scratchpad) e.scratchpad.set_data_handle(t.scratchpad.data());
+  follow_eigen_threads();
+  e.primitive.execute(t.stream, e.args);
+  t.stream.wait();
+}
+
+// Column-major, as gemm_onednn.hpp's functions. C^T = B^T A^T: S = B^T, W = A^T.
+inline void multiply(const float* a, Index lda, const float* b, Index ldb, float* c, Index ldc,
+                     Index m, Index n, Index k) {
+  run(
+      m, n, k, [=](Index j, Index p) { return b[p + j * ldb]; },
+      [=](Index p, Index i) { return a[i + p * lda]; }, c, ldc, false);
+}
+// C^T += B A^T (B: n x k): S = B, W = A^T.
+inline void multiply_add_transposed_rhs(const float* a, Index lda, const float* b, Index ldb,
+                                        float* c, Index ldc, Index m, Index n, Index k) {
+  run(
+      m, n, k, [=](Index j, Index p) { return b[j + p * ldb]; },
+      [=](Index p, Index i) { return a[i + p * lda]; }, c, ldc, true);
+}
+// C^T = B^T A (A: k x m): S = B^T, W = A.
+inline void multiply_transposed_lhs(const float* a, Index lda, const float* b, Index ldb, float* c,
+                                    Index ldc, Index m, Index n, Index k) {
+  run(
+      m, n, k, [=](Index j, Index p) { return b[p + j * ldb]; },
+      [=](Index p, Index i) { return a[p + i * lda]; }, c, ldc, false);
+}
+
+// The name of the oneDNN implementation that runs a product C (m x n, outer stride ldc) with inner
+// dimension k (creating its primitive on this thread if needed), e.g. "brg:avx512_core_bf16".
+inline std::string implementation(Index m, Index n, Index k, Index ldc, bool accumulate) {
+  return entry_for(m, n, k, ldc, accumulate).implementation;
+}
+
+// Empty if bf16 products can run here, else why not.
+inline std::string unavailable_reason() {
+  const auto isa = static_cast<unsigned>(dnnl::get_effective_cpu_isa());
+  const auto needed = static_cast<unsigned>(dnnl::cpu_isa::avx512_core_bf16);
+  if ((isa & needed) != needed) {
+    return "oneDNN finds no AVX512_BF16 or AMX on this CPU (effective ISA 0x" + [isa] {
+      char buffer[16];
+      std::snprintf(buffer, sizeof buffer, "%x", isa);
+      return std::string(buffer);
+    }() + ", see DNNL_MAX_CPU_ISA); products stay float";
+  }
+  try {
+    const std::string impl = implementation(64, 64, 64, 64, false);
+    if (impl.rfind("ref", 0) == 0) {
+      return "oneDNN has only its reference kernel (" + impl +
+             ") for bf16 matmul here; products stay float";
+    }
+  } catch (const dnnl::error& e) {
+    return std::string("oneDNN cannot create a bf16 matmul here (") + e.what() +
+           "); products stay float";
+  }
+  return "";
+}
+
+}  // namespace bf16
+}  // namespace onednn
+#endif  // SIMBA_USE_ONEDNN
+
+// Asks for bfloat16 float products (on = true) or float ones (false). Returns whether bf16 is now
+// in effect; when asked for and unavailable, returns false and, if `reason` is given, stores why
+// (an empty string otherwise). Asking for false always succeeds.
+inline bool set_bf16(bool on, std::string* reason = nullptr) {
+  std::string why;
+  if (on) {
+#ifdef SIMBA_USE_ONEDNN
+    why = onednn::bf16::unavailable_reason();
+#else
+    why =
+        "simba was built without SIMBA_USE_ONEDNN (bf16 products need oneDNN); products stay "
+        "float";
+#endif
+    if (!why.empty()) on = false;
+  }
+  detail::bf16_flag().store(on, std::memory_order_relaxed);
+  if (reason != nullptr) *reason = why;
+  return on;
+}
+
+}  // namespace gemm
+}  // namespace simba
