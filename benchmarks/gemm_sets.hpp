@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "bench_support.hpp"
+#include "simba/core/gemm_bf16.hpp"
 
 namespace simba_bench {
 
@@ -38,8 +39,9 @@ inline constexpr bool kHaveOneDnn = false;
 
 // Eigen's own products (raw expressions, not simba::gemm: in a SIMBA_USE_BLAS build they go to
 // OpenBLAS too), cblas_sgemm, dnnl_sgemm (row-major, called on the transposes as
-// simba/core/gemm_onednn.hpp does).
-enum class Backend { kEigen, kOpenBlas, kOneDnn };
+// simba/core/gemm_onednn.hpp does), and simba's bf16 products (simba/core/gemm_bf16.hpp: the
+// inputs' conversion to bf16 included), in SIMBA_USE_ONEDNN builds on a CPU where set_bf16 works.
+enum class Backend { kEigen, kOpenBlas, kOneDnn, kOneDnnBf16 };
 
 inline std::string backend_name(Backend b) {
   switch (b) {
@@ -49,6 +51,8 @@ inline std::string backend_name(Backend b) {
       return "openblas";
     case Backend::kOneDnn:
       return "onednn";
+    case Backend::kOneDnnBf16:
+      return "onednn_bf16";
   }
   return "?";
 }
@@ -58,6 +62,11 @@ inline std::vector<Backend> gemm_backends() {
   std::vector<Backend> backends{Backend::kEigen};
   if (kHaveOpenBlas) backends.push_back(Backend::kOpenBlas);
   if (kHaveOneDnn) backends.push_back(Backend::kOneDnn);
+#ifdef SIMBA_USE_ONEDNN
+  std::string why;
+  if (simba::gemm::set_bf16(true, &why)) backends.push_back(Backend::kOneDnnBf16);
+  simba::gemm::set_bf16(false);
+#endif
   return backends;
 }
 
@@ -134,6 +143,27 @@ struct Operands {
 #endif
   }
 
+  void run_onednn_bf16() {
+#ifndef SIMBA_USE_ONEDNN
+    throw std::logic_error("gemm_sets: bf16 needs a SIMBA_USE_ONEDNN build");
+#else
+    namespace bf16 = simba::gemm::onednn::bf16;
+    if (g.accumulate != (g.op == Op::kNT))
+      throw std::logic_error("gemm_sets: bf16 has simba::gemm's three products only");
+    switch (g.op) {
+      case Op::kNN:
+        return bf16::multiply(a.data(), a.rows(), b.data(), b.rows(), c.data(), c.rows(), g.m, g.n,
+                              g.k);
+      case Op::kNT:
+        return bf16::multiply_add_transposed_rhs(a.data(), a.rows(), b.data(), b.rows(), c.data(),
+                                                 c.rows(), g.m, g.n, g.k);
+      case Op::kTN:
+        return bf16::multiply_transposed_lhs(a.data(), a.rows(), b.data(), b.rows(), c.data(),
+                                             c.rows(), g.m, g.n, g.k);
+    }
+#endif
+  }
+
   void run(Backend backend) {
     switch (backend) {
       case Backend::kEigen:
@@ -142,6 +172,8 @@ struct Operands {
         return run_openblas();
       case Backend::kOneDnn:
         return run_onednn();
+      case Backend::kOneDnnBf16:
+        return run_onednn_bf16();
     }
   }
 };

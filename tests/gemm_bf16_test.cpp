@@ -162,15 +162,18 @@ TEST(GemmBf16, RunsAnOptimisedKernel) {
   if (!scope.on()) GTEST_SKIP() << scope.reason();
   // The critic's shapes (d_in 91, hidden 512, expansion 4, batch 256), as C^T = S W: forward,
   // weight gradient (accumulating), input gradient.
+  using gemm::onednn::bf16::Op;
   struct Case {
     const char* name;
+    Op op;
     Index m, n, k;
-    bool accumulate;
   };
-  for (const Case c :
-       {Case{"embed_fwd", 512, 256, 91, false}, Case{"fc1_fwd", 2048, 256, 512, false},
-        Case{"fc1_dw", 2048, 512, 256, true}, Case{"fc2_dx", 2048, 256, 512, false}}) {
-    const std::string impl = gemm::onednn::bf16::implementation(c.m, c.n, c.k, c.m, c.accumulate);
+  for (const Case c : {Case{"embed_fwd", Op::kMultiply, 512, 256, 91},
+                       Case{"fc1_fwd", Op::kMultiply, 2048, 256, 512},
+                       Case{"fc1_dw", Op::kAddTransposedRhs, 2048, 512, 256},
+                       Case{"fc1_dx", Op::kTransposedLhs, 512, 256, 2048},
+                       Case{"fc2_dx", Op::kTransposedLhs, 2048, 256, 512}}) {
+    const std::string impl = gemm::onednn::bf16::implementation(c.op, c.m, c.n, c.k, c.m);
     std::printf("bf16 matmul %s (%ldx%ldx%ld): %s\n", c.name, static_cast<long>(c.m),
                 static_cast<long>(c.n), static_cast<long>(c.k), impl.c_str());
     EXPECT_NE(impl.rfind("ref", 0), 0u) << c.name << ": " << impl;

@@ -19,8 +19,13 @@
 //
 // Steady state: primitives are created once per (m, n, k, ldc, accumulate) and cached, per calling
 // thread, with their inputs' bf16 buffers and a user scratchpad (dnnl::scratchpad_mode::user) that
-// only grow; later calls of a seen shape create and allocate nothing in simba (see the README's
-// Limits for what oneDNN itself does).
+// only grow; later calls of a seen shape create nothing and allocate nothing in simba. oneDNN
+// itself does: matmul::execute calls operator new 7 times per product (its argument map and
+// execution context; oneDNN 2.6.3, measured on 1 and 2 threads, no malloc or posix_memalign
+// besides), so a bf16 step is not allocation-free.
+//
+// Kernels (oneDNN 2.6.3, Zen 5): brg:avx512_core_bf16 when C is dense (ldc = m, what the layers
+// pass); gemm:jit when C is a block of a larger matrix (ldc > m). Never ref, else set_bf16 refuses.
 #pragma once
 
 #include <atomic>
@@ -72,11 +77,16 @@ inline const dnnl::engine& cpu_engine() {
   return engine;
 }
 
-// One cached product C^T (n x m, row stride ldc) = S (n x k) W (k x m) [+ C^T], S and W dense
-// row-major bf16 (see multiply below for how A, B and C map to them).
+// Which of gemm.hpp's products (they differ in the operands' orientation).
+enum class Op { kMultiply, kAddTransposedRhs, kTransposedLhs };
+
+// One cached product C^T (n x m, row stride ldc) = S (n x k) W (k x m) [+ C^T for
+// kAddTransposedRhs]. S and W are dense bf16 copies of B and A in their own column-major order
+// (B^T or B, A^T or A, as the product needs: the memory descriptors' strides say which), so that
+// the conversion reads and writes memory in order and oneDNN does any transposition.
 struct Entry {
   Index m, n, k, ldc;
-  bool accumulate;
+  Op op;
   dnnl::matmul primitive;
   dnnl::memory src, weights, dst, scratchpad;
   std::unordered_map<int, dnnl::memory> args;
@@ -97,25 +107,29 @@ inline ThreadState& thread_state() {
   return state;
 }
 
-inline Entry& entry_for(Index m, Index n, Index k, Index ldc, bool accumulate) {
+inline Entry& entry_for(Index m, Index n, Index k, Index ldc, Op op) {
   ThreadState& t = thread_state();
   for (Entry& e : t.entries)
-    if (e.m == m && e.n == n && e.k == k && e.ldc == ldc && e.accumulate == accumulate) return e;
+    if (e.m == m && e.n == n && e.k == k && e.ldc == ldc && e.op == op) return e;
   using dt = dnnl::memory::data_type;
   using dims = dnnl::memory::dims;
-  const dnnl::memory::desc src_md(dims{n, k}, dt::bf16, dims{k, 1});
-  const dnnl::memory::desc weights_md(dims{k, m}, dt::bf16, dims{m, 1});
+  // S = B^T from B (k x n, dense): S(j, p) at p + j k; S = B from B (n x k): at j + p n.
+  const dims src_strides = op == Op::kAddTransposedRhs ? dims{1, n} : dims{k, 1};
+  // W = A^T from A (m x k, dense): W(p, i) at i + p m; W = A from A (k x m): at p + i k.
+  const dims weights_strides = op == Op::kTransposedLhs ? dims{1, k} : dims{m, 1};
+  const dnnl::memory::desc src_md(dims{n, k}, dt::bf16, src_strides);
+  const dnnl::memory::desc weights_md(dims{k, m}, dt::bf16, weights_strides);
   const dnnl::memory::desc dst_md(dims{n, m}, dt::f32, dims{ldc, 1});
   dnnl::primitive_attr attr;
   attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);
-  if (accumulate) {
+  if (op == Op::kAddTransposedRhs) {
     dnnl::post_ops ops;
     ops.append_sum(1.0f);
     attr.set_post_ops(ops);
   }
   const dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(src_md, weights_md, dst_md), attr,
                                         cpu_engine());
-  Entry e{m, n, k, ldc, accumulate, dnnl::matmul(pd), {}, {}, {}, {}, {}, pd.impl_info_str()};
+  Entry e{m, n, k, ldc, op, dnnl::matmul(pd), {}, {}, {}, {}, {}, pd.impl_info_str()};
   const dnnl::engine& engine = cpu_engine();
   e.src = dnnl::memory(src_md, engine, nullptr);
   e.weights = dnnl::memory(weights_md, engine, nullptr);
@@ -135,27 +149,29 @@ inline Entry& entry_for(Index m, Index n, Index k, Index ldc, bool accumulate) {
   return t.entries.back();
 }
 
-// The row-major problem C^T = S W [+ C^T] with S (n x k) and W (k x m) given by accessors
-// s(j, p) and w(p, i) into float memory, converted here into the thread's bf16 buffers.
-template <typename SrcAt, typename WeightsAt>
-void run(Index m, Index n, Index k, SrcAt s, WeightsAt w, float* c, Index ldc, bool accumulate) {
+// Copies a column-major rows x cols float matrix (outer stride ld) into dense bf16, in order.
+inline void convert(const float* x, Index rows, Index cols, Index ld, Bf16* out) {
+  for (Index j = 0; j < cols; ++j)
+    for (Index i = 0; i < rows; ++i) out[i + j * rows] = to_bf16(x[i + j * ld]);
+}
+
+// C (m x n) from A (a_rows x a_cols) and B (b_rows x b_cols), column-major, as `op` says.
+inline void run(Op op, const float* a, Index a_rows, Index a_cols, Index lda, const float* b,
+                Index b_rows, Index b_cols, Index ldb, float* c, Index m, Index n, Index k,
+                Index ldc) {
   if (m == 0 || n == 0) return;
   if (k == 0) {
-    if (!accumulate)
-      for (Index i = 0; i < m; ++i)
-        for (Index j = 0; j < n; ++j) c[i + j * ldc] = 0.0f;  // c is column-major m x n
+    if (op != Op::kAddTransposedRhs)
+      for (Index j = 0; j < n; ++j)
+        for (Index i = 0; i < m; ++i) c[i + j * ldc] = 0.0f;
     return;
   }
-  Entry& e = entry_for(m, n, k, ldc, accumulate);
+  Entry& e = entry_for(m, n, k, ldc, op);
   ThreadState& t = thread_state();
-  Bf16* src = t.src.data();
-  Bf16* weights = t.weights.data();
-  for (Index j = 0; j < n; ++j)
-    for (Index p = 0; p < k; ++p) src[j * k + p] = to_bf16(s(j, p));
-  for (Index p = 0; p < k; ++p)
-    for (Index i = 0; i < m; ++i) weights[p * m + i] = to_bf16(w(p, i));
-  e.src.set_data_handle(src);
-  e.weights.set_data_handle(weights);
+  convert(b, b_rows, b_cols, ldb, t.src.data());
+  convert(a, a_rows, a_cols, lda, t.weights.data());
+  e.src.set_data_handle(t.src.data());
+  e.weights.set_data_handle(t.weights.data());
   e.dst.set_data_handle(c);
   if (e.scratchpad) e.scratchpad.set_data_handle(t.scratchpad.data());
   follow_eigen_threads();
@@ -163,32 +179,28 @@ void run(Index m, Index n, Index k, SrcAt s, WeightsAt w, float* c, Index ldc, b
   t.stream.wait();
 }
 
-// Column-major, as gemm_onednn.hpp's functions. C^T = B^T A^T: S = B^T, W = A^T.
+// Column-major, as gemm_onednn.hpp's functions.
+// C = A B (A: m x k, B: k x n).
 inline void multiply(const float* a, Index lda, const float* b, Index ldb, float* c, Index ldc,
                      Index m, Index n, Index k) {
-  run(
-      m, n, k, [=](Index j, Index p) { return b[p + j * ldb]; },
-      [=](Index p, Index i) { return a[i + p * lda]; }, c, ldc, false);
+  run(Op::kMultiply, a, m, k, lda, b, k, n, ldb, c, m, n, k, ldc);
 }
-// C^T += B A^T (B: n x k): S = B, W = A^T.
+// C += A B^T (A: m x k, B: n x k).
 inline void multiply_add_transposed_rhs(const float* a, Index lda, const float* b, Index ldb,
                                         float* c, Index ldc, Index m, Index n, Index k) {
-  run(
-      m, n, k, [=](Index j, Index p) { return b[j + p * ldb]; },
-      [=](Index p, Index i) { return a[i + p * lda]; }, c, ldc, true);
+  run(Op::kAddTransposedRhs, a, m, k, lda, b, n, k, ldb, c, m, n, k, ldc);
 }
-// C^T = B^T A (A: k x m): S = B^T, W = A.
+// C = A^T B (A: k x m, B: k x n).
 inline void multiply_transposed_lhs(const float* a, Index lda, const float* b, Index ldb, float* c,
                                     Index ldc, Index m, Index n, Index k) {
-  run(
-      m, n, k, [=](Index j, Index p) { return b[p + j * ldb]; },
-      [=](Index p, Index i) { return a[p + i * lda]; }, c, ldc, false);
+  run(Op::kTransposedLhs, a, k, m, lda, b, k, n, ldb, c, m, n, k, ldc);
 }
 
-// The name of the oneDNN implementation that runs a product C (m x n, outer stride ldc) with inner
-// dimension k (creating its primitive on this thread if needed), e.g. "brg:avx512_core_bf16".
-inline std::string implementation(Index m, Index n, Index k, Index ldc, bool accumulate) {
-  return entry_for(m, n, k, ldc, accumulate).implementation;
+// The name of the oneDNN implementation that runs product `op` with C m x n (outer stride ldc)
+// and inner dimension k (creating its primitive on this thread if needed), e.g.
+// "brg:avx512_core_bf16".
+inline std::string implementation(Op op, Index m, Index n, Index k, Index ldc) {
+  return entry_for(m, n, k, ldc, op).implementation;
 }
 
 // Empty if bf16 products can run here, else why not.
@@ -203,7 +215,7 @@ inline std::string unavailable_reason() {
     }() + ", see DNNL_MAX_CPU_ISA); products stay float";
   }
   try {
-    const std::string impl = implementation(64, 64, 64, 64, false);
+    const std::string impl = implementation(Op::kMultiply, 64, 64, 64, 64);
     if (impl.rfind("ref", 0) == 0) {
       return "oneDNN has only its reference kernel (" + impl +
              ") for bf16 matmul here; products stay float";
