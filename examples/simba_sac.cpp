@@ -44,6 +44,7 @@
 
 #include "presets.hpp"
 #include "simba/core/atomic_file.hpp"
+#include "simba/core/gemm_bf16.hpp"
 #include "simba/rl/agent_checkpoint.hpp"
 #include "simba/rl/critic_plasticity.hpp"
 #include "simba/rl/env_registry.hpp"
@@ -108,6 +109,7 @@ struct Options {
   bool overwrite = false;
   bool quiet = false;
   bool log_plasticity = false;
+  bool bf16 = false;
 };
 
 // --- Flags --------------------------------------------------------------------------------------
@@ -349,6 +351,10 @@ void add_flags(CLI::App& app, Options& o) {
                "drawn from the replay buffer) to\nOUT/plasticity.csv; training is unchanged by it")
       ->check(true_or_false());
   app.add_flag("--quiet", o.quiet, "no progress output")->check(true_or_false());
+  app.add_flag("--bf16", o.bf16,
+               "float products with bfloat16 inputs (oneDNN builds, -DSIMBA_USE_ONEDNN=ON, on a\n"
+               "CPU with AVX512_BF16 or AMX; elsewhere it says so at start-up and runs in float)")
+      ->check(true_or_false());
 }
 
 // --- Configuration ------------------------------------------------------------------------------
@@ -720,6 +726,14 @@ int run_ppo(const Options& o, const RunConfig& rc);
 
 int run(const Options& o) {
   const RunConfig rc = make_config(o);
+  if (o.bf16) {
+    std::string why;
+    if (simba::gemm::set_bf16(true, &why)) {
+      if (!o.quiet) std::printf("simba_sac: --bf16: float products run with bfloat16 inputs\n");
+    } else {
+      std::fprintf(stderr, "simba_sac: --bf16 unavailable, running in float: %s\n", why.c_str());
+    }
+  }
   if (rc.algo == "ppo") return run_ppo(o, rc);
   const simba::AnyEnv probe = simba::make_env(rc.preset.env);
   if (rc.algo == "sac") {

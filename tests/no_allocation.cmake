@@ -26,9 +26,12 @@ endif()
 if(NOT SIMBA_TEST_TARGET_no_allocation_test)  # left out by SIMBA_TEST_PROGRAMS
   return()
 endif()
-if(SIMBA_USE_BLAS AND NOT SIMBA_SANITIZE)
+if((SIMBA_USE_BLAS OR SIMBA_USE_ONEDNN) AND NOT SIMBA_SANITIZE)
   # no_allocation_test itself (in the program SIMBA_TEST_TARGET_no_allocation_test names) is the
-  # BLAS build.
+  # BLAS or the oneDNN build. oneDNN: what the counter sees (operator new, Eigen's heap) is zero on
+  # one thread; dnnl_sgemm's own packing buffer, one posix_memalign per product (74 KB to 2.5 MB at
+  # the critic's shapes, measured with malloc interposed), is outside what it counts
+  # (include/simba/core/gemm_onednn.hpp); on two threads see report() in no_allocation_test.cpp.
   target_compile_definitions(${SIMBA_TEST_TARGET_no_allocation_test} PRIVATE
     SIMBA_GEMM_ALLOCATION_FREE)
 elseif(NOT SIMBA_SANITIZE)

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "simba/core/checkpoint.hpp"
+#include "simba/core/gemm_bf16.hpp"
 
 namespace simba_sac_cli_test {
 namespace {
@@ -110,6 +111,22 @@ TEST_F(SimbaSacCli, HelpPrintsTheUsageAndExitsZero) {
                            "[1, 2^28]", "[1, 1024]", "[0, 1024]", "[1, 10000]"})
     EXPECT_TRUE(contains(r.out, part)) << part << " in\n" << r.out;
   EXPECT_EQ(run("-h").out, r.out);
+}
+
+// --bf16 runs either way: in bf16 where simba_sac was built with oneDNN on a CPU that has it,
+// else in float, saying so on stderr at start-up.
+TEST_F(SimbaSacCli, Bf16RunsAndSaysWhenItIsUnavailable) {
+  const Result r = run(kTiny + " --steps 200 --bf16 --out " + dir("bf16"));
+  EXPECT_EQ(r.status, 0) << r.err;
+  std::string why;
+  const bool available = simba::gemm::set_bf16(true, &why);
+  simba::gemm::set_bf16(false);
+  if (available) {
+    EXPECT_FALSE(contains(r.err, "--bf16 unavailable")) << r.err;
+  } else {
+    EXPECT_TRUE(contains(r.err, "simba_sac: --bf16 unavailable, running in float: " + why))
+        << r.err;
+  }
 }
 
 TEST_F(SimbaSacCli, BadFlagsExitWithStatusTwoAndAMessage) {
