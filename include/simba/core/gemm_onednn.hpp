@@ -13,6 +13,13 @@
 //   C  = A^T B  <=>  C^T = B^T A     dnnl_sgemm('N', 'T', n, m, k, 1, B, ldb, A, lda, 0, C, ldc)
 // (in each, B's memory read as row-major is B^T, A's is A^T; 'T' transposes it back).
 //
+// Every layout and shape goes to oneDNN: none was measured slower than Eigen, so none is routed
+// back. bench_gemm, 1 thread, medians of 5, GFLOP/s of CPU time (a shared, loaded 2-core AMD EPYC
+// Zen 5), Eigen / OpenBLAS / oneDNN: critic (d_in 91, h 512, batch 256) forward 149-156 / 198-204
+// / 218-225, weight gradient 136-147 / 209-211 / 198-221, input gradient 150-158 / 192-200 /
+// 197-211, all 17 products of its forward+backward 132 / 187 / 192; small (64 x 64, batch 100)
+// 137 / 164-205 / 164-205.
+//
 // Threads: Debian's oneDNN runs on OpenMP with omp_get_max_threads() threads. Each call first sets
 // the calling thread's OpenMP thread count to Eigen::nbThreads() (what the programs' --threads and
 // a user's Eigen::setNbThreads set), so that oneDNN's products use as many threads as Eigen's
