@@ -25,6 +25,7 @@
 #include "simba/models/value_head.hpp"
 #include "simba/optim/adamw.hpp"
 #include "simba/rl/sac.hpp"
+#include "support/acting_allocations.hpp"
 
 namespace no_allocation_test {
 namespace {
@@ -285,44 +286,9 @@ TEST(NoAllocation, SacActAndCriticInferAllocateNothingAtBatchOne) {
     c.num_critics = 2;
     c.gamma = 0.99;
     simba::Sac<float> agent(size.obs, size.act, c);
-    simba::Rng rng(8);
-    Eigen::VectorXd obs(size.obs), action(size.act);
-    for (int i = 0; i < 10; ++i) {
-      simba::fill_standard_normal(obs, rng);
-      agent.observe(obs);
-    }
-    const Index batch = 16;
-    Mat b_obs(size.obs, batch), b_next(size.obs, batch), b_action(size.act, batch),
-        b_reward(1, batch);
-    simba::fill_standard_normal(b_obs, rng);
-    simba::fill_standard_normal(b_next, rng);
-    simba::fill_uniform(b_action, rng, -1.0, 1.0);
-    simba::fill_standard_normal(b_reward, rng);
-    const Mat b_terminated = Mat::Zero(1, batch);
-    Mat obs_action(size.obs + size.act, 1);
-    simba::fill_standard_normal(obs_action, rng);
-
-    for (bool deterministic : {true, false}) agent.act(obs, deterministic, action);
-    agent.critic(0).infer(obs_action);
-    for (int round = 0; round < 2; ++round) {
-      for (bool deterministic : {true, false}) {
-        const Eigen::VectorXd before = action;
-        const AllocationCounts counts =
-            count_allocations([&] { agent.act(obs, deterministic, action); });
-        EXPECT_EQ(counts.total(), 0) << (deterministic ? "deterministic" : "stochastic")
-                                     << " act, round " << round << ": " << describe(counts);
-        EXPECT_TRUE(action.allFinite());
-        if (!deterministic) {
-          EXPECT_TRUE((action.array() != before.array()).any()) << "the sample is tanh(mean)";
-        }
-      }
-      float q = 0;
-      const AllocationCounts counts =
-          count_allocations([&] { q = agent.critic(0).infer(obs_action)(0, 0); });
-      EXPECT_EQ(counts.total(), 0) << "critic infer, round " << round << ": " << describe(counts);
-      EXPECT_TRUE(std::isfinite(q));
-      agent.update(b_obs, b_action, b_reward, b_next, b_terminated);
-    }
+    simba_test::expect_acting_allocation_free(
+        agent, size.obs, size.act, [&](const Eigen::VectorXd& o) { agent.observe(o); },
+        [&](const Mat& x) -> const Mat& { return agent.critic(0).infer(x); }, "critic infer");
   }
 }
 

@@ -19,6 +19,7 @@
 #include "simba/optim/adamw.hpp"
 #include "simba/rl/simbav2_sac.hpp"
 #include "simba/v2/simbav2_networks.hpp"
+#include "support/acting_allocations.hpp"
 
 namespace v2_no_allocation_test {
 namespace {
@@ -180,46 +181,13 @@ TEST(SimbaV2NoAllocation, SacActAtBatchOneAllocatesNothing) {
     c.num_critics = 1;  // one critic: the agent's construction is most of the test's time
     c.gamma = 0.99;
     simba::SimbaV2Sac<float> agent(size.obs, size.act, c);
-    simba::Rng rng(8);
-    Eigen::VectorXd obs(size.obs), action(size.act);
-    for (int i = 0; i < 10; ++i) {
-      simba::fill_standard_normal(obs, rng);
-      agent.observe(obs);
-      agent.observe_reward(obs(0), 0.0);
-    }
-    const Index batch = 16;
-    Mat b_obs(size.obs, batch), b_next(size.obs, batch), b_action(size.act, batch),
-        b_reward(1, batch);
-    simba::fill_standard_normal(b_obs, rng);
-    simba::fill_standard_normal(b_next, rng);
-    simba::fill_uniform(b_action, rng, -1.0, 1.0);
-    simba::fill_standard_normal(b_reward, rng);
-    const Mat b_terminated = Mat::Zero(1, batch);
-    Mat obs_action(size.obs + size.act, 1);
-    simba::fill_standard_normal(obs_action, rng);
-
-    for (bool deterministic : {true, false}) agent.act(obs, deterministic, action);
-    agent.critic(0).infer_q(obs_action);
-    for (int round = 0; round < 2; ++round) {
-      for (bool deterministic : {true, false}) {
-        const Eigen::VectorXd before = action;
-        const AllocationCounts counts =
-            count_allocations([&] { agent.act(obs, deterministic, action); });
-        EXPECT_EQ(counts.total(), 0) << (deterministic ? "deterministic" : "stochastic")
-                                     << " act, round " << round << ": " << describe(counts);
-        EXPECT_TRUE(action.allFinite());
-        if (!deterministic) {
-          EXPECT_TRUE((action.array() != before.array()).any()) << "the sample is tanh(mean)";
-        }
-      }
-      float q = 0;
-      const AllocationCounts critic_counts =
-          count_allocations([&] { q = agent.critic(0).infer_q(obs_action)(0, 0); });
-      EXPECT_EQ(critic_counts.total(), 0)
-          << "critic infer_q, round " << round << ": " << describe(critic_counts);
-      EXPECT_TRUE(std::isfinite(q));
-      agent.update(b_obs, b_action, b_reward, b_next, b_terminated);
-    }
+    simba_test::expect_acting_allocation_free(
+        agent, size.obs, size.act,
+        [&](const Eigen::VectorXd& o) {
+          agent.observe(o);
+          agent.observe_reward(o(0), 0.0);
+        },
+        [&](const Mat& x) -> const Mat& { return agent.critic(0).infer_q(x); }, "critic infer_q");
   }
 }
 
