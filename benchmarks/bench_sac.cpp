@@ -104,6 +104,7 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   simba_bench::add_build_context();
+  simba_bench::apply_bf16_env();  // before any benchmark runs a product
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

@@ -3,8 +3,12 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <string>
 
+#include "simba/core/gemm_bf16.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
 
@@ -31,13 +35,36 @@ inline void set_threads(int threads) {
 
 // Names the product backend in every benchmark's JSON context.
 inline void add_build_context() {
-#ifdef EIGEN_USE_BLAS
+#if defined(SIMBA_USE_ONEDNN)
+  benchmark::AddCustomContext("gemm_backend", "oneDNN (SIMBA_USE_ONEDNN)");
+#elif defined(EIGEN_USE_BLAS)
   benchmark::AddCustomContext("gemm_backend", "OpenBLAS via EIGEN_USE_BLAS");
 #else
   benchmark::AddCustomContext("gemm_backend",
                               "Eigen " EIGEN_MAKESTRING(EIGEN_WORLD_VERSION) "." EIGEN_MAKESTRING(
                                   EIGEN_MAJOR_VERSION) "." EIGEN_MAKESTRING(EIGEN_MINOR_VERSION));
 #endif
+}
+
+// SIMBA_BENCH_BF16=1 in the environment: bfloat16 products (simba::gemm::set_bf16) for the whole
+// run, so one binary of a oneDNN build times both f32 and bf16 under the same benchmark names
+// (benchmarks/compare.py's ours-onednn-bf16 column). Unset, empty or "0": float products. Call
+// once at the start of main, before any product runs. Contract: if bf16 is asked for and
+// set_bf16 refuses it (no SIMBA_USE_ONEDNN, no AVX512_BF16/AMX, reference kernel only), prints
+// the reason and exits with status 2, so a comparison never reports float times as bf16 ones.
+// Also names the products' precision in every benchmark's JSON context ("products").
+inline void apply_bf16_env() {
+  const char* v = std::getenv("SIMBA_BENCH_BF16");
+  const bool want = v != nullptr && v[0] != '\0' && std::strcmp(v, "0") != 0;
+  if (want) {
+    std::string why;
+    if (!simba::gemm::set_bf16(true, &why)) {
+      std::fprintf(stderr, "SIMBA_BENCH_BF16=%s: bf16 products unavailable: %s\n", v, why.c_str());
+      std::exit(2);
+    }
+  }
+  benchmark::AddCustomContext("products",
+                              want ? "bf16 inputs, f32 accumulate (oneDNN matmul)" : "f32");
 }
 
 // --- FLOP counts. Only matrix products are counted: a product of an m x k and a k x n matrix is

@@ -6,7 +6,16 @@ Each round, for each thread count, runs (in an order that rotates from round to 
                kernels and through Eigen (best environment)
   ours         bench_networks + bench_sac of the Eigen build                (best, default env)
   ours-blas    the same programs of a -DSIMBA_USE_BLAS=ON build, if given   (best, default env)
+  ours-onednn  the same programs of a -DSIMBA_USE_ONEDNN=ON build (--onednn-build): float
+               products through dnnl_sgemm                                  (best, default env)
+  ours-onednn-bf16  with --bf16: the same oneDNN binaries with SIMBA_BENCH_BF16=1
+               (bench_support.hpp: simba::gemm::set_bf16(true), bf16 inputs / f32 accumulation;
+               the programs exit non-zero, and this script stops, if bf16 is refused)
+                                                                            (best, default env)
   torch        benchmarks/pytorch/simba_torch.py under /usr/bin/python3     (best, default env)
+  torch-bf16   with --bf16: simba_torch.py --bf16 (forwards and losses under
+               torch.autocast("cpu", dtype=torch.bfloat16), f32 master weights)
+                                                                            (best, default env)
   latency      with --latency / --latency-only: bench_latency (batch 1, one thread) of each build
                and simba_torch.py --latency (eager, eager + inference_mode, TorchScript script and
                trace), best environment only
@@ -27,6 +36,13 @@ network's own GEMMs through OpenBLAS (the best SGEMM on this machine) and the FM
 latency table gives us per call, ours / TorchScript (the faster of script and trace) and the heap
 allocations per call of bench_latency. Both outputs name the CPU model (/proc/cpuinfo) and the
 OpenBLAS core each environment selects (openblas_get_corename, asked in that environment).
+
+With --onednn-build the main table gains the ours-onednn columns and the ratio ours-onednn / torch
+(f32 against f32, best environment); with --bf16 also ours-onednn-bf16 and torch-bf16, and the
+ratios ours-onednn-bf16 / torch (our bf16 against torch's f32) and ours-onednn-bf16 / torch-bf16
+(bf16 against autocast bf16). The % SGEMM / % peak columns stay those of the Eigen build (and
+ours-blas); the best-of-rounds table lists every column. Without these flags the output is as
+before. --bf16 does not combine with --v2 or the latency items (no bf16 counterparts).
 """
 
 import argparse
@@ -119,11 +135,12 @@ def run_google_benchmark(binary, names, threads, env, min_time):
     return results
 
 
-def run_torch(names, threads, env, min_time, foreach, latency=False):
+def run_torch(names, threads, env, min_time, foreach, latency=False, bf16=False):
     with tempfile.NamedTemporaryFile(suffix=".json") as out:
         cmd = ["/usr/bin/python3", TORCH_SCRIPT, "--threads", str(threads), "--min-time",
                str(min_time), "--foreach", foreach, "--json", out.name, "--filter",
-               regex(names, threads)] + (["--latency"] if latency else [])
+               regex(names, threads)] + (["--latency"] if latency else []) + \
+            (["--bf16"] if bf16 else [])
         run(cmd, env)
         data = json.load(open(out.name))
     return {b["name"].rsplit("/threads:", 1)[0]: {"ms": b[CLOCK + "_time_ms"]}
@@ -178,6 +195,14 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--build", required=True, help="build directory of the Eigen build")
     parser.add_argument("--blas-build", help="build directory of a -DSIMBA_USE_BLAS=ON build")
+    parser.add_argument("--onednn-build",
+                        help="build directory of a -DSIMBA_USE_ONEDNN=ON build (ours-onednn)")
+    parser.add_argument("--bf16", action="store_true",
+                        help="with --onednn-build: also ours-onednn-bf16 (SIMBA_BENCH_BF16=1) and "
+                             "torch-bf16 (simba_torch.py --bf16, autocast)")
+    parser.add_argument("--items",
+                        help="comma-separated item names (e.g. critic91/fwd_bwd_adamw,"
+                             "sac_paper/update) instead of the default set")
     parser.add_argument("--threads", default="1,2")
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--min-time", type=float, default=0.5)
@@ -204,8 +229,17 @@ def main():
     CLOCK = args.clock
     if CLOCK == "cpu" and args.threads != "1":
         parser.error("--clock cpu measures one thread only: use --threads 1")
+    if args.bf16 and not args.onednn_build:
+        parser.error("--bf16 needs --onednn-build (bf16 products are oneDNN's)")
+    if args.bf16 and (args.v2 or args.latency or args.latency_only):
+        parser.error("--bf16 has no --v2 or latency counterparts")
+    if args.items and (args.quick or args.v2):
+        parser.error("--items replaces --quick and --v2")
+    if args.items and any(n not in ITEMS for n in args.items.split(",")):
+        parser.error(f"--items: unknown item; known: {', '.join(ITEMS)}")
 
-    names = ([] if args.latency_only else QUICK_ITEMS if args.quick else V2_ITEMS if args.v2
+    names = ([] if args.latency_only else args.items.split(",") if args.items
+             else QUICK_ITEMS if args.quick else V2_ITEMS if args.v2
              else [n for n in ITEMS if not n.startswith("v2")])
     latency_names = LATENCY_ITEMS if args.latency or args.latency_only else []
     torch_latency_names = [f"{n}/{m}" for n in latency_names for m in TORCH_LATENCY_MODES]
@@ -223,10 +257,23 @@ def main():
     builds = {"ours": args.build}
     if args.blas_build:
         builds["ours-blas"] = args.blas_build
+    if args.onednn_build:
+        builds["ours-onednn"] = args.onednn_build
+    # The labels whose programs run with bf16 products (SIMBA_BENCH_BF16=1): the oneDNN build again.
+    bf16_labels = set()
+    if args.bf16:
+        builds["ours-onednn-bf16"] = args.onednn_build
+        bf16_labels.add("ours-onednn-bf16")
+    # The latency items are timed for the f32 builds only (--bf16 refuses the latency items).
+    latency_builds = {k: v for k, v in builds.items() if k not in bf16_labels}
 
-    def ours(build, config, threads):
+    def ours(build, config, threads, bf16=False):
         def run():
             env = env_for(config, threads)
+            if bf16:
+                env["SIMBA_BENCH_BF16"] = "1"
+            else:
+                env.pop("SIMBA_BENCH_BF16", None)  # f32 columns are f32 whatever the caller set
             r = {}
             if ours_names:
                 r.update(run_google_benchmark(os.path.join(build, "benchmarks", "bench_networks"),
@@ -237,9 +284,9 @@ def main():
             return r
         return run
 
-    def torch(config, threads):
+    def torch(config, threads, bf16=False):
         return lambda: run_torch(names, threads, env_for(config, threads), args.min_time,
-                                 args.foreach)
+                                 args.foreach, bf16=bf16)
 
     def ours_latency(build):
         return lambda: run_google_benchmark(os.path.join(build, "benchmarks", "bench_latency"),
@@ -262,10 +309,13 @@ def main():
                 jobs.append(("ceilings", ceilings(threads)))
                 for config in ("best",) if args.best_only else ("best", "default"):
                     for label, build in builds.items():
-                        jobs.append((f"{label}/{config}", ours(build, config, threads)))
+                        jobs.append((f"{label}/{config}",
+                                     ours(build, config, threads, label in bf16_labels)))
                     jobs.append((f"torch/{config}", torch(config, threads)))
+                    if args.bf16:
+                        jobs.append((f"torch-bf16/{config}", torch(config, threads, bf16=True)))
             if latency_names and threads == 1:
-                for label, build in builds.items():
+                for label, build in latency_builds.items():
                     jobs.append((f"{label}/latency", ours_latency(build)))
                 jobs.append(("torch/latency", torch_latency()))
             if not jobs:  # --latency-only at a thread count other than 1
@@ -293,9 +343,20 @@ def main():
              f"{machine['environment']['OPENBLAS_L2_SIZE'] or 'unset'} in this session).",
              ""]
     columns = [c for c in ["ours/best", "ours/default", "ours-blas/best", "ours-blas/default",
-                           "torch/best", "torch/default"]
-               if (c.split("/")[0] in builds or c.startswith("torch")) and
+                           "ours-onednn/best", "ours-onednn/default", "ours-onednn-bf16/best",
+                           "ours-onednn-bf16/default", "torch/best", "torch/default",
+                           "torch-bf16/best", "torch-bf16/default"]
+               if (c.split("/")[0] in builds or c.split("/")[0] == "torch" or
+                   (c.startswith("torch-bf16") and args.bf16)) and
                not (args.best_only and c.endswith("/default"))]
+    # --onednn-build / --bf16 ratio columns, all in the best environment: (header, numerator label,
+    # denominator label). Empty without those flags, so the tables are as before.
+    extra_ratios = []
+    if args.onednn_build:
+        extra_ratios.append(("ours-onednn/torch", "ours-onednn", "torch"))
+    if args.bf16:
+        extra_ratios += [("ours-onednn-bf16/torch", "ours-onednn-bf16", "torch"),
+                         ("ours-onednn-bf16/torch-bf16", "ours-onednn-bf16", "torch-bf16")]
     for threads in threads_list if names else []:
         rs = [x for x in rounds if x["threads"] == threads]
 
@@ -318,6 +379,7 @@ def main():
         lines.append("")
         header = ["item"] + [f"{c} ms" for c in columns]
         header += ["ours/torch", "ours-blas/torch"] if "ours-blas" in builds else ["ours/torch"]
+        header += [h for h, _, _ in extra_ratios]
         header += ["ours GFLOP/s", "ours % SGEMM", "ours % peak"]
         header += ["ours-blas % SGEMM"] if "ours-blas" in builds else []
         header += ["torch % SGEMM"]
@@ -329,6 +391,9 @@ def main():
             for label in ["ours"] + (["ours-blas"] if "ours-blas" in builds else []):
                 o = med(f"{label}/best", name)
                 row.append(fmt(o / t if o and t else None))
+            for _, num, den in extra_ratios:
+                a, b = med(f"{num}/best", name), med(f"{den}/best", name)
+                row.append(fmt(a / b if a and b else None))
             o = med("ours/best", name)
             gflop = med("ours/best", name, "gflop")
             ceiling_set = ITEMS[name]
@@ -363,12 +428,23 @@ def main():
         best_cols = ["ours/best"] + (["ours-blas/best"] if "ours-blas" in builds else []) + \
             ["torch/best"]
         ratio_cols = [c.split("/")[0] + "/torch" for c in best_cols[:-1]]
-        lines.append("| item | " + " | ".join(best_cols + ratio_cols) + " |")
-        lines.append("|" + "---|" * (len(best_cols) + len(ratio_cols) + 1))
+        # The --onednn-build / --bf16 columns go after the original ones (unchanged without them).
+        extra_cols = [f"{label}/best" for label in ("ours-onednn", "ours-onednn-bf16")
+                      if label in builds] + (["torch-bf16/best"] if args.bf16 else [])
+        lines.append("| item | " + " | ".join(best_cols + ratio_cols + extra_cols +
+                                              [h for h, _, _ in extra_ratios]) + " |")
+        lines.append("|" + "---|" * (len(best_cols) + len(ratio_cols) + len(extra_cols) +
+                                     len(extra_ratios) + 1))
         for name in names:
             vals = [best(c, name) for c in best_cols]
             ratios = [v / vals[-1] if v and vals[-1] else None for v in vals[:-1]]
-            lines.append("| " + " | ".join([name] + [fmt(v) for v in vals + ratios]) + " |")
+            extra = [best(c, name) for c in extra_cols]
+            extra_r = []
+            for _, num, den in extra_ratios:
+                a, b = best(f"{num}/best", name), best(f"{den}/best", name)
+                extra_r.append(a / b if a and b else None)
+            lines.append("| " + " | ".join([name] + [fmt(v) for v in vals + ratios + extra +
+                                                     extra_r]) + " |")
         lines.append("")
         if args.v2:
             lines.append(f"SimbaV2 / SimBa at the same width, {threads} thread"
@@ -403,7 +479,7 @@ def main():
                      "freeze(trace), under inference_mode). ours / TorchScript divides by the "
                      "faster TorchScript variant; allocs: heap allocations per call of ours.")
         lines.append("")
-        ours_labels = [label for label in builds]
+        ours_labels = [label for label in latency_builds]
         header = (["item"] + [f"{label} us" for label in ours_labels] +
                   [f"torch {m} us" for m in TORCH_LATENCY_MODES] +
                   [f"{label} / TorchScript" for label in ours_labels] +

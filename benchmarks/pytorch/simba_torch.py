@@ -26,6 +26,15 @@ weights are not differentiated: torch.autograd.grad with respect to the actor's 
 (2) temperature, (3) critic with targets from the updated actor and temperature, (4) Polyak
 update of the target critic (torch._foreach_mul_ / _foreach_add_).
 
+--bf16 runs the same items (and names) with mixed precision as PyTorch users write it: every
+forward and loss under torch.autocast("cpu", dtype=torch.bfloat16) (linear/matmul in bf16 with f32
+accumulation; autocast keeps its f32 ops in f32), backward and the optimiser steps outside it on
+the f32 master weights and gradients, as usual. The SAC update puts the actor's forward and loss,
+the target computation and the critic's forward and loss under it; the temperature step and the
+Polyak update stay f32. Not with --latency or --scaling (refused), and the SimbaV2 items
+(v2critic*, simbav2_torch.py) are skipped under it rather than reported as bf16.
+benchmarks/compare.py's torch-bf16 column runs this.
+
 --latency times benchmarks/bench_latency.cpp's items instead: one observation (batch 1) per call,
   latency_paper  obs 85, act 6, actor h 128 / 1 block, critic h 512 / 2 blocks
   latency_small  obs 3, act 1, actor and critic h 64 / 1 block
@@ -59,6 +68,23 @@ import simbav2_torch
 
 BATCH = 256
 LOG_STD_MIN, LOG_STD_MAX = -10.0, 2.0
+BF16 = False  # --bf16: forwards and losses under amp() (bf16 autocast); set once in main()
+
+
+def amp():
+    """The context every forward and loss runs in: bf16 autocast with --bf16, a no-op otherwise
+    (enabled=False), so the f32 items are timed exactly as without the option."""
+    return torch.autocast("cpu", dtype=torch.bfloat16, enabled=BF16)
+
+
+class LayerNorm(nn.LayerNorm):
+    """nn.LayerNorm, computed in f32 under autocast. torch 1.13's CPU autocast does not list
+    layer_norm, so a bf16 input (a Linear's output) meets the f32 weight and layer_norm raises
+    "expected scalar type BFloat16 but found Float"; casting the input to f32 is the policy CUDA
+    autocast (and later CPU autocast) applies to layer_norm. Without autocast: nn.LayerNorm."""
+
+    def forward(self, x):
+        return super().forward(x.float() if torch.is_autocast_cpu_enabled() else x)
 
 
 class ResidualBlock(nn.Module):
@@ -66,7 +92,7 @@ class ResidualBlock(nn.Module):
 
     def __init__(self, hidden, expansion=4):
         super().__init__()
-        self.ln = nn.LayerNorm(hidden, eps=1e-6)
+        self.ln = LayerNorm(hidden, eps=1e-6)
         self.fc1 = nn.Linear(hidden, expansion * hidden)
         self.fc2 = nn.Linear(expansion * hidden, hidden)
         for fc in (self.fc1, self.fc2):
@@ -88,7 +114,7 @@ class SimbaEncoder(nn.Module):
         nn.init.orthogonal_(self.embed.weight)
         nn.init.zeros_(self.embed.bias)
         self.blocks = nn.Sequential(*[ResidualBlock(hidden) for _ in range(blocks)])
-        self.ln = nn.LayerNorm(hidden, eps=1e-6)
+        self.ln = LayerNorm(hidden, eps=1e-6)
 
     def forward(self, x):
         return self.ln(self.blocks(self.embed(x)))
@@ -152,15 +178,18 @@ def critic_items(d_in, hidden, blocks, foreach):
     x, y = randn(BATCH, d_in, seed=2), randn(BATCH, 1, seed=3)
 
     def predict():
-        with torch.inference_mode():
+        with torch.inference_mode(), amp():
             net(x)
 
     def forward():
-        net(x)
+        with amp():
+            net(x)
 
     def fwd_bwd():
         opt.zero_grad(set_to_none=True)
-        ((net(x) - y).square().mean()).backward()
+        with amp():
+            loss = (net(x) - y).square().mean()
+        loss.backward()
 
     def fwd_bwd_adamw():
         fwd_bwd()
@@ -178,16 +207,19 @@ def actor_items(d_in, hidden, blocks, act_dim, foreach):
     alpha = 0.01
 
     def predict():
-        with torch.inference_mode():
+        with torch.inference_mode(), amp():
             net(x, noise)
 
     def forward():
-        net(x, noise)
+        with amp():
+            net(x, noise)
 
     def fwd_bwd():
         opt.zero_grad(set_to_none=True)
-        action, log_prob = net(x, noise)
-        (alpha * log_prob.squeeze(-1) - (action * w).sum(-1)).mean().backward()
+        with amp():
+            action, log_prob = net(x, noise)
+            loss = (alpha * log_prob.squeeze(-1) - (action * w).sum(-1)).mean()
+        loss.backward()
 
     def fwd_bwd_adamw():
         fwd_bwd()
@@ -230,14 +262,15 @@ class Sac:
 
         # (1) actor, with the pre-update critic; only the actor's parameters are differentiated.
         alpha = self.log_alpha.detach().exp()
-        a, log_prob = self.actor(obs_n, noise)
-        q = self.critic(torch.cat([obs_n, a], 1))
-        actor_loss = (alpha * log_prob - q).mean()
+        with amp():
+            a, log_prob = self.actor(obs_n, noise)
+            q = self.critic(torch.cat([obs_n, a], 1))
+            actor_loss = (alpha * log_prob - q).mean()
         grads = torch.autograd.grad(actor_loss, self.actor_params)
         for p, g in zip(self.actor_params, grads):
             p.grad = g
         self.actor_opt.step()
-        entropy = -log_prob.detach().mean()
+        entropy = -log_prob.detach().float().mean()
 
         # (2) temperature.
         self.temp_opt.zero_grad(set_to_none=True)
@@ -245,13 +278,14 @@ class Sac:
         self.temp_opt.step()
 
         # (3) critic, with targets from the updated actor and temperature.
-        with torch.no_grad():
+        with torch.no_grad(), amp():
             alpha = self.log_alpha.exp()
             next_a, next_log_prob = self.actor(next_n, next_noise)
             q_next = self.target(torch.cat([next_n, next_a], 1))
             y = reward + self.gamma * (1.0 - terminated) * (q_next - alpha * next_log_prob)
-        q = self.critic(torch.cat([obs_n, action], 1))
-        critic_loss = (q - y).square().mean()
+        with amp():
+            q = self.critic(torch.cat([obs_n, action], 1))
+            critic_loss = (q - y).square().mean()
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
         self.critic_opt.step()
@@ -408,8 +442,14 @@ def main():
                         help="time critic_fwd_bwd/width:W/batch:B instead of the cases")
     parser.add_argument("--latency", action="store_true",
                         help="time the batch-1 items of bench_latency.cpp instead of the cases")
+    parser.add_argument("--bf16", action="store_true",
+                        help="forwards and losses under bf16 autocast (see the docstring)")
     parser.add_argument("--list", action="store_true", help="print the names and exit")
     args = parser.parse_args()
+    if args.bf16 and (args.latency or args.scaling):
+        parser.error("--bf16 applies to the network and SAC items only")
+    global BF16
+    BF16 = args.bf16
 
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
@@ -452,13 +492,15 @@ def main():
             name = f"{case}/{item}/threads:{args.threads}"
             if not pattern.search(name):
                 continue
+            if BF16 and case.startswith("v2"):
+                continue  # simbav2_torch.py has no autocast: not timed rather than mislabelled
             if items is None:
                 items = make(foreach)
             if item in items:
                 record(name, items[item])
     if args.json:
         context = {"torch_version": torch.__version__, "threads": torch.get_num_threads(),
-                   "foreach": foreach, "config": torch.__config__.show()}
+                   "foreach": foreach, "bf16_autocast": BF16, "config": torch.__config__.show()}
         with open(args.json, "w") as f:
             json.dump({"context": context, "benchmarks": results}, f, indent=1)
     return 0
