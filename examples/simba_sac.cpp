@@ -652,6 +652,19 @@ std::vector<std::pair<std::string, std::string>> config_fields(const simba::Simb
   return simba::simbav2_sac_config_fields(c);
 }
 
+// What the run's float matrix products were, for summary.json: results differ with it, so a
+// summary must say which produced it ("bfloat16" only when --bf16 was in effect).
+const char* float_products() {
+  if (simba::gemm::bf16_enabled()) return "bfloat16 (oneDNN)";
+#if defined(SIMBA_USE_ONEDNN)
+  return "float32 (oneDNN)";
+#elif defined(EIGEN_USE_BLAS)
+  return "float32 (BLAS)";
+#else
+  return "float32 (Eigen)";
+#endif
+}
+
 template <typename Agent>
 std::string summary_json(const RunConfig& rc, const Agent& agent, const simba::TrainingReport& last,
                          std::int64_t env_steps, double wall_seconds,
@@ -677,6 +690,7 @@ std::string summary_json(const RunConfig& rc, const Agent& agent, const simba::T
       json_number(wall_seconds > 0 ? static_cast<double>(env_steps) / wall_seconds : 0);
   j["updates_per_s"] = json_number(wall_seconds > 0 ? updates / wall_seconds : 0);
   j["parameter_checksum"] = checksum;
+  j["float_products"] = float_products();
   // Per network (each critic has this many; targets are copies).
   j["actor_parameters"] = agent.actor().params().size();
   j["critic_parameters"] = agent.critic(0).params().size();
@@ -1060,6 +1074,7 @@ int run_ppo(const Options& o, const RunConfig& rc) {
   j["wall_seconds"] = json_number(wall);
   j["env_steps_per_s"] = json_number(wall > 0 ? static_cast<double>(agent.steps()) / wall : 0);
   j["parameter_checksum"] = checksum;
+  j["float_products"] = float_products();
   j["actor_parameters"] = agent.actor().params().size();
   j["critic_parameters"] = agent.critic().params().size();
   nlohmann::ordered_json& config = j["config"];

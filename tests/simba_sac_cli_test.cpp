@@ -121,12 +121,43 @@ TEST_F(SimbaSacCli, Bf16RunsAndSaysWhenItIsUnavailable) {
   std::string why;
   const bool available = simba::gemm::set_bf16(true, &why);
   simba::gemm::set_bf16(false);
+  const std::string products = json_value(slurp(dir_ / "bf16" / "summary.json"), "float_products");
   if (available) {
     EXPECT_FALSE(contains(r.err, "--bf16 unavailable")) << r.err;
+    EXPECT_EQ(products, "\"bfloat16 (oneDNN)\"");
   } else {
     EXPECT_TRUE(contains(r.err, "simba_sac: --bf16 unavailable, running in float: " + why))
         << r.err;
+    EXPECT_EQ(products.rfind("\"float32 (", 0), 0u) << products;
   }
+  const Result plain = run(kTiny + " --steps 200 --out " + dir("float"));
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  EXPECT_EQ(
+      json_value(slurp(dir_ / "float" / "summary.json"), "float_products").rfind("\"float32 (", 0),
+      0u);
+}
+
+// --algo simbav2 --paper-sizes gives the reference's networks (actor h128 1 block, critic h512
+// 2 blocks), which the width and depth flags still override.
+TEST_F(SimbaSacCli, SimbaV2PaperSizesAreTheReferencesAndFlagsOverrideThem) {
+  const std::string v2 =
+      "--env pendulum --algo simbav2 --paper-sizes --steps 2 --warmup 1 "
+      "--batch 4 --eval-every 0 --eval-episodes 1 --quiet";
+  const Result r = run(v2 + " --out " + dir("paper"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string summary = slurp(dir_ / "paper" / "summary.json");
+  EXPECT_EQ(json_value(summary, "actor.hidden"), "128");
+  EXPECT_EQ(json_value(summary, "actor.blocks"), "1");
+  EXPECT_EQ(json_value(summary, "critic.hidden"), "512");
+  EXPECT_EQ(json_value(summary, "critic.blocks"), "2");
+  const Result narrow = run(v2 + " --critic-hidden 64 --actor-blocks 2 --out " + dir("narrow"));
+  ASSERT_EQ(narrow.status, 0) << narrow.err;
+  const std::string narrowed = slurp(dir_ / "narrow" / "summary.json");
+  EXPECT_EQ(json_value(narrowed, "critic.hidden"), "64");
+  EXPECT_EQ(json_value(narrowed, "critic.blocks"), "2");
+  EXPECT_EQ(json_value(narrowed, "actor.blocks"), "2");
+  EXPECT_LT(std::stol(json_value(narrowed, "critic_parameters")),
+            std::stol(json_value(summary, "critic_parameters")));
 }
 
 TEST_F(SimbaSacCli, BadFlagsExitWithStatusTwoAndAMessage) {
