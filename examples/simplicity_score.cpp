@@ -1,9 +1,9 @@
 // The paper's component study of simplicity bias (section 4.1, appendices B and C.1): the Fourier
 // simplicity score s(f) = mean over random initialisations of 1 / c(f) for an MLP, an MLP with
-// residual connections, an MLP with LayerNorm, SimBa and SimBa without each of its components, all
-// at the same hidden width and mapping [-100, 100]^2 to a scalar. Prints the score with a 95%
-// confidence interval per variant and writes one initialisation's output image per variant as a
-// grayscale PNG.
+// residual connections, an MLP with LayerNorm, SimBa and SimBa without each of its components, and
+// the SimbaV2 encoder, all at the same hidden width and mapping [-100, 100]^2 to a scalar. Prints
+// the score with a 95% confidence interval per variant and writes one initialisation's output
+// image per variant as a grayscale PNG.
 //
 //   simplicity_score [--inits N] [--grid N] [--hidden H] [--blocks L] [--seed S]
 //                    [--region quadrant|halfplane] [--init default|uniform] [--amplitude A]
@@ -28,6 +28,7 @@
 #include "simba/models/mlp_encoder.hpp"
 #include "simba/models/simba_encoder.hpp"
 #include "simba/models/value_head.hpp"
+#include "simba/v2/simbav2_encoder.hpp"
 
 namespace {
 
@@ -49,9 +50,11 @@ class ScalarNetwork {
   // Neural Redshift's initialisation: every Linear weight and bias uniform on [-amplitude,
   // amplitude]; LayerNorms at scale 1, bias 0.
   virtual void reset_uniform(simba::Rng& rng, double amplitude) = 0;
+  // Whether reset_uniform means anything for this network (not for SimbaV2: see make_variants).
+  virtual bool supports_uniform() const { return true; }
 };
 
-template <typename Body>
+template <typename Body, bool kUniformInit = true>
 class Network final : public ScalarNetwork {
  public:
   template <typename... Args>
@@ -67,8 +70,10 @@ class Network final : public ScalarNetwork {
     return head_.predict(body_.predict(x));
   }
   Index parameter_count() const override { return store_.size(); }
+  bool supports_uniform() const override { return kUniformInit; }
   void reset_uniform(simba::Rng& rng, double amplitude) override {
-    reset_parameters(rng);  // LayerNorms: scale 1, bias 0
+    reset_parameters(rng);      // LayerNorms: scale 1, bias 0
+    if (!kUniformInit) return;  // main prints n/a instead of calling this
     for (std::size_t id = 0; id < store_.groups().size(); ++id) {
       if (is_layer_norm(store_.groups()[id].name)) continue;
       auto values = store_.value(id);
@@ -139,6 +144,7 @@ std::vector<Variant> make_variants(Index hidden, Index blocks, Index mlp_layers)
   using Mlp = Network<simba::MlpEncoder<float>>;
   using MlpVariant = Network<MlpVariantBody>;
   using Simba = Network<simba::SimbaEncoder<float>>;
+  using SimbaV2 = Network<simba::SimbaV2Encoder<float>, /*kUniformInit=*/false>;
   auto simba_options = [](bool pre, bool post, bool residual) {
     simba::SimbaEncoderOptions o;
     o.pre_layer_norm = pre;
@@ -162,6 +168,17 @@ std::vector<Variant> make_variants(Index hidden, Index blocks, Index mlp_layers)
   v.push_back(
       {"simba_no_residual", "SimBa - residual",
        std::make_unique<Simba>(hidden, 2, hidden, blocks, simba_options(true, true, false))});
+  // SimbaV2: the library's SimbaV2Encoder (HyperEmbedder, then `blocks` HyperLerpBlocks, expansion
+  // 4, as SimbaV2Actor and SimbaV2Critic build it) at the same width and block count as SimBa, and
+  // the same linear scalar head as every other variant: a ValueHead (orthogonal Linear hidden -> 1)
+  // on the encoder's unit-norm output. SimbaV2's own heads (a HyperDense -> Scaler -> HyperDense
+  // branch into a tanh-Gaussian or a categorical value) are left out, as RSNorm is: the study
+  // compares bodies. The embedder's shift and L2 normalisation, x' = n([x ; 3]), are part of the
+  // encoder and kept, so the network sees the input almost only through its direction when |x| is
+  // near 100. Added last, so the other variants' random streams are unchanged. Its weights are
+  // unit-norm HyperDense rows and Scalers with set initial values, not Linear weights and biases,
+  // so --init uniform does not apply (reported as n/a).
+  v.push_back({"simbav2", "SimbaV2", std::make_unique<SimbaV2>(hidden, 2, hidden, blocks)});
   return v;
 }
 
@@ -263,7 +280,7 @@ void usage(std::FILE* to) {
                "  --inits N    random initialisations per variant (default 100)\n"
                "  --grid N     grid points per axis over [-100, 100]^2 (default 300)\n"
                "  --hidden H   hidden width of every variant (default 64)\n"
-               "  --blocks L   SimBa residual blocks; the MLPs get 2 hidden layers (default 2)\n"
+               "  --blocks L   SimBa and SimbaV2 blocks; the MLPs get 2 hidden layers (default 2)\n"
                "  --seed S     seed of the initialisations (default 0)\n"
                "  --region R   spectrum binned: quadrant (Neural Redshift, default) or halfplane\n"
                "  --init I     default (the library's initialisers) or uniform (every Linear\n"
@@ -369,6 +386,12 @@ int main(int argc, char** argv) {
   for (Variant& variant : make_variants(hidden, blocks, /*mlp_layers=*/2)) {
     const auto t0 = std::chrono::steady_clock::now();
     ScalarNetwork& net = *variant.network;
+    if (uniform_init && !net.supports_uniform()) {
+      std::printf("%-18s %8ld %10s %10s %10s %8s\n", variant.description.c_str(),
+                  static_cast<long>(net.parameter_count()), "n/a", "n/a", "n/a", "n/a");
+      std::fflush(stdout);
+      continue;
+    }
     auto factory = [&](simba::Rng& rng) -> const ScalarNetwork* {
       if (uniform_init)
         net.reset_uniform(rng, amplitude);
