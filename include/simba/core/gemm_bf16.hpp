@@ -20,9 +20,10 @@
 // Steady state: primitives are created once per (m, n, k, ldc, accumulate) and cached, per calling
 // thread, with their inputs' bf16 buffers and a user scratchpad (dnnl::scratchpad_mode::user) that
 // only grow; later calls of a seen shape create nothing and allocate nothing in simba. oneDNN
-// itself does: matmul::execute calls operator new 7 times per product (its argument map and
-// execution context; oneDNN 2.6.3, measured on 1 and 2 threads, no malloc or posix_memalign
-// besides), so a bf16 step is not allocation-free.
+// itself does: dnnl_primitive_execute calls operator new about 6 times per product (its execution
+// context; oneDNN 2.6.3, 19 for three critic-shape products on 1 thread, no malloc or
+// posix_memalign besides; the C++ execute() would add a 7th, the vector it copies its argument map
+// into, which run() avoids), so a bf16 step is not allocation-free.
 //
 // Kernels (oneDNN 2.6.3, Zen 5): brg:avx512_core_bf16 when C is dense (ldc = m, what the layers
 // pass); gemm:jit when C is a block of a larger matrix (ldc > m). Never ref, else set_bf16 refuses.
@@ -37,7 +38,6 @@
 #include <cstring>
 #include <dnnl.hpp>
 #include <stdexcept>
-#include <unordered_map>
 #include <vector>
 
 #include "simba/core/gemm_onednn.hpp"
@@ -89,7 +89,9 @@ struct Entry {
   Op op;
   dnnl::matmul primitive;
   dnnl::memory src, weights, dst, scratchpad;
-  std::unordered_map<int, dnnl::memory> args;
+  // The execution arguments, built once: dnnl::primitive::execute would copy its argument map into
+  // a new std::vector on every call, so run() calls the C API with these instead.
+  std::vector<dnnl_exec_arg_t> args;
   std::string implementation;
 };
 
@@ -134,11 +136,13 @@ inline Entry& entry_for(Index m, Index n, Index k, Index ldc, Op op) {
   e.src = dnnl::memory(src_md, engine, nullptr);
   e.weights = dnnl::memory(weights_md, engine, nullptr);
   e.dst = dnnl::memory(dst_md, engine, nullptr);
-  e.args = {{DNNL_ARG_SRC, e.src}, {DNNL_ARG_WEIGHTS, e.weights}, {DNNL_ARG_DST, e.dst}};
+  e.args = {{DNNL_ARG_SRC, e.src.get()},
+            {DNNL_ARG_WEIGHTS, e.weights.get()},
+            {DNNL_ARG_DST, e.dst.get()}};
   const std::size_t scratch_bytes = pd.scratchpad_desc().get_size();
   if (scratch_bytes > 0) {
     e.scratchpad = dnnl::memory(pd.scratchpad_desc(), engine, nullptr);
-    e.args.insert({DNNL_ARG_SCRATCHPAD, e.scratchpad});
+    e.args.push_back({DNNL_ARG_SCRATCHPAD, e.scratchpad.get()});
     if (t.scratchpad.size() < scratch_bytes) t.scratchpad.resize(scratch_bytes);
   }
   const std::size_t src_size = static_cast<std::size_t>(n * k),
@@ -175,7 +179,9 @@ inline void run(Op op, const float* a, Index a_rows, Index a_cols, Index lda, co
   e.dst.set_data_handle(c);
   if (e.scratchpad) e.scratchpad.set_data_handle(t.scratchpad.data());
   follow_eigen_threads();
-  e.primitive.execute(t.stream, e.args);
+  dnnl::error::wrap_c_api(dnnl_primitive_execute(e.primitive.get(), t.stream.get(),
+                                                 static_cast<int>(e.args.size()), e.args.data()),
+                          "simba::gemm (oneDNN bf16): could not execute the matmul");
   t.stream.wait();
 }
 
