@@ -3,7 +3,8 @@
 
 Each round, for each thread count, runs (in an order that rotates from round to round):
   ceilings     bench_gemm: the FMA peak and the GEMMs of each network through OpenBLAS's AVX-512
-               kernels and through Eigen (best environment)
+               kernels and through Eigen (best environment); with --onednn-build the oneDNN
+               build's bench_gemm, which adds dnnl_sgemm's set (and with --bf16 the bf16 set)
   ours         bench_networks + bench_sac of the Eigen build                (best, default env)
   ours-blas    the same programs of a -DSIMBA_USE_BLAS=ON build, if given   (best, default env)
   ours-onednn  the same programs of a -DSIMBA_USE_ONEDNN=ON build (--onednn-build): float
@@ -42,7 +43,9 @@ With --onednn-build the main table gains the ours-onednn columns and the ratio o
 ratios ours-onednn-bf16 / torch (our bf16 against torch's f32) and ours-onednn-bf16 / torch-bf16
 (bf16 against autocast bf16). The % SGEMM / % peak columns stay those of the Eigen build (and
 ours-blas); the best-of-rounds table lists every column. Without these flags the output is as
-before. --bf16 does not combine with --v2 or the latency items (no bf16 counterparts).
+before. The floors table divides each item's GEMM FLOPs at the fastest GEMM set rate by torch's
+time: no implementation on those GEMMs can beat that ratio. --bf16 does not combine with --v2 or
+the latency items (no bf16 counterparts).
 """
 
 import argparse
@@ -191,6 +194,76 @@ def fmt(v, digits=2):
     return "-" if v is None else f"{v:.{digits}f}"
 
 
+CEILING_TITLES = {"openblas": "OpenBLAS", "eigen": "Eigen", "onednn": "oneDNN",
+                  "onednn_bf16": "oneDNN bf16"}
+
+
+def floor_table(names, med, set_rate, peak, backends, bf16):
+    """The floor under each item's time: its matrix-product FLOPs (bench_support.hpp's count) at
+    the fastest f32 GEMM set rate measured in these rounds (the item's own network's set; for
+    sac_paper the critic's, the fastest shapes of the update, so the floor is if anything too
+    low), and at the FMA peak; with --bf16 also at the bf16 set's rate. Divided by torch's time
+    (and torch-bf16's), it is the lowest ratio any implementation on these GEMMs could reach,
+    whatever it did with the rest of its work."""
+    f32 = [b for b in backends if b != "onednn_bf16"]
+    lines = ["Floors: the item's GEMM FLOPs at the fastest f32 GEMM set rate above (and at the FMA "
+             "peak; bf16: at the bf16 set rate), divided by torch's time (torch-bf16's for bf16). "
+             "No implementation on these GEMMs goes below these ratios.", ""]
+    header = ["item", "GFLOP", "f32 set GFLOP/s", "f32 floor ms", "f32 floor / torch",
+              "FMA-peak floor / torch"]
+    if bf16:
+        header += ["bf16 set GFLOP/s", "bf16 floor ms", "bf16 floor / torch-bf16"]
+    lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for name in names:
+        gflop = med("ours/best", name, "gflop")
+        n = ITEMS[name]
+        if not gflop or not n:
+            continue
+        t = med("torch/best", name)
+        rate = max([r for r in (set_rate(b, n) for b in f32) if r] or [0]) or None
+        floor = gflop / rate * 1e3 if rate else None
+        row = [name, fmt(gflop, 3), fmt(rate, 1), fmt(floor),
+               fmt(floor / t if floor and t else None),
+               fmt(gflop / peak * 1e3 / t if peak and t else None)]
+        if bf16:
+            tb = med("torch-bf16/best", name)
+            rb = set_rate("onednn_bf16", n)
+            fb = gflop / rb * 1e3 if rb else None
+            row += [fmt(rb, 1), fmt(fb), fmt(fb / tb if fb and tb else None)]
+        lines.append("| " + " | ".join(row) + " |")
+    lines.append("")
+    return lines
+
+
+def two_thread_table(names, rounds, builds, backends):
+    """Two threads against one, best environment: each build's item time and each GEMM set's time
+    at 2 threads divided by the same at 1 thread (medians over rounds). The GEMM set's ratio bounds
+    the item's from below unless the rest of the item's work scales better than its GEMMs."""
+    def med(threads, label, name):
+        return median([x["runs"][label].get(name, {}).get("ms") for x in rounds
+                       if x["threads"] == threads])
+
+    labels = [label for label in builds]
+    header = (["item"] + [f"{label} 2t/1t" for label in labels] + ["torch 2t/1t"] +
+              [f"GEMMs {CEILING_TITLES[b]} 2t/1t" for b in backends])
+    lines = ["Two threads against one (median ms at 2 threads / median ms at 1 thread, best "
+             "environment; GEMMs: the item's GEMM set alone):", "",
+             "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for name in names:
+        row = [name]
+        for label in labels + ["torch"]:
+            a, b = med(2, f"{label}/best", name), med(1, f"{label}/best", name)
+            row.append(fmt(a / b if a and b else None))
+        for b in backends:
+            n = ITEMS[name]
+            x = med(2, "ceilings", f"gemms_{b}/{n}") if n else None
+            y = med(1, "ceilings", f"gemms_{b}/{n}") if n else None
+            row.append(fmt(x / y if x and y else None))
+        lines.append("| " + " | ".join(row) + " |")
+    lines.append("")
+    return lines
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--build", required=True, help="build directory of the Eigen build")
@@ -245,8 +318,13 @@ def main():
     torch_latency_names = [f"{n}/{m}" for n in latency_names for m in TORCH_LATENCY_MODES]
     ours_names = [n for n in names if not n.startswith(("sac_", "v2sac_"))]
     sac_names = [n for n in names if n.startswith(("sac_", "v2sac_"))]
-    ceiling_names = ["fma_peak"] + [f"gemms_{b}/{n}" for b in ("openblas", "eigen")
-                                    for n in sorted({ITEMS[x] for x in names if ITEMS[x]})]
+    # The GEMM sets are timed by the oneDNN build's bench_gemm when there is one: it has the
+    # onednn (dnnl_sgemm) and, in a SIMBA_USE_ONEDNN build, the onednn_bf16 sets besides these.
+    ceiling_backends = ["openblas", "eigen"] + (["onednn"] if args.onednn_build else []) + \
+        (["onednn_bf16"] if args.bf16 else [])
+    ceiling_sets = sorted({ITEMS[x] for x in names if ITEMS[x]})
+    ceiling_names = ["fma_peak"] + [f"gemms_{b}/{n}" for b in ceiling_backends
+                                    for n in ceiling_sets]
     threads_list = [int(t) for t in args.threads.split(",")]
     machine = {"cpu_model": cpu_model(), "node": platform.node(),
                "openblas_core": {config: openblas_core(env_for(config, 1))
@@ -298,7 +376,8 @@ def main():
 
     def ceilings(threads):
         return lambda: run_google_benchmark(
-            os.path.join(args.build, "benchmarks", "bench_gemm"), ceiling_names, threads,
+            os.path.join(args.onednn_build or args.build, "benchmarks", "bench_gemm"),
+            ceiling_names, threads,
             env_for("best", threads), args.min_time)
 
     rounds = []
@@ -413,16 +492,23 @@ def main():
         lines.append("")
         lines.append(f"Ceilings, {threads} thread{'s' if threads > 1 else ''} (median ms, GFLOP/s):")
         lines.append("")
-        lines.append("| GEMM set | OpenBLAS ms | OpenBLAS GFLOP/s | Eigen ms | Eigen GFLOP/s |")
-        lines.append("|---|---|---|---|---|")
-        for n in sorted({ITEMS[x] for x in names if ITEMS[x]}):
+        lines.append("| GEMM set | " + " | ".join(f"{CEILING_TITLES[b]} {unit}"
+                                                   for b in ceiling_backends
+                                                   for unit in ("ms", "GFLOP/s")) + " |")
+        lines.append("|---|" + "---|" * (2 * len(ceiling_backends)))
+
+        def set_rate(backend, n):
+            ms = med("ceilings", f"gemms_{backend}/{n}")
+            g = med("ceilings", f"gemms_{backend}/{n}", "gflop")
+            return g / ms * 1e3 if ms and g else None
+
+        for n in ceiling_sets:
             cells = [n]
-            for b in ("openblas", "eigen"):
-                ms = med("ceilings", f"gemms_{b}/{n}")
-                g = med("ceilings", f"gemms_{b}/{n}", "gflop")
-                cells += [fmt(ms), fmt(g / ms * 1e3 if ms else None, 1)]
+            for b in ceiling_backends:
+                cells += [fmt(med("ceilings", f"gemms_{b}/{n}")), fmt(set_rate(b, n), 1)]
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
+        lines += floor_table(names, med, set_rate, peak, ceiling_backends, args.bf16)
         lines.append(f"Best of {len(rs)} rounds (ms), best environment:")
         lines.append("")
         best_cols = ["ours/best"] + (["ours-blas/best"] if "ours-blas" in builds else []) + \
@@ -464,6 +550,9 @@ def main():
                 cells.append(fmt(a / b if a and b else None, 3))
                 lines.append("| " + " | ".join(cells) + " |")
             lines.append("")
+
+    if names and 1 in threads_list and 2 in threads_list:
+        lines += two_thread_table(names, rounds, builds, ceiling_backends)
 
     if latency_names:
         rs = [x for x in rounds if x["threads"] == 1]
