@@ -3,7 +3,8 @@
 //                                  per thread: the FP32 arithmetic peak
 //   sgemm_<backend>/<shape>/...    one SGEMM at a shape of the critic (d_in 91, h 512, batch 256)
 //   gemms_<backend>/<net>/...      every product of one forward+backward of a network, in order:
-//                                  the time a network would take if only its GEMMs cost anything
+//                                  the time a network would take if only its GEMMs cost anything;
+//                                  sac_paper and sac_small: every product of one SAC update
 // <backend> is `eigen` (Eigen's own kernels; in a SIMBA_USE_BLAS build these go to OpenBLAS too,
 // see the gemm_backend context), `openblas` (cblas_sgemm, linked directly) or `onednn`
 // (dnnl_sgemm, linked directly where CMake finds oneDNN, whatever SIMBA_USE_ONEDNN says).
@@ -30,6 +31,7 @@ using simba_bench::kBatch;
 using simba_bench::network_gemms;
 using simba_bench::Op;
 using simba_bench::Operands;
+using simba_bench::sac_update_gemms;
 using simba_bench::simba_layers;
 
 // --- FMA peak. Each iteration runs kAccumulators independent FMA chains, enough to cover the FMA
@@ -145,6 +147,11 @@ int main(int argc, char** argv) {
       {"critic261", network_gemms(simba_layers(261, 512, 2, 1, 1), kBatch)},
       {"actor91", network_gemms(simba_layers(91, 128, 1, 2, 6), kBatch)},
       {"tiny4", network_gemms(simba_layers(4, 64, 1, 1, 1), kBatch)},
+      // bench_sac's cases: sac_paper obs 85, act 6; sac_small obs 3, act 1.
+      {"sac_paper", sac_update_gemms(simba_layers(85, 128, 1, 2, 6), simba_layers(91, 512, 2, 1, 1),
+                                     kBatch)},
+      {"sac_small",
+       sac_update_gemms(simba_layers(3, 64, 1, 2, 1), simba_layers(4, 64, 1, 1, 1), kBatch)},
   };
   for (simba_bench::Backend backend : simba_bench::gemm_backends()) {
     const std::string backend_name = simba_bench::backend_name(backend);

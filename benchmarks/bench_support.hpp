@@ -149,7 +149,7 @@ inline NetworkFlops actor_flops(Index in, Index hidden, Index blocks, Index acti
 inline double sac_update_flops(const NetworkFlops& actor, const NetworkFlops& critic) {
   const double actor_step =
       actor.forward + critic.forward + critic.input_only_backward() + actor.backward;
-  const double critic_step = actor.forward + 2.0 * critic.forward + critic.forward_backward();
+  const double critic_step = actor.forward + critic.forward + critic.forward_backward();
   return actor_step + critic_step;
 }
 

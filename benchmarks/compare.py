@@ -78,8 +78,8 @@ ITEMS = {
     "actor91/fwd_bwd_adamw": "actor91",
     "tiny4/predict": "tiny4",
     "tiny4/fwd_bwd_adamw": "tiny4",
-    "sac_paper/update": "critic91",
-    "sac_small/update": "tiny4",
+    "sac_paper/update": "sac_paper",
+    "sac_small/update": "sac_small",
     # SimbaV2 (issue 11 item 6): no GEMM set of their own in bench_gemm, so no % SGEMM.
     "v2critic91/fwd_bwd": None,
     "v2critic91/fwd_bwd_adamw": None,
@@ -198,22 +198,37 @@ CEILING_TITLES = {"openblas": "OpenBLAS", "eigen": "Eigen", "onednn": "oneDNN",
                   "onednn_bf16": "oneDNN bf16"}
 
 
+# Items that include the critic91 AdamW step (their floors add it, when critic91/adamw was timed).
+CRITIC_ADAMW_ITEMS = {"critic91/fwd_bwd_adamw", "sac_paper/update"}
+
+
 def floor_table(names, med, set_rate, peak, backends, bf16):
     """The floor under each item's time: its matrix-product FLOPs (bench_support.hpp's count) at
-    the fastest f32 GEMM set rate measured in these rounds (the item's own network's set; for
-    sac_paper the critic's, the fastest shapes of the update, so the floor is if anything too
-    low), and at the FMA peak; with --bf16 also at the bf16 set's rate. Divided by torch's time
-    (and torch-bf16's), it is the lowest ratio any implementation on these GEMMs could reach,
-    whatever it did with the rest of its work."""
+    the fastest f32 rate measured in these rounds for the item's own GEMM set (the same products
+    in the same order, run alone), and at the FMA peak; with --bf16 also at the bf16 set's rate.
+    Divided by torch's time (torch-bf16's for bf16), it is the lowest ratio any implementation on
+    these GEMMs could reach, whatever it did with the rest of its work. Items that include the
+    critic's optimiser step also get the floor plus our critic91/adamw time (a memory-bound pass
+    over the critic's 4.3M parameters, gradients and moments), where that item was timed."""
     f32 = [b for b in backends if b != "onednn_bf16"]
-    lines = ["Floors: the item's GEMM FLOPs at the fastest f32 GEMM set rate above (and at the FMA "
-             "peak; bf16: at the bf16 set rate), divided by torch's time (torch-bf16's for bf16). "
-             "No implementation on these GEMMs goes below these ratios.", ""]
+    adamw = med("ours/best", "critic91/adamw") if "critic91/adamw" in names else None
+    lines = ["Floors: the item's GEMM FLOPs at the fastest f32 rate of its own GEMM set above (and "
+             "at the FMA peak; bf16: at the bf16 set's rate), divided by torch's time "
+             "(torch-bf16's for bf16); no implementation on these GEMMs goes below these ratios. "
+             "'+ AdamW': the same plus our critic91/adamw time, for the items that contain that "
+             "step.", ""]
     header = ["item", "GFLOP", "f32 set GFLOP/s", "f32 floor ms", "f32 floor / torch",
-              "FMA-peak floor / torch"]
+              "f32 floor + AdamW / torch", "FMA-peak floor / torch"]
     if bf16:
-        header += ["bf16 set GFLOP/s", "bf16 floor ms", "bf16 floor / torch-bf16"]
+        header += ["bf16 set GFLOP/s", "bf16 floor ms", "bf16 floor / torch-bf16",
+                   "bf16 floor + AdamW / torch-bf16"]
     lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+
+    def plus_adamw(floor, name, torch_ms):
+        if floor and adamw and torch_ms and name in CRITIC_ADAMW_ITEMS:
+            return fmt((floor + adamw) / torch_ms)
+        return "-"
+
     for name in names:
         gflop = med("ours/best", name, "gflop")
         n = ITEMS[name]
@@ -223,13 +238,14 @@ def floor_table(names, med, set_rate, peak, backends, bf16):
         rate = max([r for r in (set_rate(b, n) for b in f32) if r] or [0]) or None
         floor = gflop / rate * 1e3 if rate else None
         row = [name, fmt(gflop, 3), fmt(rate, 1), fmt(floor),
-               fmt(floor / t if floor and t else None),
+               fmt(floor / t if floor and t else None), plus_adamw(floor, name, t),
                fmt(gflop / peak * 1e3 / t if peak and t else None)]
         if bf16:
             tb = med("torch-bf16/best", name)
             rb = set_rate("onednn_bf16", n)
             fb = gflop / rb * 1e3 if rb else None
-            row += [fmt(rb, 1), fmt(fb), fmt(fb / tb if fb and tb else None)]
+            row += [fmt(rb, 1), fmt(fb), fmt(fb / tb if fb and tb else None),
+                    plus_adamw(fb, name, tb)]
         lines.append("| " + " | ".join(row) + " |")
     lines.append("")
     return lines
