@@ -123,7 +123,7 @@ inline EnvPreset env_preset(const std::string& name, bool paper_sizes = false) {
 // lr 3e-4: untuned starting points. Measured at 100k steps (final eval, seeds 0/1/2): Pendulum
 // SimBa -197.1/-225.5/-101.3; Pendulum MLP of the same parameter counts (actor 3 x 128, critic
 // 3 x 256: 33,666 and 132,865) -801.0/-223.1/-509.7 (seed 0 reached -198 at 33k, then fell);
-// MountainCar SimBa 92.6/0.0/0.0 (seeds 1 and 2 never reach the goal).
+// MountainCar (initial log-std 0.5, below) SimBa 93.4/93.2/95.0, 7 of seeds 0-9 solved.
 struct PpoPreset {
   simba::PpoConfig ppo;
   std::int64_t steps = 0;
@@ -149,9 +149,14 @@ inline PpoPreset ppo_preset(const std::string& name) {
     c.init_log_std = -0.5;
     p.steps = 100'000;
   } else if (name == "mountaincar") {
-    // Sparse goal reward: keep exploration up (std 1) and add a small entropy bonus.
+    // Sparse goal reward: keep exploration up and add a small entropy bonus. An initial log-std of
+    // 0.5 (std 1.65: most actions saturate at +-1, which builds momentum) against 0 (std 1) took
+    // the seeds that reach the goal from 3 of 10 to 7 of 10 with SimBa (MLP of the same size: 2 to
+    // 5 of 10); rollouts of 256 steps did as well (7 of 10); entropy 0.05 or 0.1, gamma 0.9999,
+    // lambda 0.98 or lr 1e-4 did not help (benchmarks/results/learning/README.md).
     c.actor_lr = c.critic_lr = 3e-4;
     c.entropy_coef = 0.01;
+    c.init_log_std = 0.5;
     p.steps = 100'000;
   } else {  // lqr64, lqr256, pendulum16, reacher16
     c.actor_lr = c.critic_lr = 3e-4;
