@@ -30,7 +30,7 @@ endfunction()
 set(SIMBA_TEST_GROUP_nn_tests
     init_test parameter_store_test layer_test layer_norm_test relu_test residual_block_test
     running_norm_test sequential_test heads_test mlp_encoder_test network_test denormals_test
-    linear_test simba_encoder_test gemm_test gemm_bf16_test)
+    linear_test simba_encoder_test gemm_test gemm_bf16_test parallel_test)
 # The RL stack, its checkpoints, the task registry and the analyses in one program: they all
 # instantiate SAC, the trainer, the environments and the checkpoint archive, which one translation
 # unit compiles once.

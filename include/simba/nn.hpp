@@ -16,6 +16,7 @@
 #include "simba/core/gemm_onednn.hpp"
 #include "simba/core/init.hpp"
 #include "simba/core/network_checkpoint.hpp"
+#include "simba/core/parallel.hpp"
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"

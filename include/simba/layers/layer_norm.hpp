@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "simba/core/error.hpp"
+#include "simba/core/parallel.hpp"
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
@@ -133,13 +134,17 @@ const Matrix<Scalar>& LayerNorm<Scalar>::backward(const ConstMatrixRef<Scalar>& 
   input_grad_.resize(dim_, batch);
   const auto gamma = scale().col(0);
   const Scalar inv_dim = Scalar(1) / static_cast<Scalar>(dim_);
-  for (Index j = 0; j < batch; ++j) {
-    const auto g = dy.col(j).cwiseProduct(gamma);
-    const auto xhat = normalized_.col(j);
-    const Scalar mean_g = g.sum() * inv_dim;
-    const Scalar mean_gx = g.dot(xhat) * inv_dim;
-    input_grad_.col(j) = inv_std_(j) * (g.array() - mean_g - mean_gx * xhat.array()).matrix();
-  }
+  // In column blocks on Eigen's threads (core/parallel.hpp): per-column maths, the same values.
+  for_column_blocks(batch, dim_, [&](Index begin, Index count) {
+    for (Index j = begin; j < begin + count; ++j) {
+      const auto g = dy.col(j).cwiseProduct(gamma);
+      const auto xhat = normalized_.col(j);
+      const Scalar mean_g = g.sum() * inv_dim;
+      const Scalar mean_gx = g.dot(xhat) * inv_dim;
+      input_grad_.col(j) = inv_std_(j) * (g.array() - mean_g - mean_gx * xhat.array()).matrix();
+    }
+  });
+  // Sums over the batch, in its order: serial, so that they do not depend on the thread count.
   if (mode == GradMode::kParamsAndInput) {
     auto d_scale = scale_.grad().col(0);
     auto d_bias = bias_.grad().col(0);
@@ -158,11 +163,14 @@ void LayerNorm<Scalar>::apply(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y
   Matrix<Scalar>& normalized = xhat ? *xhat : y;
   const auto gamma = scale().col(0);
   const auto beta = bias().col(0);
-  for (Index j = 0; j < x.cols(); ++j) {
-    const Scalar s = normalize_column(x.col(j), normalized.col(j));
-    if (inv_std) (*inv_std)(j) = s;
-    y.col(j) = gamma.cwiseProduct(normalized.col(j)) + beta;
-  }
+  // In column blocks on Eigen's threads (core/parallel.hpp): per-column maths, the same values.
+  for_column_blocks(x.cols(), dim_, [&](Index begin, Index count) {
+    for (Index j = begin; j < begin + count; ++j) {
+      const Scalar s = normalize_column(x.col(j), normalized.col(j));
+      if (inv_std) (*inv_std)(j) = s;
+      y.col(j) = gamma.cwiseProduct(normalized.col(j)) + beta;
+    }
+  });
 }
 
 #ifdef SIMBA_COMPILED_LIBRARY

@@ -7,6 +7,7 @@
 #include "simba/core/error.hpp"
 #include "simba/core/gemm.hpp"
 #include "simba/core/init.hpp"
+#include "simba/core/parallel.hpp"
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
@@ -83,7 +84,11 @@ void Linear<Scalar>::reset_parameters(Rng& rng) {
 template <typename Scalar>
 const Matrix<Scalar>& Linear<Scalar>::forward(const ConstMatrixRef<Scalar>& x) {
   require_shape(label_, "input", x, in_, kAnyDim);
-  input_ = x;
+  // The copy for backward in column blocks on Eigen's threads (core/parallel.hpp): the same values.
+  input_.resize(in_, x.cols());
+  for_column_blocks(x.cols(), in_, [&](Index begin, Index count) {
+    input_.middleCols(begin, count) = x.middleCols(begin, count);
+  });
   affine(x, output_);
   return output_;
 }
@@ -121,7 +126,11 @@ template <typename Scalar>
 void Linear<Scalar>::affine(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) const {
   y.resize(out_, x.cols());
   gemm::multiply(gemm::view(weight()), gemm::view(x), gemm::mutable_view(y));
-  y.colwise() += bias().col(0);
+  // The bias in column blocks on Eigen's threads, each on the columns its GEMM thread may have
+  // just written (core/parallel.hpp); each column's sums are the serial ones.
+  const auto b = bias().col(0);
+  for_column_blocks(y.cols(), out_,
+                    [&](Index begin, Index count) { y.middleCols(begin, count).colwise() += b; });
 }
 
 #ifdef SIMBA_COMPILED_LIBRARY

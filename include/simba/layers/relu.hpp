@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "simba/core/error.hpp"
+#include "simba/core/parallel.hpp"
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/types.hpp"
 #include "simba/layers/layer.hpp"
@@ -80,13 +81,22 @@ const Matrix<Scalar>& ReLU<Scalar>::infer(const ConstMatrixRef<Scalar>& x) {
 template <typename Scalar>
 const Matrix<Scalar>& ReLU<Scalar>::backward(const ConstMatrixRef<Scalar>& dy, GradMode /*mode*/) {
   require_shape(label_, "output gradient", dy, dim_, output_.cols());
-  input_grad_ = (output_.array() > Scalar(0)).select(dy, Scalar(0));
+  // In column blocks on Eigen's threads (core/parallel.hpp): elementwise, so the same values.
+  input_grad_.resize(dim_, dy.cols());
+  for_column_blocks(dy.cols(), dim_, [&](Index begin, Index count) {
+    input_grad_.middleCols(begin, count) = (output_.middleCols(begin, count).array() > Scalar(0))
+                                               .select(dy.middleCols(begin, count), Scalar(0));
+  });
   return input_grad_;
 }
 
 template <typename Scalar>
 void ReLU<Scalar>::rectify(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) {
-  y = x.cwiseMax(Scalar(0));
+  // In column blocks on Eigen's threads (core/parallel.hpp): elementwise, so the same values.
+  y.resize(x.rows(), x.cols());
+  for_column_blocks(x.cols(), x.rows(), [&](Index begin, Index count) {
+    y.middleCols(begin, count) = x.middleCols(begin, count).cwiseMax(Scalar(0));
+  });
 }
 
 #ifdef SIMBA_COMPILED_LIBRARY

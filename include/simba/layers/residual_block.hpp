@@ -6,6 +6,7 @@
 
 #include "simba/core/error.hpp"
 #include "simba/core/init.hpp"
+#include "simba/core/parallel.hpp"
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
@@ -95,7 +96,11 @@ const Matrix<Scalar>& ResidualBlock<Scalar>::forward(const ConstMatrixRef<Scalar
   const Matrix<Scalar>& branch = branch_.forward(x);
   batch_ = x.cols();
   if (!residual_) return branch;
-  output_ = x + branch;
+  // In column blocks on Eigen's threads (core/parallel.hpp): elementwise, so the same values.
+  output_.resize(dim_, x.cols());
+  for_column_blocks(x.cols(), dim_, [&](Index begin, Index count) {
+    output_.middleCols(begin, count) = x.middleCols(begin, count) + branch.middleCols(begin, count);
+  });
   return output_;
 }
 
@@ -123,7 +128,12 @@ const Matrix<Scalar>& ResidualBlock<Scalar>::backward(const ConstMatrixRef<Scala
   require_shape(label_, "output gradient", dy, dim_, batch_);
   const Matrix<Scalar>& d_branch = branch_.backward(dy, mode);
   if (!residual_) return d_branch;
-  input_grad_ = dy + d_branch;
+  // As in forward.
+  input_grad_.resize(dim_, dy.cols());
+  for_column_blocks(dy.cols(), dim_, [&](Index begin, Index count) {
+    input_grad_.middleCols(begin, count) =
+        dy.middleCols(begin, count) + d_branch.middleCols(begin, count);
+  });
   return input_grad_;
 }
 
