@@ -112,14 +112,13 @@ TEST(ForColumnBlocks, SerialInsideAParallelRegion) {
   if (!built_with_openmp()) GTEST_SKIP() << "built without OpenMP: every pass is serial";
   ThreadCount restore;
   Eigen::setNbThreads(2);
-  int inside[2] = {0, 0};
+  int inside[2] = {-1, -1};  // the block count each thread of the team sees (-1: did not run)
 #ifdef _OPENMP
 #pragma omp parallel num_threads(2)
-  {
-    if (omp_get_num_threads() == 2) inside[omp_get_thread_num()] = column_block_count(256, 512);
-  }
+  inside[omp_get_thread_num()] = column_block_count(256, 512);
 #endif
-  for (const int count : inside) EXPECT_TRUE(count == 0 || count == 1) << count;
+  EXPECT_EQ(inside[0], 1);
+  EXPECT_TRUE(inside[1] == -1 || inside[1] == 1) << inside[1];
 }
 
 // What one forward+backward of a layer or network produces.

@@ -9,17 +9,20 @@
 //   - Eigen::nbThreads() > 1 (the thread count the GEMMs use: Eigen::setNbThreads),
 //   - the caller is not already inside a parallel region (no nested teams),
 //   - rows * cols >= kMinParallelElements.
-// The threshold: starting and joining a team costs a few microseconds, about what one core takes
-// to stream 32768 floats through a cheap elementwise pass, so smaller passes (acting on a few
-// observations, the Pendulum-sized networks) stay serial. At the critic's widths (512 x 256 =
-// 131072) each pass is worth splitting, and the second thread also reads the columns that its own
-// GEMM thread has just written, which are in its core's cache.
+// The threshold (an estimate, not tuned): starting and joining a team costs a few microseconds, of
+// the order of one core's time for a cheap pass over 32768 floats (128 KiB), so smaller passes
+// (acting on a few observations, the Pendulum-sized networks) stay serial. At the critic's widths
+// (512 x 256 = 131072) each pass is worth splitting. The blocks also follow Eigen's GEMM, which
+// gives its thread i the i-th of t blocks of the product's columns (Parallelizer.h; it rounds the
+// block width down to a multiple of 4): with schedule(static), thread i here gets block i, so a
+// pass after a product mostly reads the columns the same thread has just written, in its cache.
 //
 // The caller's contract, which makes the result bit-identical to f(0, cols) at any thread count:
 // f(begin, count) touches only columns [begin, begin + count) of what it writes, and each column's
 // arithmetic does not depend on the others (per-column or elementwise work). Reductions across
 // columns (a bias gradient's row sums) must not be split by columns. f must not throw (an
-// exception cannot leave an OpenMP region). Nothing is allocated on the heap.
+// exception cannot leave an OpenMP region). Nothing is allocated on the heap. Several threads may
+// call it at once (each gets its own team, as with Eigen's GEMM).
 #pragma once
 
 #include <Eigen/Core>
