@@ -148,8 +148,8 @@ int main(int argc, char** argv) {
       {"actor91", network_gemms(simba_layers(91, 128, 1, 2, 6), kBatch)},
       {"tiny4", network_gemms(simba_layers(4, 64, 1, 1, 1), kBatch)},
       // bench_sac's cases: sac_paper obs 85, act 6; sac_small obs 3, act 1.
-      {"sac_paper", sac_update_gemms(simba_layers(85, 128, 1, 2, 6), simba_layers(91, 512, 2, 1, 1),
-                                     kBatch)},
+      {"sac_paper",
+       sac_update_gemms(simba_layers(85, 128, 1, 2, 6), simba_layers(91, 512, 2, 1, 1), kBatch)},
       {"sac_small",
        sac_update_gemms(simba_layers(3, 64, 1, 2, 1), simba_layers(4, 64, 1, 1, 1), kBatch)},
   };
