@@ -83,7 +83,8 @@ class CriticBench : public NetworkBench<CriticBench, simba::Critic<float>> {
         x_(simba_bench::random_matrix(c.obs_dim + c.act_dim, kBatch, 2)),
         y_(simba_bench::random_matrix(1, kBatch, 3)),
         dq_(1, kBatch) {
-    flops_ = simba_bench::critic_flops(c.obs_dim + c.act_dim, c.hidden, c.blocks, kBatch);
+    flops_ = simba_bench::network_flops(
+        simba_bench::simba_layers(c.obs_dim + c.act_dim, c.hidden, c.blocks, 1, 1), kBatch);
   }
 
   void forward() { benchmark::DoNotOptimize(net_.forward(x_).data()); }
@@ -111,8 +112,9 @@ class V2CriticBench : public NetworkBench<V2CriticBench, simba::SimbaV2Critic<fl
         x_(simba_bench::random_matrix(c.obs_dim + c.act_dim, kBatch, 2)),
         d_log_probs_(simba_bench::random_matrix(net_.atoms(), kBatch, 3)),
         d_q_(Mat::Zero(1, kBatch)) {
-    flops_ = simba_bench::simbav2_critic_flops(c.obs_dim + c.act_dim, c.hidden, c.blocks,
-                                               net_.atoms(), kBatch);
+    flops_ = simba_bench::network_flops(
+        simba_bench::simbav2_layers(c.obs_dim + c.act_dim, c.hidden, c.blocks, 1, net_.atoms()),
+        kBatch);
     // d loss / d log p = -t / B, t a softmax of random logits per sample.
     for (Index j = 0; j < kBatch; ++j) {
       auto col = d_log_probs_.col(j).array();
@@ -152,7 +154,8 @@ class ActorBench : public NetworkBench<ActorBench, simba::Actor<float>> {
         // d loss / d action = -w / B, d loss / d log pi = alpha / B (alpha = 0.01).
         d_action_(simba_bench::random_matrix(c.act_dim, kBatch, 7) / -static_cast<float>(kBatch)),
         d_log_prob_(Mat::Constant(1, kBatch, 0.01f / static_cast<float>(kBatch))) {
-    flops_ = simba_bench::actor_flops(c.obs_dim, c.hidden, c.blocks, c.act_dim, kBatch);
+    flops_ = simba_bench::network_flops(
+        simba_bench::simba_layers(c.obs_dim, c.hidden, c.blocks, 2, c.act_dim), kBatch);
   }
 
   void forward() { benchmark::DoNotOptimize(net_.forward(x_, noise_).data()); }

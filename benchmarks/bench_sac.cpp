@@ -54,10 +54,11 @@ void run_update(benchmark::State& state, SacCase c) {
   benchmark::DoNotOptimize(loss);
 
   const auto actor =
-      simba_bench::actor_flops(c.obs_dim, c.actor.hidden, c.actor.depth, c.act_dim, kBatch);
+      simba_bench::simba_layers(c.obs_dim, c.actor.hidden, c.actor.depth, 2, c.act_dim);
   const auto critic =
-      simba_bench::critic_flops(c.obs_dim + c.act_dim, c.critic.hidden, c.critic.depth, kBatch);
-  simba_bench::set_flop_counters(state, simba_bench::sac_update_flops(actor, critic));
+      simba_bench::simba_layers(c.obs_dim + c.act_dim, c.critic.hidden, c.critic.depth, 1, 1);
+  simba_bench::set_flop_counters(
+      state, simba_bench::total_flops(simba_bench::sac_update_gemms(actor, critic, kBatch)));
 }
 
 void run_v2_update(benchmark::State& state, Index obs_dim, Index act_dim) {
@@ -81,11 +82,12 @@ void run_v2_update(benchmark::State& state, Index obs_dim, Index act_dim) {
   }
   benchmark::DoNotOptimize(loss);
 
-  const auto actor = simba_bench::simbav2_actor_flops(obs_dim, config.actor.hidden,
-                                                      config.actor.blocks, act_dim, kBatch);
-  const auto critic = simba_bench::simbav2_critic_flops(
-      obs_dim + act_dim, config.critic.hidden, config.critic.blocks, config.support.atoms, kBatch);
-  simba_bench::set_flop_counters(state, simba_bench::sac_update_flops(actor, critic));
+  const auto actor =
+      simba_bench::simbav2_layers(obs_dim, config.actor.hidden, config.actor.blocks, 2, act_dim);
+  const auto critic = simba_bench::simbav2_layers(obs_dim + act_dim, config.critic.hidden,
+                                                  config.critic.blocks, 1, config.support.atoms);
+  simba_bench::set_flop_counters(
+      state, simba_bench::total_flops(simba_bench::sac_update_gemms(actor, critic, kBatch)));
 }
 
 }  // namespace

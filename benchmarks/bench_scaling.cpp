@@ -40,7 +40,9 @@ void critic_fwd_bwd(benchmark::State& state) {
   once();
   for (auto _ : state) once();
   simba_bench::set_flop_counters(
-      state, simba_bench::critic_flops(kInput, width, kBlocks, batch).forward_backward());
+      state,
+      simba_bench::network_flops(simba_bench::simba_layers(kInput, width, kBlocks, 1, 1), batch)
+          .forward_backward());
 }
 
 void gemms(benchmark::State& state, bool openblas) {

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <string>
 
+#include "product_lists.hpp"
 #include "simba/core/gemm_bf16.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
@@ -67,90 +68,21 @@ inline void apply_bf16_env() {
                               want ? "bf16 inputs, f32 accumulate (oneDNN matmul)" : "f32");
 }
 
-// --- FLOP counts. Only matrix products are counted: a product of an m x k and a k x n matrix is
-// 2*m*n*k FLOPs. For a Linear layer in -> out on a batch B:
-//   forward  Y = W X           2 * out * in * B
-//   backward dW += dY X^T      2 * out * in * B
-//            dX = W^T dY       2 * out * in * B   (not needed for the first layer of a network
-//                                                  trained on data: its input has no gradient)
-// Elementwise work (bias, ReLU, LayerNorm, tanh, AdamW) is not counted, so FLOP/s measures how
-// close a network gets to its GEMMs, and the same count serves the PyTorch comparison.
+// --- FLOP counts, from the product lists of product_lists.hpp.
 inline double linear_flops(Index in, Index out, Index batch) {
-  return 2.0 * static_cast<double>(in) * static_cast<double>(out) * static_cast<double>(batch);
-}
-
-// Forward products of a SimbaEncoder: embed in -> h, then per block h -> e*h -> h.
-inline double simba_encoder_forward_flops(Index in, Index hidden, Index blocks, Index batch,
-                                          Index expansion = 4) {
-  return linear_flops(in, hidden, batch) +
-         static_cast<double>(blocks) * 2.0 * linear_flops(hidden, expansion * hidden, batch);
+  return total_flops(forward_gemms({{in, out}}, batch));
 }
 
 // Matrix-product FLOPs of one forward and of the backward that trains it.
 struct NetworkFlops {
   double forward = 0;
-  double backward = 0;     // weight gradients of every layer + input gradients of all but the first
-  double first_layer = 0;  // forward FLOPs of the first layer (= its input gradient's FLOPs)
+  double backward = 0;  // weight gradients of every layer + input gradients of all but the first
   double forward_backward() const { return forward + backward; }
-  // Backward that also propagates to the network's input (SAC's actor loss through the critic).
-  double input_only_backward() const { return forward; }
 };
 
-// Critic: SimbaEncoder(in, h, blocks) + ValueHead(h -> 1).
-inline NetworkFlops critic_flops(Index in, Index hidden, Index blocks, Index batch) {
-  NetworkFlops f;
-  f.forward =
-      simba_encoder_forward_flops(in, hidden, blocks, batch) + linear_flops(hidden, 1, batch);
-  f.first_layer = linear_flops(in, hidden, batch);
-  f.backward = 2.0 * f.forward - f.first_layer;
-  return f;
-}
-
-// SimbaV2 critic: SimbaV2Encoder(in, h, blocks) (its embedder maps in + 1 -> h: the shift
-// feature) + HyperCategoricalValueHead (h -> h -> atoms). The projection, normalisations and
-// scalers are elementwise and not counted.
-inline NetworkFlops simbav2_critic_flops(Index in, Index hidden, Index blocks, Index atoms,
-                                         Index batch) {
-  NetworkFlops f;
-  f.forward = simba_encoder_forward_flops(in + 1, hidden, blocks, batch) +
-              linear_flops(hidden, hidden, batch) + linear_flops(hidden, atoms, batch);
-  f.first_layer = linear_flops(in + 1, hidden, batch);
-  f.backward = 2.0 * f.forward - f.first_layer;
-  return f;
-}
-
-// SimbaV2 actor: SimbaV2Encoder(in, h, blocks) + HyperTanhGaussianHead (two h -> h -> A branches).
-inline NetworkFlops simbav2_actor_flops(Index in, Index hidden, Index blocks, Index action_dim,
-                                        Index batch) {
-  NetworkFlops f;
-  f.forward = simba_encoder_forward_flops(in + 1, hidden, blocks, batch) +
-              2.0 * (linear_flops(hidden, hidden, batch) + linear_flops(hidden, action_dim, batch));
-  f.first_layer = linear_flops(in + 1, hidden, batch);
-  f.backward = 2.0 * f.forward - f.first_layer;
-  return f;
-}
-
-// Actor: SimbaEncoder(in, h, blocks) + TanhGaussianHead (two Linear h -> A).
-inline NetworkFlops actor_flops(Index in, Index hidden, Index blocks, Index action_dim,
-                                Index batch) {
-  NetworkFlops f;
-  f.forward = simba_encoder_forward_flops(in, hidden, blocks, batch) +
-              2.0 * linear_flops(hidden, action_dim, batch);
-  f.first_layer = linear_flops(in, hidden, batch);
-  f.backward = 2.0 * f.forward - f.first_layer;
-  return f;
-}
-
-// Matrix-product FLOPs of one Sac::update with one critic (what the update needs, not what a given
-// implementation happens to compute):
-//   actor step:  actor forward + critic forward + critic backward to its input (weights frozen)
-//                + actor backward
-//   critic step: actor forward on s' + target forward + critic forward + critic backward
-inline double sac_update_flops(const NetworkFlops& actor, const NetworkFlops& critic) {
-  const double actor_step =
-      actor.forward + critic.forward + critic.input_only_backward() + actor.backward;
-  const double critic_step = actor.forward + critic.forward + critic.forward_backward();
-  return actor_step + critic_step;
+inline NetworkFlops network_flops(const Layers& layers, Index batch) {
+  return {total_flops(forward_gemms(layers, batch)),
+          total_flops(backward_gemms(layers, batch, true))};
 }
 
 // Adds the counters every network benchmark reports: `FLOPS` (matrix-product FLOPs per second of

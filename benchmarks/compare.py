@@ -190,6 +190,12 @@ def median(values):
     return statistics.median(values) if values else None
 
 
+def round_median(rounds, threads, label, name, key="ms"):
+    """Median over the rounds run at `threads` of one item's `key` in the run `label`."""
+    return median([x["runs"][label].get(name, {}).get(key) for x in rounds
+                   if x["threads"] == threads])
+
+
 def fmt(v, digits=2):
     return "-" if v is None else f"{v:.{digits}f}"
 
@@ -256,8 +262,7 @@ def two_thread_table(names, rounds, builds, backends):
     at 2 threads divided by the same at 1 thread (medians over rounds). The GEMM set's ratio bounds
     the item's from below unless the rest of the item's work scales better than its GEMMs."""
     def med(threads, label, name):
-        return median([x["runs"][label].get(name, {}).get("ms") for x in rounds
-                       if x["threads"] == threads])
+        return round_median(rounds, threads, label, name)
 
     labels = [label for label in builds]
     header = (["item"] + [f"{label} 2t/1t" for label in labels] + ["torch 2t/1t"] +
@@ -455,8 +460,8 @@ def main():
     for threads in threads_list if names else []:
         rs = [x for x in rounds if x["threads"] == threads]
 
-        def med(label, name, key="ms"):
-            return median([x["runs"][label].get(name, {}).get(key) for x in rs])
+        def med(label, name, key="ms", threads=threads):
+            return round_median(rounds, threads, label, name, key)
 
         def best(label, name):
             vals = [x["runs"][label].get(name, {}).get("ms") for x in rs]

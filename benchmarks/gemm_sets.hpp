@@ -70,18 +70,6 @@ inline std::vector<Backend> gemm_backends() {
   return backends;
 }
 
-// C (m x n) = op(A) op(B) (+ C when accumulating), column-major, as the layers call them:
-// forward Y = W X (NN), weight gradient dW += dY X^T (NT), input gradient dX = W^T dY (TN).
-enum class Op { kNN, kNT, kTN };
-
-struct Gemm {
-  std::string name;
-  Op op;
-  Index m, n, k;
-  bool accumulate;
-  double flops() const { return 2.0 * static_cast<double>(m) * static_cast<double>(n) * k; }
-};
-
 // The operands of one GEMM, allocated once.
 struct Operands {
   Gemm g;
@@ -177,70 +165,6 @@ struct Operands {
     }
   }
 };
-
-using Layers = std::vector<std::pair<Index, Index>>;  // Linear layers (in, out), forward order
-
-// The forward products of a network made of these Linear layers, at the given batch.
-inline std::vector<Gemm> forward_gemms(const Layers& layers, Index batch) {
-  std::vector<Gemm> gemms;
-  for (std::size_t i = 0; i < layers.size(); ++i) {
-    const auto [in, out] = layers[i];
-    gemms.push_back({"fwd" + std::to_string(i), Op::kNN, out, batch, in, false});
-  }
-  return gemms;
-}
-
-// The backward products: with `weights`, every weight gradient and every input gradient but the
-// first layer's (training the network); without, every input gradient including the first's (a
-// frozen network differentiated to its input, as SAC's actor loss goes through the critic).
-inline std::vector<Gemm> backward_gemms(const Layers& layers, Index batch, bool weights) {
-  std::vector<Gemm> gemms;
-  for (std::size_t i = layers.size(); i-- > 0;) {
-    const auto [in, out] = layers[i];
-    if (weights) gemms.push_back({"dw" + std::to_string(i), Op::kNT, out, in, batch, true});
-    if (i > 0 || !weights)
-      gemms.push_back({"dx" + std::to_string(i), Op::kTN, in, batch, out, false});
-  }
-  return gemms;
-}
-
-// The GEMMs of one forward+backward of a network, as counted in bench_support.hpp. Parallel heads
-// are listed one after the other; their shapes, hence their costs, are the same as in the network.
-inline std::vector<Gemm> network_gemms(const Layers& layers, Index batch) {
-  std::vector<Gemm> gemms = forward_gemms(layers, batch);
-  for (Gemm& g : backward_gemms(layers, batch, true)) gemms.push_back(std::move(g));
-  return gemms;
-}
-
-// The GEMMs of one Sac::update with one critic, as bench_support.hpp's sac_update_flops counts
-// them: the actor step (actor forward, critic forward, critic backward to its input, actor
-// backward), then the critic step (actor forward on s', target forward, critic forward and
-// backward). The target's products have the critic's shapes.
-inline std::vector<Gemm> sac_update_gemms(const Layers& actor, const Layers& critic, Index batch) {
-  std::vector<Gemm> gemms;
-  auto add = [&](std::vector<Gemm> part) {
-    for (Gemm& g : part) gemms.push_back(std::move(g));
-  };
-  add(forward_gemms(actor, batch));
-  add(forward_gemms(critic, batch));
-  add(backward_gemms(critic, batch, false));
-  add(backward_gemms(actor, batch, true));
-  add(forward_gemms(actor, batch));
-  add(forward_gemms(critic, batch));
-  add(network_gemms(critic, batch));
-  return gemms;
-}
-
-// Linear layers of a SimBa encoder(in, hidden, blocks) and `heads` heads hidden -> head_out.
-inline Layers simba_layers(Index in, Index hidden, Index blocks, Index heads, Index head_out) {
-  Layers layers{{in, hidden}};
-  for (Index b = 0; b < blocks; ++b) {
-    layers.push_back({hidden, 4 * hidden});
-    layers.push_back({4 * hidden, hidden});
-  }
-  for (Index h = 0; h < heads; ++h) layers.push_back({hidden, head_out});
-  return layers;
-}
 
 // Eigen's, OpenBLAS's and oneDNN's (OpenMP's) thread counts.
 inline void set_gemm_threads(int threads) {
