@@ -235,7 +235,7 @@ class Sac {
     critic_in_.resize(obs_dim_ + act_dim_, batch);
     critic_in_.topRows(obs_dim_) = next_n;
     critic_in_.bottomRows(act_dim_) = next_a;
-    min_q_from(targets_, critic_in_);
+    min_q_from(targets_, critic_in_, /*train=*/false);
     const auto alpha_s = static_cast<Scalar>(alpha());
     const auto gamma = static_cast<Scalar>(*config_.gamma);
     target_.resize(1, batch);
@@ -365,12 +365,18 @@ class Sac {
   }
 
   // min_q_ (1 x B) = min over networks of their forward on x; argmin_ records which one.
-  void min_q_from(std::vector<std::unique_ptr<Critic<Scalar>>>& nets, const Matrix<Scalar>& x) {
+  // train = false (the target critics, never back-propagated): infer(), bit-identical to
+  // forward() without its training caches (no Linear input copies, no LayerNorm caches).
+  void min_q_from(std::vector<std::unique_ptr<Critic<Scalar>>>& nets, const Matrix<Scalar>& x,
+                  bool train = true) {
     const Index batch = x.cols();
-    min_q_ = nets[0]->forward(x);
+    const auto run = [&](Critic<Scalar>& net) -> const Matrix<Scalar>& {
+      return train ? net.forward(x) : net.infer(x);
+    };
+    min_q_ = run(*nets[0]);
     argmin_.setZero(1, batch);
     for (std::size_t i = 1; i < nets.size(); ++i) {
-      const Matrix<Scalar>& q = nets[i]->forward(x);
+      const Matrix<Scalar>& q = run(*nets[i]);
       for (Index j = 0; j < batch; ++j)
         if (q(0, j) < min_q_(0, j)) {
           min_q_(0, j) = q(0, j);
