@@ -3,10 +3,12 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -229,7 +231,18 @@ class ParameterStore {
   MatrixMap<Scalar> grad(Id id) { return table().grad(id); }
   ConstMatrixMap<Scalar> grad(Id id) const { return table().grad(id); }
 
-  void zero_grad() { grads().setZero(); }
+  // memset for float and double (all-zero bytes are +0, the same values as setZero): the programs
+  // compile this inline code at -O1 (examples/CMakeLists.txt), where setZero's std::fill stays a
+  // scalar store loop, 3% of the CPU of a SAC run with 64-wide MLPs at batch 100.
+  void zero_grad() {
+    Vector<Scalar>& g = grads();
+    if constexpr (std::is_floating_point_v<Scalar>) {
+      if (g.size() > 0)
+        std::memset(g.data(), 0, static_cast<std::size_t>(g.size()) * sizeof(Scalar));
+    } else {
+      g.setZero();
+    }
+  }
 
   // True when both stores have the same group names and shapes in the same order.
   bool same_layout(const ParameterStore& other) const {
