@@ -31,11 +31,12 @@ endif()
 
 # bench_gemm times oneDNN's dnnl_sgemm next to them (gemm_sets.hpp), linked directly whatever
 # SIMBA_USE_ONEDNN says. oneDNN is optional: without it bench_gemm has no onednn column.
-find_package(dnnl CONFIG QUIET)
-if(dnnl_FOUND)
+include(${PROJECT_SOURCE_DIR}/cmake/SimbaFindDnnl.cmake)
+simba_find_dnnl(simba_dnnl_found simba_dnnl_why)
+if(simba_dnnl_found)
   target_link_libraries(bench_gemm PRIVATE DNNL::dnnl)
   target_compile_definitions(bench_gemm PRIVATE SIMBA_BENCH_ONEDNN)
 else()
-  message(STATUS "simba: oneDNN not found: bench_gemm's onednn column and SIMBA_USE_ONEDNN "
-                 "unavailable (apt-get install libdnnl-dev)")
+  message(STATUS "simba: ${simba_dnnl_why}: bench_gemm's onednn column and SIMBA_USE_ONEDNN "
+                 "unavailable")
 endif()
