@@ -15,11 +15,14 @@
 // Usage errors (malformed or out-of-range flags, a run in the way, --steps below the resumed
 // checkpoint) exit with status 2, training errors with 1. Flags are parsed by CLI11, summary.json
 // is written by nlohmann/json; the library itself needs neither.
+#include <sched.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -29,6 +32,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <limits>
 #include <new>
@@ -37,14 +41,17 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <tuple>
 #include <type_traits>
 #include <utility>
 #include <vector>
 
 #include "presets.hpp"
+#include "run_directory.hpp"
 #include "simba/core/atomic_file.hpp"
 #include "simba/core/gemm_bf16.hpp"
+#include "simba/core/loadable_image.hpp"
 #include "simba/rl/agent_checkpoint.hpp"
 #include "simba/rl/critic_plasticity.hpp"
 #include "simba/rl/env_registry.hpp"
@@ -80,9 +87,12 @@ constexpr const char* kPlasticityHeader = "env_step,dormant_ratio,srank,feature_
 // it never changed: an endless loop), and the update count below 10^12 * 1024 < 2^53.
 constexpr std::int64_t kMaxSteps = 1'000'000'000'000;
 constexpr double kMaxReplayRatio = 1024;
-// Network widths up to 32 times the paper's largest (512) and depths far past its 4 blocks; a
-// SimBa block of width 16384 has 2^31 parameters, so the parameter count stays far from overflow.
-constexpr std::int64_t kMaxHidden = 16384;
+// Network widths up to 16 times the paper's largest (512) and depths far past its 4 blocks. A
+// SimBa block of width h has 8h^2 + 7h parameters and a network at most 2^31 - 1 (ParameterStore):
+// at 16384 one block is past that (8 * 2^28 = 2^31), so such a width was accepted here and refused
+// by every run; at 8192 one block has 2^29. More blocks of a large width can still pass the limit,
+// which the network's construction reports (status 1) naming the layer.
+constexpr std::int64_t kMaxHidden = 8192;
 constexpr std::int64_t kMaxBlocks = 64;
 constexpr std::int64_t kMaxBatch = std::int64_t{1} << 16;
 constexpr std::int64_t kMaxBuffer = std::int64_t{1} << 28;  // transitions
@@ -148,8 +158,10 @@ CLI::Validator integer_in(std::int64_t min, std::int64_t max) {
       [min, max, range](std::string& text) -> std::string {
         errno = 0;
         char* end = nullptr;
-        const long long v = std::strtoll(text.c_str(), &end, 10);
-        if (text.empty() || end != text.c_str() + text.size())
+        // strtoll skips leading white space; the whole text must be the number.
+        const bool blank = text.empty() || std::isspace(static_cast<unsigned char>(text[0]));
+        const long long v = blank ? 0 : std::strtoll(text.c_str(), &end, 10);
+        if (blank || end != text.c_str() + text.size())
           return "expects an integer in " + range + ", got '" + text + "'";
         if (errno == ERANGE || v < min || v > max) return "must be in " + range + ", got " + text;
         text = std::to_string(v);
@@ -167,9 +179,9 @@ CLI::Validator number_in(double min, double max) {
       [min, max, range](std::string& text) -> std::string {
         errno = 0;
         char* end = nullptr;
-        const double v = std::strtod(text.c_str(), &end);
-        if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE ||
-            !std::isfinite(v))
+        const bool blank = text.empty() || std::isspace(static_cast<unsigned char>(text[0]));
+        const double v = blank ? 0 : std::strtod(text.c_str(), &end);
+        if (blank || end != text.c_str() + text.size() || errno == ERANGE || !std::isfinite(v))
           return "expects a finite number in " + range + ", got '" + text + "'";
         if (v < min || v > max) return "must be in " + range + ", got " + text;
         char exact[40];
@@ -585,9 +597,11 @@ std::string format_duration(double seconds) {
 // kilobytes for the presets' 10 to 25 evaluations).
 class CsvLog {
  public:
-  // Keeps the rows of `previous` (the resumed run's file; none if it is empty) up to `last_step`,
-  // since a resumed run repeats the steps after its checkpoint and later rows would appear twice.
-  CsvLog(fs::path path, const char* header, const fs::path& previous, std::int64_t last_step)
+  // Keeps the rows of `previous` (the resumed run's file; none if it is empty) whose step `keep`
+  // accepts (keep_resumed_row), since a resumed run repeats the steps after its checkpoint and
+  // later rows would appear twice.
+  CsvLog(fs::path path, const char* header, const fs::path& previous,
+         const std::function<bool(std::int64_t)>& keep)
       : path_(std::move(path)), text_(std::string(header) + "\n") {
     std::ifstream in(previous);
     std::string line;
@@ -598,7 +612,7 @@ class CsvLog {
         continue;
       }
       if (line.empty()) continue;
-      if (std::strtoll(line.c_str(), nullptr, 10) <= last_step) text_ += line + "\n";
+      if (keep(std::strtoll(line.c_str(), nullptr, 10))) text_ += line + "\n";
     }
     write();
   }
@@ -617,18 +631,16 @@ class CsvLog {
 };
 
 // The checkpoint, through the same atomic writer as the other files (CheckpointWriter::save
-// writes through whatever sits at PATH.tmp). The scopes keep at most two copies of the image.
+// writes through whatever sits at PATH.tmp). Trainer::save_checkpoint(ostream) checks the image
+// with the loader first: a state it would refuse throws simba::UnsavableStateError and nothing is
+// written. The scopes keep at most two copies of the image.
 template <typename Trainer>
 void save_checkpoint(const Trainer& trainer, const fs::path& path) {
   std::string image;
   {
-    std::vector<unsigned char> bytes;
-    {
-      simba::CheckpointWriter w;
-      trainer.write(w);
-      bytes = w.bytes();
-    }
-    image.assign(bytes.begin(), bytes.end());
+    std::ostringstream stream;
+    trainer.save_checkpoint(stream);
+    image = stream.str();
   }
   simba::write_file_atomically(path.string(), image);
 }
@@ -737,9 +749,11 @@ bool same_directory(const fs::path& a, const fs::path& b) {
 template <typename Agent>
 int run(const Options& o, const RunConfig& rc, Agent& agent);
 int run_ppo(const Options& o, const RunConfig& rc);
+int effective_threads(std::int64_t requested);
 
 int run(const Options& o) {
-  const RunConfig rc = make_config(o);
+  RunConfig rc = make_config(o);
+  rc.threads = effective_threads(o.threads);
   if (o.bf16) {
     std::string why;
     if (simba::gemm::set_bf16(true, &why)) {
@@ -762,12 +776,40 @@ int run(const Options& o) {
   return run(o, rc, agent);
 }
 
-// The --algo whose trainer wrote the checkpoint `reader` holds ("" if none is known).
+// The --algo whose trainer wrote the checkpoint `reader` holds ("" if none is known). TD3 and DDPG
+// share their sections; DDPG is the configuration of simba::ddpg_config() (one critic, policy delay
+// 1, no target smoothing), read from the checkpoint's configuration section.
 std::string algo_of_checkpoint(const simba::CheckpointReader& reader) {
   if (reader.has_section("sac.config")) return "sac";
-  if (reader.has_section("td3.config")) return "td3 or ddpg";
   if (reader.has_section("simbav2_sac.config")) return "simbav2";
-  return "";
+  if (!reader.has_section("td3.config")) return "";
+  try {
+    simba::SectionReader r = reader.section("td3.config");
+    (void)r.read_string();  // scalar type
+    (void)r.read_i64();     // observation and action dimensions
+    (void)r.read_i64();
+    const std::uint64_t n = r.read_u64();
+    std::string critics, delay, noise;
+    for (std::uint64_t k = 0; k < n && k < 1000; ++k) {
+      const std::string key = r.read_string(), value = r.read_string();
+      if (key == "num_critics") critics = value;
+      if (key == "policy_delay") delay = value;
+      if (key == "target_noise") noise = value;
+    }
+    const simba::Td3Config ddpg = simba::ddpg_config();
+    const simba::ConfigFields fields = simba::td3_config_fields(ddpg);
+    const auto field = [&](const char* key) {
+      for (const auto& [k, v] : fields)
+        if (k == key) return v;
+      return std::string();
+    };
+    if (critics == field("num_critics") && delay == field("policy_delay") &&
+        noise == field("target_noise"))
+      return "ddpg";
+    return "td3";
+  } catch (const simba::CheckpointError&) {
+    return "td3 or ddpg";
+  }
 }
 
 // Loads the resumed run's checkpoint. A run of another algorithm is a usage error (status 2)
@@ -779,14 +821,83 @@ void load_resumed(Trainer& trainer, const fs::path& file, const std::string& alg
     trainer.load_checkpoint(file.string());
   } catch (const simba::CheckpointError& e) {
     if (e.kind() != simba::CheckpointError::Kind::kLayout) throw;
-    using Traits = simba::TrainerAgentTraits<typename Trainer::Agent>;
     const simba::CheckpointReader reader(file.string());
-    if (reader.has_section(std::string(Traits::kPrefix) + "config")) throw;
     const std::string theirs = algo_of_checkpoint(reader);
-    if (theirs.empty()) throw;
+    if (theirs.empty() || theirs == algo ||
+        (theirs == "td3 or ddpg" && algo != "sac" && algo != "simbav2"))
+      throw;
     throw UsageError("--resume " + file.parent_path().string() + " is a run of --algo " + theirs +
-                     ", not --algo " + algo + "; resume it with its --algo (" + e.what() + ")");
+                     ", not --algo " + algo + "; resume it with --algo " + theirs + " (" +
+                     e.what() + ")");
   }
+}
+
+// The hardware threads this process may run on (its CPU affinity), at least 1.
+int available_cores() {
+#if defined(__linux__)
+  cpu_set_t set;
+  if (sched_getaffinity(0, sizeof set, &set) == 0) return std::max(1, CPU_COUNT(&set));
+#endif
+  return std::max(1u, std::thread::hardware_concurrency());
+}
+
+// --threads capped at the cores this process may use: Eigen's OpenMP threads spin while they wait,
+// so more threads than cores fight over them (measured on 2 cores: 2 threads on loaded cores 10x
+// slower, 4 threads 100x).
+int effective_threads(std::int64_t requested) {
+  const int cores = available_cores();
+  if (requested <= cores) return static_cast<int>(requested);
+  std::fprintf(stderr,
+               "simba_sac: --threads %lld is more than the %d hardware threads this process may "
+               "use; using %d (more threads than cores spin against each other)\n",
+               static_cast<long long>(requested), cores, cores);
+  return cores;
+}
+
+// Claims the run directory `out` for this process (run_directory.hpp): a run already claimed by a
+// live process is a usage error naming it; a path that cannot be a directory is one too.
+void claim_run_directory(std::optional<simba_examples::RunDirectoryClaim>& claim,
+                         const fs::path& out) {
+  try {
+    claim.emplace(out);
+  } catch (const simba_examples::RunDirectoryBusy& e) {
+    throw UsageError(e.what());
+  } catch (const std::runtime_error& e) {
+    throw UsageError(std::string("--out ") + e.what());
+  }
+  // Notes, not progress: printed under --quiet too.
+  if (claim->stale_owner())
+    std::fprintf(stderr,
+                 "simba_sac: note: %s was claimed by a run that ended without releasing it (%s); "
+                 "taking it over\n",
+                 out.c_str(), claim->stale_owner()->c_str());
+  const int removed = simba_examples::remove_stale_temporaries(
+      out, {kCheckpointFile, kProgressFile, kSummaryFile, kPlasticityFile});
+  if (removed > 0)
+    std::fprintf(stderr,
+                 "simba_sac: note: removed %d temporary file(s) an interrupted write left in %s\n",
+                 removed, out.c_str());
+}
+
+// Whether a resumed run keeps the row of step `step` of the resumed directory's files, whose
+// checkpoint is at `until`: the rows before it, and the row at it if that was a regular evaluation
+// (a multiple of eval_every). A last row off that grid was the final evaluation of a run that
+// ended there (preview_report) and is not a row of the longer run.
+bool keep_resumed_row(std::int64_t step, std::int64_t until, std::int64_t eval_every) {
+  if (step < until) return true;
+  return step == until && (step == 0 || (eval_every > 0 && step % eval_every == 0));
+}
+
+// The message of a run stopped because its state can no longer be saved or resumed.
+std::string unsavable_message(const simba::UnsavableStateError& e, const fs::path& checkpoint,
+                              std::int64_t saved_step) {
+  return std::string("training stopped: ") + e.what() +
+         ". Too large a learning rate (--lr, --actor-lr, --critic-lr) makes losses or optimiser "
+         "moments overflow. " +
+         (saved_step >= 0 ? checkpoint.string() + " holds the last good state (env step " +
+                                std::to_string(saved_step) + ")"
+                          : std::string("No checkpoint was written (--checkpoint-every N saves "
+                                        "one every N steps)"));
 }
 
 // The run with an agent of either algorithm.
@@ -804,17 +915,14 @@ int run(const Options& o, const RunConfig& rc, Agent& agent) {
   const fs::path plasticity = out / kPlasticityFile;
   const fs::path summary = out / kSummaryFile;
 
-  // No run is lost by accident: only --resume continues and only --overwrite replaces the run in
-  // the output directory.
   const bool continues = !o.resume.empty() && same_directory(out, fs::path(o.resume));
   if (continues && o.overwrite)
     throw UsageError("--overwrite would replace the run that --resume " + o.resume +
                      " continues; give another --out to resume into, or drop --overwrite");
-  if (!continues && !o.overwrite && (exists_or_link(checkpoint) || exists_or_link(progress)))
-    throw UsageError(out.string() + " already holds a run (" +
-                     (exists_or_link(checkpoint) ? kCheckpointFile : kProgressFile) +
-                     "); continue it with --resume " + out.string() +
-                     ", or replace it with --overwrite");
+  // One run per directory: the claim is taken before anything is checked or written, and held
+  // until this process ends.
+  std::optional<simba_examples::RunDirectoryClaim> claim;
+  claim_run_directory(claim, out);
 
   // The trainer saves no checkpoint itself: the loop below does, through the atomic writer.
   simba::TrainerConfig tc = rc.trainer;
@@ -826,36 +934,56 @@ int run(const Options& o, const RunConfig& rc, Agent& agent) {
   const auto previous = [&](const char* file) {
     return o.resume.empty() ? fs::path() : fs::path(o.resume) / file;
   };
-  // Load and check before creating anything, so that a refused resume leaves no trace.
-  if (!o.resume.empty()) {
-    load_resumed(trainer, previous(kCheckpointFile), rc.algo);
-    if (trainer.env_steps() > p.steps)
-      throw UsageError(
-          (o.steps ? "--steps " + std::to_string(p.steps)
-                   : "the preset's " + std::to_string(p.steps) + " steps (no --steps given)") +
-          " is below the step of " + previous(kCheckpointFile).string() + " (" +
-          std::to_string(trainer.env_steps()) +
-          "); --steps is the total to reach, give at least that");
+  // No run is lost by accident: only --resume continues and only --overwrite replaces the run in
+  // the output directory. Load and check before writing anything, so that a refused run leaves no
+  // trace (the claim removes the directory it created).
+  try {
+    if (!continues && !o.overwrite && (exists_or_link(checkpoint) || exists_or_link(progress)))
+      throw UsageError(out.string() + " already holds a run (" +
+                       (exists_or_link(checkpoint) ? kCheckpointFile : kProgressFile) +
+                       "); continue it with --resume " + out.string() +
+                       ", or replace it with --overwrite");
+    if (!o.resume.empty()) {
+      load_resumed(trainer, previous(kCheckpointFile), rc.algo);
+      if (trainer.env_steps() > p.steps)
+        throw UsageError(
+            (o.steps ? "--steps " + std::to_string(p.steps)
+                     : "the preset's " + std::to_string(p.steps) + " steps (no --steps given)") +
+            " is below the step of " + previous(kCheckpointFile).string() + " (" +
+            std::to_string(trainer.env_steps()) +
+            "); --steps is the total to reach, give at least that");
+    }
+  } catch (...) {
+    claim->abandon();
+    throw;
   }
-  fs::create_directories(out);
   if (o.overwrite && !continues)
     for (const fs::path& old : {checkpoint, progress, summary, plasticity}) fs::remove(old);
   // A resumed run keeps the rows of the resumed directory's files up to its checkpoint.
   const std::int64_t kept_until = o.resume.empty() ? -1 : trainer.env_steps();
-  CsvLog progress_csv(progress, kProgressHeader, previous(kProgressFile), kept_until);
+  const auto keep = [&](std::int64_t step) {
+    return keep_resumed_row(step, kept_until, rc.trainer.eval_every);
+  };
+  CsvLog progress_csv(progress, kProgressHeader, previous(kProgressFile), keep);
   std::optional<CsvLog> plasticity_csv;
   if (o.log_plasticity)
-    plasticity_csv.emplace(plasticity, kPlasticityHeader, previous(kPlasticityFile), kept_until);
+    plasticity_csv.emplace(plasticity, kPlasticityHeader, previous(kPlasticityFile), keep);
   if (!o.resume.empty() && !o.quiet)
     std::printf("resumed %s at step %lld\n", previous(kCheckpointFile).c_str(),
                 static_cast<long long>(trainer.env_steps()));
   const bool tty = !o.quiet && ::isatty(STDOUT_FILENO);
+  // The step of the newest checkpoint in `checkpoint` (-1: none yet).
+  std::int64_t saved_step = continues ? trainer.env_steps() : -1;
+  const auto save = [&] {
+    save_checkpoint(trainer, checkpoint);
+    saved_step = trainer.env_steps();
+  };
 
   simba::CriticPlasticityOptions probe_options;
   probe_options.batch_size = p.sac.batch_size;
   double last_eval = trainer.has_report() ? trainer.last_report().eval_return_mean
                                           : std::numeric_limits<double>::quiet_NaN();
-  trainer.callbacks().on_report = [&](const simba::TrainingReport& r) {
+  const auto log_report = [&](const simba::TrainingReport& r) {
     std::ostringstream row;
     row << r.env_step << ',' << csv_number(r.wall_seconds) << ',' << csv_number(r.eval_return_mean)
         << ',' << csv_number(r.eval_return_std) << ',' << csv_number(r.critic_loss) << ','
@@ -889,6 +1017,9 @@ int run(const Options& o, const RunConfig& rc, Agent& agent) {
     }
     std::fflush(stdout);
   };
+  trainer.callbacks().on_report = log_report;
+  // A SIGINT or SIGTERM also ends an evaluation under way (TrainingInterrupted below).
+  trainer.callbacks().stop_requested = [] { return g_interrupted != 0; };
 
   std::signal(SIGINT, on_interrupt);
   std::signal(SIGTERM, on_interrupt);
@@ -896,37 +1027,67 @@ int run(const Options& o, const RunConfig& rc, Agent& agent) {
   // follows the current speed (warm-up steps are far cheaper than training steps).
   std::int64_t drawn_step = trainer.env_steps();
   double drawn_at = trainer.wall_seconds(), rate = 0;
-  while (trainer.env_steps() < p.steps && !g_interrupted) {
-    trainer.step();
-    // Where the trainer would save with checkpoint_every: after the step's evaluation.
-    if (rc.trainer.checkpoint_every > 0 && trainer.env_steps() % rc.trainer.checkpoint_every == 0)
-      save_checkpoint(trainer, checkpoint);
-    if (!tty) continue;
-    const double now = trainer.wall_seconds();
-    if (now < drawn_at + 0.25 && trainer.env_steps() != p.steps) continue;
-    const double recent = static_cast<double>(trainer.env_steps() - drawn_step) / (now - drawn_at);
-    rate = rate == 0 ? recent : 0.8 * rate + 0.2 * recent;
-    drawn_step = trainer.env_steps();
-    drawn_at = now;
-    char eval[32] = "-";
-    if (!std::isnan(last_eval)) std::snprintf(eval, sizeof eval, "%.1f", last_eval);
-    std::printf("\r\033[K%s  step %lld/%lld  %.0f steps/s  last eval %s  ETA %s", p.env.c_str(),
-                static_cast<long long>(trainer.env_steps()), static_cast<long long>(p.steps), rate,
-                eval,
-                format_duration(static_cast<double>(p.steps - trainer.env_steps()) / rate).c_str());
-    std::fflush(stdout);
+  try {
+    while (trainer.env_steps() < p.steps && !g_interrupted) {
+      try {
+        trainer.step();
+      } catch (const simba::TrainingInterrupted&) {
+        // The step is committed and its evaluation is not: the resumed run makes it first.
+        break;
+      }
+      // Where the trainer would save with checkpoint_every: after the step's evaluation.
+      if (rc.trainer.checkpoint_every > 0 && trainer.env_steps() % rc.trainer.checkpoint_every == 0)
+        save();
+      if (!tty) continue;
+      const double now = trainer.wall_seconds();
+      if (now < drawn_at + 0.25 && trainer.env_steps() != p.steps) continue;
+      const double recent =
+          static_cast<double>(trainer.env_steps() - drawn_step) / (now - drawn_at);
+      rate = rate == 0 ? recent : 0.8 * rate + 0.2 * recent;
+      drawn_step = trainer.env_steps();
+      drawn_at = now;
+      char eval[32] = "-";
+      if (!std::isnan(last_eval)) std::snprintf(eval, sizeof eval, "%.1f", last_eval);
+      std::printf(
+          "\r\033[K%s  step %lld/%lld  %.0f steps/s  last eval %s  ETA %s", p.env.c_str(),
+          static_cast<long long>(trainer.env_steps()), static_cast<long long>(p.steps), rate, eval,
+          format_duration(static_cast<double>(p.steps - trainer.env_steps()) / rate).c_str());
+      std::fflush(stdout);
+    }
+    if (tty) std::printf("\n");
+    if (g_interrupted) {
+      save();
+      std::fprintf(stderr,
+                   "interrupted at step %lld; checkpoint saved, continue with --resume %s\n",
+                   static_cast<long long>(trainer.env_steps()), out.c_str());
+      return 130;
+    }
+  } catch (const simba::UnsavableStateError& e) {
+    if (tty) std::printf("\n");
+    throw std::runtime_error(unsavable_message(e, checkpoint, saved_step));
   }
-  if (tty) std::printf("\n");
-  if (g_interrupted) {
-    save_checkpoint(trainer, checkpoint);
+  // The summary reports an evaluation of the final agent: the last regular one if it is at the
+  // end, else one made now and logged as the last row, without starting a new logging window (see
+  // keep_resumed_row).
+  simba::TrainingReport last;
+  try {
+    if (trainer.report_pending()) trainer.report();  // an interrupted run resumed to its end
+    if (trainer.has_report() && trainer.last_report().env_step == trainer.env_steps()) {
+      last = trainer.last_report();
+    } else {
+      trainer.check_state();
+      last = trainer.preview_report();
+      log_report(last);
+    }
+    save();
+  } catch (const simba::UnsavableStateError& e) {
+    throw std::runtime_error(unsavable_message(e, checkpoint, saved_step));
+  } catch (const simba::TrainingInterrupted&) {
+    save();
     std::fprintf(stderr, "interrupted at step %lld; checkpoint saved, continue with --resume %s\n",
                  static_cast<long long>(trainer.env_steps()), out.c_str());
     return 130;
   }
-  // The summary reports an evaluation of the final agent.
-  if (!(trainer.has_report() && trainer.last_report().env_step == trainer.env_steps()))
-    trainer.report();
-  save_checkpoint(trainer, checkpoint);
 
   // On LQR-D, also how the final deterministic policy compares with the exact optimum (its own
   // seed stream, after the checkpoint: training state is untouched).
@@ -939,7 +1100,6 @@ int run(const Options& o, const RunConfig& rc, Agent& agent) {
         rc.trainer.eval_episodes, simba::derive_seed(p.sac.seed, 4));
   }
 
-  const simba::TrainingReport& last = trainer.last_report();
   const double wall = trainer.wall_seconds();
   simba::write_file_atomically(summary.string(),
                                summary_json(rc, agent, last, trainer.env_steps(), wall, lqr));
@@ -998,10 +1158,14 @@ int run_ppo(const Options& o, const RunConfig& rc) {
   const fs::path checkpoint = out / kCheckpointFile;
   const fs::path progress = out / kProgressFile;
   const fs::path summary = out / kSummaryFile;
-  if (!o.overwrite && (exists_or_link(checkpoint) || exists_or_link(progress)))
+  std::optional<simba_examples::RunDirectoryClaim> claim;
+  claim_run_directory(claim, out);
+  if (!o.overwrite && (exists_or_link(checkpoint) || exists_or_link(progress))) {
+    claim->abandon();
     throw UsageError(out.string() + " already holds a run (" +
                      (exists_or_link(checkpoint) ? kCheckpointFile : kProgressFile) +
                      "); replace it with --overwrite");
+  }
   simba::Ppo<float> agent(simba::make_env(p.env), rc.ppo);
   std::vector<simba::AnyEnv> envs;
   for (simba::Index i = 0; i < rc.ppo.num_envs; ++i) envs.push_back(simba::make_env(p.env));
@@ -1009,10 +1173,9 @@ int run_ppo(const Options& o, const RunConfig& rc) {
   simba::AnyEnv eval_env = simba::make_env(p.env);
   simba::Rng eval_rng(simba::derive_seed(seed, 2));
 
-  fs::create_directories(out);
   if (o.overwrite)
     for (const fs::path& old : {checkpoint, progress, summary}) fs::remove(old);
-  CsvLog progress_csv(progress, kPpoProgressHeader, fs::path(), -1);
+  CsvLog progress_csv(progress, kPpoProgressHeader, fs::path(), [](std::int64_t) { return false; });
   const auto start = std::chrono::steady_clock::now();
   const auto seconds = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -1050,7 +1213,12 @@ int run_ppo(const Options& o, const RunConfig& rc) {
     const bool crossed = p.eval_every > 0 && agent.steps() / p.eval_every != before / p.eval_every;
     if (crossed || agent.steps() >= p.steps) report();
   }
-  simba::save_agent(checkpoint.string(), agent);
+  try {
+    simba::save_agent(checkpoint.string(), agent);
+  } catch (const simba::UnsavableStateError& e) {
+    throw std::runtime_error("training stopped at env step " + std::to_string(agent.steps()) +
+                             ": " + e.what());
+  }
   if (g_interrupted) {
     std::fprintf(stderr, "interrupted at step %lld; the agent is saved in %s\n",
                  static_cast<long long>(agent.steps()), checkpoint.c_str());
@@ -1096,6 +1264,28 @@ int run_ppo(const Options& o, const RunConfig& rc) {
   return 0;
 }
 
+// --config FILE must be a regular file: CLI11 would block reading a FIFO or a terminal and read a
+// directory as empty.
+void check_config_file(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    std::string file;
+    if (arg == "--config" && i + 1 < argc)
+      file = argv[i + 1];
+    else if (arg.compare(0, 9, "--config=") == 0)
+      file = arg.substr(9);
+    else
+      continue;
+    struct stat st {};
+    if (::stat(file.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+      throw UsageError("--config " + file + " is not a regular file (" +
+                       (S_ISDIR(st.st_mode)    ? "a directory"
+                        : S_ISFIFO(st.st_mode) ? "a pipe"
+                                               : "a device or socket") +
+                       "); give a file of flags");
+  }
+}
+
 int usage_error(const std::string& message) {
   std::fprintf(stderr, "simba_sac: %s\nrun 'simba_sac --help' for the options\n", message.c_str());
   return 2;
@@ -1108,6 +1298,7 @@ int main(int argc, char** argv) {
   CLI::App app("", "simba_sac");
   add_flags(app, options);
   try {
+    check_config_file(argc, argv);
     app.parse(argc, argv);
     (void)make_config(options);  // reports flag combinations the agent would refuse
   } catch (const CLI::CallForHelp&) {

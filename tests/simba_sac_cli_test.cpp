@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -107,7 +108,7 @@ TEST_F(SimbaSacCli, HelpPrintsTheUsageAndExitsZero) {
   EXPECT_EQ(r.status, 0);
   EXPECT_NE(r.out.find("--resume DIR"), std::string::npos);
   EXPECT_NE(r.out.find("--paper-sizes"), std::string::npos);
-  for (const char* part : {"--overwrite", "--config FILE", "--actor-hidden N", "[1, 16384]",
+  for (const char* part : {"--overwrite", "--config FILE", "--actor-hidden N", "[1, 8192]",
                            "[1, 2^28]", "[1, 1024]", "[0, 1024]", "[1, 10000]"})
     EXPECT_TRUE(contains(r.out, part)) << part << " in\n" << r.out;
   EXPECT_EQ(run("-h").out, r.out);
@@ -186,9 +187,9 @@ TEST_F(SimbaSacCli, OutOfRangeFlagsAreRefusedNamingTheFlagAndTheRange) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"--env pendulum --steps 20 --warmup 10 --replay-ratio 1e17",
        "--replay-ratio: must be in [0, 1024], got 1e17"},
-      {"--actor-hidden 2147483648", "--actor-hidden: must be in [1, 16384], got 2147483648"},
-      {"--actor-hidden 9223372036854775807", "--actor-hidden: must be in [1, 16384]"},
-      {"--critic-hidden 9223372036854775808", "--critic-hidden: must be in [1, 16384]"},
+      {"--actor-hidden 2147483648", "--actor-hidden: must be in [1, 8192], got 2147483648"},
+      {"--actor-hidden 9223372036854775807", "--actor-hidden: must be in [1, 8192]"},
+      {"--critic-hidden 9223372036854775808", "--critic-hidden: must be in [1, 8192]"},
       {"--batch 2147483648", "--batch: must be in [1, 65536]"},
       {"--buffer-size 2147483648", "--buffer-size: must be in [1, 2^28]"},
       {"--buffer-size 268435457", "--buffer-size: must be in [1, 2^28]"},
@@ -352,7 +353,7 @@ TEST_F(SimbaSacCli, ConfigFileSetsFlagsAndTheCommandLineWins) {
 
   const std::vector<std::pair<std::string, std::string>> bad = {
       {"stepz = 5\n", "stepz"},
-      {"actor-hidden = 2147483648\n", "--actor-hidden: must be in [1, 16384]"},
+      {"actor-hidden = 2147483648\n", "--actor-hidden: must be in [1, 8192]"},
       {"replay-ratio = 1e17\n", "--replay-ratio: must be in [0, 1024]"},
       {"quiet = 1\n", "takes no value or true | false, got '1'"},
       {"env = \"cartpole\"\n", "unknown environment 'cartpole'"}};
@@ -439,7 +440,8 @@ TEST_F(SimbaSacCli, Td3AndDdpgRunOnThePresetAndRecordTheAlgorithm) {
   // and writes nothing.
   const Result mixed = run(kTiny + " --steps 400 --resume " + dir("td3") + " --out " + dir("sac"));
   EXPECT_EQ(mixed.status, 2) << mixed.err;
-  EXPECT_TRUE(contains(mixed.err, "is a run of --algo td3 or ddpg, not --algo sac")) << mixed.err;
+  EXPECT_TRUE(contains(mixed.err, "is a run of --algo td3, not --algo sac")) << mixed.err;
+  EXPECT_TRUE(contains(mixed.err, "resume it with --algo td3")) << mixed.err;
   EXPECT_TRUE(contains(mixed.err, "this trainer's agent is sac")) << mixed.err;
   EXPECT_TRUE(contains(mixed.err, "'td3.*'")) << mixed.err;
   EXPECT_FALSE(fs::exists(dir_ / "sac"));
@@ -450,6 +452,15 @@ TEST_F(SimbaSacCli, Td3AndDdpgRunOnThePresetAndRecordTheAlgorithm) {
   EXPECT_EQ(json_value(ddpg_summary, "algo"), "\"ddpg\"");
   EXPECT_EQ(json_value(ddpg_summary, "num_critics"), "1");
   EXPECT_EQ(json_value(ddpg_summary, "policy_delay"), "1");
+
+  // TD3 and DDPG share their sections; each is told from the other by its configuration, and a
+  // resume with the other --algo names the right one (it once gave a config-field error).
+  const Result as_ddpg = run(kTiny + " --algo ddpg --steps 400 --resume " + dir("td3"));
+  EXPECT_EQ(as_ddpg.status, 2) << as_ddpg.err;
+  EXPECT_TRUE(contains(as_ddpg.err, "is a run of --algo td3, not --algo ddpg")) << as_ddpg.err;
+  const Result as_td3 = run(kTiny + " --algo td3 --steps 400 --resume " + dir("ddpg"));
+  EXPECT_EQ(as_td3.status, 2) << as_td3.err;
+  EXPECT_TRUE(contains(as_td3.err, "is a run of --algo ddpg, not --algo td3")) << as_td3.err;
 
   // A DDPG run resumed in a fresh process ends where an uninterrupted one does.
   ASSERT_EQ(run(kTiny + " --algo ddpg --steps 300 --out " + dir("straight")).status, 0);
@@ -710,6 +721,206 @@ TEST_F(SimbaSacCli, PlotScriptDrawsRunsAndAveragesSeedsOfOneLabel) {
   fs::remove(png);
   EXPECT_EQ(run("'" + png + "' " + dir("missing"), kPlotScript).status, 1);
   EXPECT_FALSE(fs::exists(png));
+}
+
+// Runs `program args` for each of `args` at once, in the background of one shell, and returns
+// their results in order (issue 23: a parameter sweep started together).
+std::vector<Result> run_together(const fs::path& dir, const std::vector<std::string>& args) {
+  std::string command;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string n = std::to_string(i);
+    command += "( timeout -k 5 300 '" + std::string(kExecutable) + "' " + args[i] + " >'" +
+               (dir / ("out" + n)).string() + "' 2>'" + (dir / ("err" + n)).string() +
+               "'; echo $? >'" + (dir / ("status" + n)).string() + "' ) & ";
+  }
+  command += "wait";
+  EXPECT_EQ(std::system(command.c_str()), 0);
+  std::vector<Result> results;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string n = std::to_string(i);
+    Result r;
+    r.status = std::stoi(slurp(dir / ("status" + n)));
+    r.out = slurp(dir / ("out" + n));
+    r.err = slurp(dir / ("err" + n));
+    results.push_back(r);
+  }
+  return results;
+}
+
+// Three runs of a sweep into one directory once all exited 0, and the directory held one of them.
+TEST_F(SimbaSacCli, ASweepIntoOneDirectoryLeavesOneRunAndTwoRefusals) {
+  std::vector<std::string> args;
+  for (const char* lr : {"0.001", "0.002", "0.003"})
+    args.push_back(kTiny + " --steps 1500 --lr " + lr + " --out " + dir("sweep"));
+  const std::vector<Result> results = run_together(dir_, args);
+  int finished = 0, refused = 0;
+  std::string lr_of_winner;
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    if (results[i].status == 0) {
+      ++finished;
+    } else {
+      EXPECT_EQ(results[i].status, 2) << results[i].err;
+      EXPECT_TRUE(contains(results[i].err,
+                           (dir_ / "sweep").string() + " is in use by another run (process "))
+          << results[i].err;
+      EXPECT_TRUE(contains(results[i].err, "give another --out")) << results[i].err;
+      ++refused;
+    }
+  }
+  EXPECT_EQ(finished, 1);
+  EXPECT_EQ(refused, 2);
+  const std::string summary = slurp(dir_ / "sweep" / "summary.json");
+  EXPECT_EQ(json_value(summary, "env_steps"), "1500");
+  EXPECT_EQ(lines(slurp(dir_ / "sweep" / "progress.csv")).size(), 17u);
+  EXPECT_FALSE(fs::exists(dir_ / "sweep" / ".simba_run.lock")) << "the claim ends with its run";
+
+  // Three directories: three complete runs.
+  args.clear();
+  for (const char* seed : {"4", "5", "6"})
+    args.push_back(kTiny + " --steps 300 --seed " + seed + " --out " +
+                   dir(std::string("s") + seed));
+  for (const Result& r : run_together(dir_, args)) EXPECT_EQ(r.status, 0) << r.err;
+  for (const char* seed : {"4", "5", "6"})
+    EXPECT_EQ(json_value(slurp(dir_ / (std::string("s") + seed) / "summary.json"), "env_steps"),
+              "300");
+}
+
+// The claim of a run that was killed is stale: the kernel released its lock, so the next run
+// takes it over, and removes the temporaries the killed run's atomic writes left.
+TEST_F(SimbaSacCli, AClaimLeftByAKilledRunIsTakenOverAndItsTemporariesRemoved) {
+  const fs::path run_dir = dir_ / "run";
+  fs::create_directories(run_dir);
+  std::ofstream(run_dir / ".simba_run.lock") << "process 999999, started 2026-01-01 00:00:00 UTC\n";
+  for (const char* tmp :
+       {"checkpoint.simba.tmp.00000000deadbeef", "progress.csv.tmp.0000000000000001"})
+    std::ofstream(run_dir / tmp) << "partial";
+  std::ofstream(run_dir / "notes.tmp.1") << "not ours";
+  const Result r = run(kTiny + " --steps 200 --out " + dir("run"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(contains(r.err, "ended without releasing it (process 999999")) << r.err;
+  EXPECT_TRUE(contains(r.err, "removed 2 temporary file(s)")) << r.err;
+  EXPECT_FALSE(fs::exists(run_dir / "checkpoint.simba.tmp.00000000deadbeef"));
+  EXPECT_TRUE(fs::exists(run_dir / "notes.tmp.1")) << "only simba_sac's own temporaries";
+
+  // A real SIGKILL: the next run is not refused as busy (the run in the way is reported as such).
+  const std::string command = "timeout -s KILL 2 '" + std::string(kExecutable) + "' " + kTiny +
+                              " --steps 1000000 --out " + dir("killed") + " >/dev/null 2>&1";
+  (void)std::system(command.c_str());
+  const Result after = run(kTiny + " --steps 200 --overwrite --out " + dir("killed"));
+  EXPECT_EQ(after.status, 0) << after.err;
+  EXPECT_FALSE(contains(after.err, "in use")) << after.err;
+}
+
+// Paths that cannot be a run directory are named with the system's reason, not "already holds a
+// run".
+TEST_F(SimbaSacCli, AnUnusableOutputDirectoryIsRefusedWithTheSystemsReason) {
+  fs::create_symlink("loop_b", dir_ / "loop_a");
+  fs::create_symlink("loop_a", dir_ / "loop_b");
+  Result r = run(kTiny + " --steps 100 --out " + dir("loop_a"));
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "symbolic links")) << r.err;
+  EXPECT_FALSE(contains(r.err, "already holds a run")) << r.err;
+
+  r = run(kTiny + " --steps 100 --out " + dir(std::string(300, 'x')));
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "too long")) << r.err;
+  EXPECT_FALSE(contains(r.err, "already holds a run")) << r.err;
+
+  std::ofstream(dir_ / "file") << "x";
+  r = run(kTiny + " --steps 100 --out " + dir("file"));
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "not a directory")) << r.err;
+}
+
+TEST_F(SimbaSacCli, ConfigFromAPipeOrADirectoryIsRefusedInsteadOfHanging) {
+  const fs::path fifo = dir_ / "flags.fifo";
+  ASSERT_EQ(std::system(("mkfifo '" + fifo.string() + "'").c_str()), 0);
+  Result r = run(kTiny + " --config '" + fifo.string() + "' --out " + dir("never"));
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "is not a regular file (a pipe)")) << r.err;
+  r = run(kTiny + " --config=" + dir_.string() + " --out " + dir("never"));
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "(a directory)")) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "never"));
+}
+
+TEST_F(SimbaSacCli, NumbersWithWhiteSpaceAreRefusedOnEitherSide) {
+  for (const char* flag : {"--steps ' 12'", "--steps '12 '", "--lr ' 0.1'", "--lr '0.1 '"}) {
+    const Result r = run(kTiny + " " + flag + " --out " + dir("never"));
+    EXPECT_EQ(r.status, 2) << flag;
+    EXPECT_TRUE(contains(r.err, "expects ")) << flag << ": " << r.err;
+  }
+}
+
+TEST_F(SimbaSacCli, ThreadsBeyondTheCoresAreCappedWithAWarning) {
+  const Result r = run(kTiny + " --steps 100 --threads 1024 --out " + dir("run"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(contains(r.err, "--threads 1024 is more than the")) << r.err;
+  const std::string threads = json_value(slurp(dir_ / "run" / "summary.json"), "threads");
+  EXPECT_LT(std::stoi(threads), 1024);
+  EXPECT_GE(std::stoi(threads), 1);
+}
+
+// A run whose state overflows (learning rate 1: the second moments reach inf) stops with status 1
+// and a message naming the state, and never leaves a checkpoint its own --resume refuses.
+TEST_F(SimbaSacCli, ARunWhoseStateOverflowsStopsAndKeepsItsLastGoodCheckpoint) {
+  const std::string flags = "--env pendulum --lr 1 --steps 3000 --quiet --checkpoint-every 1000";
+  const Result r = run(flags + " --out " + dir("run"));
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_TRUE(contains(r.err, "training stopped: cannot save the sac trainer's state at env step"))
+      << r.err;
+  EXPECT_TRUE(contains(r.err, "must be finite")) << r.err;
+  EXPECT_TRUE(contains(r.err, "holds the last good state (env step")) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "run" / "summary.json"));
+  // Whatever checkpoint it kept loads: the resume fails the same way, not at loading.
+  const Result resumed = run("--lr 1 --steps 4000 --quiet --resume " + dir("run"));
+  EXPECT_EQ(resumed.status, 1) << resumed.err;
+  EXPECT_TRUE(contains(resumed.err, "training stopped: cannot save")) << resumed.err;
+  // The loader's errors name the file ("checkpoint '<path>': ..."): it loaded.
+  EXPECT_FALSE(contains(resumed.err, "checkpoint '" + (dir_ / "run" / "checkpoint.simba").string()))
+      << resumed.err;
+}
+
+// A run that ends between evaluations and is resumed to a later end logs the same file as one run
+// to that end: the last row of the short run (its final evaluation) is not a row of the longer
+// one, and the next row's losses average the same window.
+TEST_F(SimbaSacCli, AResumeFromAnEndBetweenEvaluationsLogsTheSameFile) {
+  ASSERT_EQ(run(kTiny + " --steps 400 --out " + dir("straight")).status, 0);
+  ASSERT_EQ(run(kTiny + " --steps 250 --out " + dir("split")).status, 0);
+  const auto short_rows = lines(slurp(dir_ / "split" / "progress.csv"));
+  ASSERT_EQ(fields(short_rows.back())[0], "250") << "the short run's final evaluation";
+  ASSERT_EQ(run(kTiny + " --steps 400 --resume " + dir("split")).status, 0);
+  const auto rows_a = lines(slurp(dir_ / "straight" / "progress.csv"));
+  const auto rows_b = lines(slurp(dir_ / "split" / "progress.csv"));
+  ASSERT_EQ(rows_b.size(), rows_a.size());
+  for (std::size_t i = 0; i < rows_a.size(); ++i) {
+    auto fa = fields(rows_a[i]), fb = fields(rows_b[i]);
+    ASSERT_EQ(fa.size(), fb.size());
+    if (i > 0) fa[1] = fb[1] = fa[9] = fb[9] = "";
+    EXPECT_EQ(fa, fb) << "row " << i;
+  }
+  EXPECT_EQ(json_value(slurp(dir_ / "straight" / "summary.json"), "parameter_checksum"),
+            json_value(slurp(dir_ / "split" / "summary.json"), "parameter_checksum"));
+}
+
+// SIGINT in a long evaluation is acted on at once: the run saves and exits 130, and the resumed
+// run makes the interrupted evaluation first.
+TEST_F(SimbaSacCli, AnInterruptInALongEvaluationIsActedOnAtOnce) {
+  // Each of the 10,000 episodes of the step-0 evaluation acts 200 times with a 256-wide actor.
+  const std::string flags = kTiny + " --steps 100 --eval-episodes 10000 --actor-hidden 256";
+  const auto start = std::chrono::steady_clock::now();
+  const std::string command = "timeout --preserve-status -s INT 3 '" + std::string(kExecutable) +
+                              "' " + flags + " --out " + dir("run") + " >/dev/null 2>'" +
+                              (dir_ / "err.txt").string() + "'";
+  const int raw = std::system(command.c_str());
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_TRUE(WIFEXITED(raw));
+  EXPECT_EQ(WEXITSTATUS(raw), 130) << slurp(dir_ / "err.txt");
+  EXPECT_LT(seconds, 12) << "the evaluation takes minutes; the interrupt must not wait for it";
+  EXPECT_TRUE(contains(slurp(dir_ / "err.txt"), "interrupted at step 0; checkpoint saved"));
+  const simba::CheckpointReader checkpoint((dir_ / "run" / "checkpoint.simba").string());
+  EXPECT_TRUE(checkpoint.has_section("trainer.state"));
 }
 
 }  // namespace

@@ -31,6 +31,7 @@
 #include "simba/core/checkpoint.hpp"
 #include "simba/core/checkpoint_archive.hpp"
 #include "simba/core/crc32.hpp"
+#include "simba/core/loadable_image.hpp"
 #include "simba/core/network_checkpoint.hpp"
 #include "simba/core/types.hpp"
 #include "simba/optim/adamw_checkpoint.hpp"
@@ -117,23 +118,34 @@ void crc32_add_critics(std::uint32_t& crc, const Agent& agent) {
 template <typename Agent>
 struct AgentCheckpointTraits;
 
+namespace detail {
+// The agent's image, checked by its own loader (core/loadable_image.hpp): UnsavableStateError for
+// a state load_agent would refuse (a parameter or optimiser moment no longer finite, a counter past
+// its bound).
+template <class Agent, class Traits>
+CheckpointWriter loadable_agent_image(const Agent& agent) {
+  CheckpointWriter w;
+  Traits::write(w, agent);
+  require_loadable(w, "agent", [&](const CheckpointReader& r) { (void)Traits::read(r, agent); });
+  return w;
+}
+}  // namespace detail
+
 // Saves the agent alone (no replay buffer or training loop state) atomically to `path`: enough to
-// act, evaluate or keep training with a fresh buffer.
+// act, evaluate or keep training with a fresh buffer. A state that load_agent would refuse is not
+// written: UnsavableStateError, and `path` keeps what it held.
 template <class Agent, class Traits = AgentCheckpointTraits<Agent>,
           class = typename Traits::CheckpointState>
 void save_agent(const std::string& path, const Agent& agent) {
-  CheckpointWriter w;
-  Traits::write(w, agent);
-  w.save(path);
+  detail::loadable_agent_image<Agent, Traits>(agent).save(path);
 }
 
-// The same image written at `out`'s current position (CheckpointError kIo if the stream fails).
+// The same image written at `out`'s current position (CheckpointError kIo if the stream fails;
+// UnsavableStateError, with nothing written, as above).
 template <class Agent, class Traits = AgentCheckpointTraits<Agent>,
           class = typename Traits::CheckpointState>
 void save_agent(std::ostream& out, const Agent& agent) {
-  CheckpointWriter w;
-  Traits::write(w, agent);
-  w.write(out);
+  detail::loadable_agent_image<Agent, Traits>(agent).write(out);
 }
 
 // Loads what save_agent (or a Trainer checkpoint) wrote into an agent of the same configuration.

@@ -22,6 +22,7 @@
 #include "simba/core/checkpoint.hpp"
 #include "simba/core/checkpoint_archive.hpp"
 #include "simba/core/error.hpp"
+#include "simba/core/loadable_image.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
 #include "simba/rl/agent_checkpoint.hpp"
@@ -163,6 +164,17 @@ struct TrainerCallbacks {
   std::function<void(const TrainingReport&)> on_report;
   std::function<void(const EpisodeReport&)> on_episode;
   std::function<void(const std::string& path)> on_checkpoint;
+  // Polled at every step of an evaluation episode; when it returns true the evaluation stops with
+  // TrainingInterrupted (e.g. a SIGINT flag, so that a long evaluation does not delay it).
+  std::function<bool()> stop_requested;
+};
+
+// Thrown by an evaluation that stop_requested ended. The step that led to it is committed and its
+// report is not: the trainer evaluates that step again before the next one (see step()), so a
+// checkpoint saved now resumes into the same run.
+class TrainingInterrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 // Seeds of the loop's engines, derived from the agent's seed with SplitMix64 so that the streams
@@ -316,9 +328,13 @@ class Trainer {
   // the reset engines, the held action, the buffer, the counters, the episode and the training
   // environment (restored from a copy taken before the step; see kEnvRollback). The updates that
   // follow a committed transition work on validated data (Sac::update has the strong guarantee).
+  //
+  // An evaluation that is due and was not made (interrupted, see TrainingInterrupted; or a run
+  // resumed from a checkpoint saved in between) is made first.
   void step() {
     if (loop_.env_steps == 0 && config_.eval_at_start && config_.eval_every > 0 && !loop_.started)
       report();
+    if (report_pending()) report();
     loop_.started = true;
     const bool warm = loop_.env_steps < agent_.config().warmup_steps;
     transition(warm);
@@ -342,8 +358,15 @@ class Trainer {
   static constexpr bool kEnvRollback =
       std::is_copy_constructible_v<Env> && std::is_copy_assignable_v<Env>;
 
+  // Whether the evaluation of the current step is due and has not been made (see step()).
+  bool report_pending() const {
+    return config_.eval_every > 0 && loop_.env_steps > 0 &&
+           loop_.env_steps % config_.eval_every == 0 &&
+           !(loop_.has_report && loop_.last_report.env_step == loop_.env_steps);
+  }
+
   // Runs eval_episodes deterministic episodes on the evaluation env. Changes nothing the training
-  // depends on.
+  // depends on. Throws TrainingInterrupted when callbacks().stop_requested says so.
   EvalResult evaluate() {
     Rng rng(derive_seed(agent_.config().seed, 3));
     EvalResult result;
@@ -351,6 +374,11 @@ class Trainer {
       Eigen::VectorXd obs = eval_env_.reset(rng);
       double total = 0;
       for (;;) {
+        if (callbacks_.stop_requested && callbacks_.stop_requested())
+          throw TrainingInterrupted("Trainer::evaluate: stopped at env step " +
+                                    std::to_string(loop_.env_steps) + ", in evaluation episode " +
+                                    std::to_string(e + 1) + " of " +
+                                    std::to_string(config_.eval_episodes));
         const envs::StepResult r = eval_env_.step(agent_.act(obs, true));
         total += r.reward;
         if (r.terminated || r.truncated) break;
@@ -367,8 +395,24 @@ class Trainer {
   }
 
   // Evaluates, builds the report of the window since the previous one, calls on_report and starts
-  // a new window.
+  // a new window. The state is checked first (check_state()): a run whose state is no longer
+  // representable stops here with UnsavableStateError, before a report or checkpoint of it.
   TrainingReport report() {
+    check_state();
+    TrainingReport rep = preview_report();
+    loop_.last_report = rep;
+    loop_.has_report = true;
+    loop_.window = TrainerWindowSums{};
+    start_rate_window();
+    if (callbacks_.on_report) callbacks_.on_report(rep);
+    return rep;
+  }
+
+  // The report() an evaluation now would give, without making it one: the window goes on, nothing
+  // is stored and on_report is not called. For a last evaluation at the end of a run that is not on
+  // the eval_every grid: a checkpoint saved after it, resumed to a later end, logs the same windows
+  // as one run to that end.
+  TrainingReport preview_report() {
     const EvalResult eval = evaluate();
     const auto now = Clock::now();
     const double window_s = seconds(window_start_, now);
@@ -406,12 +450,26 @@ class Trainer {
         window_s > 0 ? static_cast<double>(loop_.env_steps - rate_start_steps_) / window_s : 0;
     rep.updates_per_s =
         window_s > 0 ? static_cast<double>(agent_.updates() - rate_start_updates_) / window_s : 0;
-    loop_.last_report = rep;
-    loop_.has_report = true;
-    loop_.window = TrainerWindowSums{};
-    start_rate_window();
-    if (callbacks_.on_report) callbacks_.on_report(rep);
     return rep;
+  }
+
+  // Checks that the agent and the loop state (not the environment and the replay buffer, which
+  // step() validates as they come in) would pass load_checkpoint: UnsavableStateError naming the
+  // state and the env step otherwise (e.g. an optimiser's second moment or the logged critic loss
+  // overflowed to inf after too large a learning rate). Changes nothing.
+  void check_state() const {
+    CheckpointWriter w;
+    Traits::write(w, agent_);
+    TrainerLoopState loop = loop_state();
+    CheckpointOutArchive out(w);
+    describe(out, loop, state_shape());
+    require_loadable(w, state_description(), [&](const CheckpointReader& r) {
+      (void)Traits::read(r, agent_);
+      TrainerLoopState staged;
+      CheckpointInArchive in(r);
+      describe(in, staged, state_shape());
+      in.finish();
+    });
   }
 
   // --- Checkpoints. A trainer checkpoint holds the agent (TrainerAgentTraits<Agent>::write:
@@ -419,17 +477,22 @@ class Trainer {
   // replay-ratio accumulator, the trainer's and the reset engines, the current observation and
   // episode, the logging window, the training env's state and the replay buffer (contents,
   // position, size). Saving is atomic (CheckpointWriter::save).
+  // A state that load_checkpoint would refuse is not written (UnsavableStateError; `path` keeps
+  // what it held).
   void save_checkpoint(const std::string& path) const {
     CheckpointWriter w;
     write(w);
+    require_loadable(w, state_description(), [&](const CheckpointReader& r) { verify(r); });
     w.save(path);
     if (callbacks_.on_checkpoint) callbacks_.on_checkpoint(path);
   }
 
-  // The same image written at `out`'s current position (CheckpointError kIo if the stream fails).
+  // The same image written at `out`'s current position (CheckpointError kIo if the stream fails;
+  // UnsavableStateError, with nothing written, as above).
   void save_checkpoint(std::ostream& out) const {
     CheckpointWriter w;
     write(w);
+    require_loadable(w, state_description(), [&](const CheckpointReader& r) { verify(r); });
     w.write(out);
   }
 
@@ -460,28 +523,17 @@ class Trainer {
 
   // Restores from a verified checkpoint (a file, stream or memory buffer) with the same guarantee.
   void load(const CheckpointReader& reader) {
-    static_assert(has_env_checkpoint_v<Env>,
-                  "checkpoints need an EnvCheckpoint specialisation for the environment type");
-    check_agent_kind(reader);
-    typename Traits::CheckpointState agent_state = Traits::read(reader, agent_);
-    TrainerLoopState loop;
-    {
-      CheckpointInArchive in(reader);
-      describe(in, loop, state_shape());
-      in.finish();
-    }
-    SectionReader env_section = reader.section("trainer.env");
-    auto env_state = EnvCheckpoint<Env>::read(env_section, train_env_);
-    env_section.expect_end();
-    auto replay = read_replay_buffer(reader, "trainer.replay", buffer_);
-
-    Traits::apply(agent_, agent_state);
-    EnvCheckpoint<Env>::apply(train_env_, env_state);
-    apply_replay_buffer(buffer_, replay);
-    set_loop_state(std::move(loop));
+    Staged staged = stage(reader);
+    Traits::apply(agent_, staged.agent);
+    EnvCheckpoint<Env>::apply(train_env_, staged.env);
+    apply_replay_buffer(buffer_, staged.replay);
+    set_loop_state(std::move(staged.loop));
     session_start_ = Clock::now();
     start_rate_window();
   }
+
+  // Everything load() checks, without loading: throws what load() would throw, changes nothing.
+  void verify(const CheckpointReader& reader) const { (void)stage(reader); }
 
   // --- State.
   // The loop's own state as saved in checkpoints.
@@ -519,6 +571,37 @@ class Trainer {
   using Stats = std::decay_t<decltype(std::declval<Agent&>().update(
       std::declval<const typename ReplayBuffer<Scalar>::Batch&>()))>;
   static constexpr bool kActorCount = detail::has_actor_updated_stat<Stats>::value;
+
+  // What load() reads and validates before assigning any of it.
+  struct Staged {
+    typename Traits::CheckpointState agent;
+    TrainerLoopState loop;
+    typename EnvCheckpoint<Env>::State env;
+    ReplayBufferState<Scalar> replay;
+  };
+
+  Staged stage(const CheckpointReader& reader) const {
+    static_assert(has_env_checkpoint_v<Env>,
+                  "checkpoints need an EnvCheckpoint specialisation for the environment type");
+    check_agent_kind(reader);
+    typename Traits::CheckpointState agent_state = Traits::read(reader, agent_);
+    TrainerLoopState loop;
+    {
+      CheckpointInArchive in(reader);
+      describe(in, loop, state_shape());
+      in.finish();
+    }
+    SectionReader env_section = reader.section("trainer.env");
+    auto env_state = EnvCheckpoint<Env>::read(env_section, train_env_);
+    env_section.expect_end();
+    auto replay = read_replay_buffer(reader, "trainer.replay", buffer_);
+    return Staged{std::move(agent_state), std::move(loop), std::move(env_state), std::move(replay)};
+  }
+
+  std::string state_description() const {
+    return std::string(Traits::kName) + " trainer's state at env step " +
+           std::to_string(loop_.env_steps);
+  }
 
   // A checkpoint without this agent's configuration section but with another's was saved by a
   // trainer of another algorithm: refused with a message naming both (CheckpointError kLayout).
