@@ -439,7 +439,7 @@ TEST(TrainerBounds, EvalEpisodesBeyondTheLimitAreRefusedNotTruncated) {
 // [x, t], reward -x^2, truncated after 7 steps.
 class FaultyEnv {
  public:
-  enum Fault { kNone, kNanReward, kHugeObservation };
+  enum Fault { kNone, kNanReward, kHugeObservation, kNanReset };
   explicit FaultyEnv(std::shared_ptr<Fault> fault) : fault_(std::move(fault)) {}
   Index observation_dim() const { return 2; }
   Index action_dim() const { return 1; }
@@ -449,6 +449,7 @@ class FaultyEnv {
     t_ = 0;
     x_ = uniform(rng, -1.0, 1.0);
     write();
+    if (*fault_ == kNanReset) obs_[0] = std::numeric_limits<double>::quiet_NaN();
     return obs_;
   }
   envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action) {
@@ -574,6 +575,70 @@ TEST(TrainerBounds, ARefusedStepLeavesTheTrainerItsAgentAndTheEnvironmentUnchang
   t.train(40);
   reference.train(40);
   expect_same(snapshot(t), snapshot(reference));
+}
+
+// An environment whose reset() returned NaN was reported by the agent's RSNorm at the next step,
+// with the episode's last transition already stored. The reset is now checked before the step
+// commits, and the message names it.
+TEST(TrainerBounds, ANonFiniteResetIsRefusedNamingTheResetAndLeavesTheTrainerUnchanged) {
+  SacConfig c = tiny_sac_config();
+  c.warmup_steps = 10;
+  const auto fault = std::make_shared<FaultyEnv::Fault>(FaultyEnv::kNone);
+  const auto never = std::make_shared<FaultyEnv::Fault>(FaultyEnv::kNone);
+  Sac<float> agent(2, 1, c), reference_agent(2, 1, c);
+  Trainer<FaultyEnv> t(agent, FaultyEnv(fault), FaultyEnv(never), quiet_loop());
+  Trainer<FaultyEnv> reference(reference_agent, FaultyEnv(never), FaultyEnv(never), quiet_loop());
+  for (const std::int64_t end : {6, 13}) {  // the steps before the 7-step episodes' last ones
+    t.train(end);
+    reference.train(end);
+    const TrainerSnapshot before = snapshot(t);
+    *fault = FaultyEnv::kNanReset;
+    try {
+      t.step();
+      ADD_FAILURE() << "a NaN reset accepted after step " << end + 1;
+    } catch (const std::domain_error& e) {
+      const std::string what = e.what();
+      EXPECT_NE(
+          what.find("the training environment's reset() after env step " + std::to_string(end + 1)),
+          std::string::npos)
+          << what;
+      EXPECT_EQ(what.find("RunningNorm"), std::string::npos) << what;
+    }
+    *fault = FaultyEnv::kNone;
+    expect_same(snapshot(t), before);
+  }
+  t.train(30);
+  reference.train(30);
+  expect_same(snapshot(t), snapshot(reference));
+}
+
+// A non-finite evaluation observation or reward names the evaluation environment, not the
+// agent's input check.
+TEST(TrainerBounds, ANonFiniteEvaluationNamesTheEvaluationEnvironment) {
+  const auto fault = std::make_shared<FaultyEnv::Fault>(FaultyEnv::kNone);
+  const auto never = std::make_shared<FaultyEnv::Fault>(FaultyEnv::kNone);
+  Sac<float> agent(2, 1, tiny_sac_config());
+  TrainerConfig tc = quiet_loop();
+  tc.eval_every = 10;
+  Trainer<FaultyEnv> t(agent, FaultyEnv(never), FaultyEnv(fault), tc);
+  t.train(5);
+  for (const auto kind : {FaultyEnv::kNanReset, FaultyEnv::kNanReward}) {
+    *fault = kind;
+    try {
+      (void)t.evaluate();
+      ADD_FAILURE() << "a non-finite evaluation accepted";
+    } catch (const std::domain_error& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(kind == FaultyEnv::kNanReset
+                              ? "the evaluation environment's reset() returned an observation"
+                              : "the evaluation environment's step() returned a reward"),
+                std::string::npos)
+          << what;
+      EXPECT_NE(what.find("in the evaluation of env step 5"), std::string::npos) << what;
+    }
+  }
+  *fault = FaultyEnv::kNone;
+  EXPECT_NO_THROW(t.train(10));
 }
 
 }  // namespace

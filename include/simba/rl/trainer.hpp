@@ -372,14 +372,16 @@ class Trainer {
     EvalResult result;
     for (std::int64_t e = 0; e < config_.eval_episodes; ++e) {
       Eigen::VectorXd obs = eval_env_.reset(rng);
+      check_evaluation(obs, 0.0, "reset()", e, 0);
       double total = 0;
-      for (;;) {
+      for (int t = 1;; ++t) {
         if (callbacks_.stop_requested && callbacks_.stop_requested())
           throw TrainingInterrupted("Trainer::evaluate: stopped at env step " +
                                     std::to_string(loop_.env_steps) + ", in evaluation episode " +
                                     std::to_string(e + 1) + " of " +
                                     std::to_string(config_.eval_episodes));
         const envs::StepResult r = eval_env_.step(agent_.act(obs, true));
+        check_evaluation(r.observation, r.reward, "step()", e, t);
         total += r.reward;
         if (r.terminated || r.truncated) break;
         obs = r.observation;
@@ -662,24 +664,37 @@ class Trainer {
       }
       const envs::StepResult r = train_env_.step(loop_.action);
       check_transition(r);
+      const bool ends = r.terminated || r.truncated;
+      const double reward = r.reward;
+      const bool terminated = r.terminated, truncated = r.truncated;
+      // The next episode's first observation is checked before the commit too. r.observation may
+      // be the environment's own buffer, which reset() overwrites: keep the step's first.
+      const Eigen::VectorXd* next = &r.observation;
+      if (ends) {
+        final_obs_ = r.observation;  // no allocation once sized
+        next = &final_obs_;
+        const Eigen::VectorXd& first = train_env_.reset(loop_.env_rng);
+        check_reset(first);
+        reset_obs_ = first;
+      }
       // Commit: nothing below can fail on the checked values.
-      buffer_.add(loop_.obs, loop_.action, r.reward, r.observation, r.terminated, r.truncated);
+      buffer_.add(loop_.obs, loop_.action, reward, *next, terminated, truncated);
       committed = true;
-      last_reward_ = r.reward;
-      last_done_ = r.terminated || r.truncated ? 1.0 : 0.0;
-      loop_.episode_return += r.reward;
+      last_reward_ = reward;
+      last_done_ = ends ? 1.0 : 0.0;
+      loop_.episode_return += reward;
       ++loop_.episode_length;
       ++loop_.env_steps;
-      if (r.terminated || r.truncated) {
+      if (ends) {
         ++loop_.episodes;
         const EpisodeReport done{loop_.env_steps, loop_.episodes, loop_.episode_return,
-                                 loop_.episode_length, r.terminated};
+                                 loop_.episode_length, terminated};
         loop_.episode_return = 0;
         loop_.episode_length = 0;
-        loop_.obs = train_env_.reset(loop_.env_rng);
+        loop_.obs = reset_obs_;
         if (callbacks_.on_episode) callbacks_.on_episode(done);
       } else {
-        loop_.obs = r.observation;
+        loop_.obs = *next;
       }
     } catch (...) {
       if (!committed) rollback();
@@ -707,6 +722,46 @@ class Trainer {
                " is not finite in the agent's scalar (" + std::to_string(r.observation[i]) + ")");
   }
 
+  // The first observation of the training environment's next episode must be finite in Scalar:
+  // refused here, naming the reset, rather than by the agent's RSNorm at the next step.
+  void check_reset(const Eigen::VectorXd& obs) const {
+    const auto refuse = [&](const std::string& what) {
+      throw std::domain_error(
+          "Trainer::step: the training environment's reset() after env step " +
+          std::to_string(loop_.env_steps + 1) + " returned " + what +
+          "; the trainer, its agent and (if kEnvRollback) the environment are unchanged");
+    };
+    if (obs.size() != agent_.observation_dim())
+      refuse("an observation of " + std::to_string(obs.size()) + " values, expected " +
+             std::to_string(agent_.observation_dim()));
+    for (Index i = 0; i < obs.size(); ++i)
+      if (!std::isfinite(static_cast<Scalar>(obs[i])))
+        refuse("an observation whose entry " + std::to_string(i) +
+               " is not finite in the agent's scalar (" + std::to_string(obs[i]) + ")");
+  }
+
+  // An evaluation observation or reward that is not finite, named with where it came from (the
+  // training step before it is committed; this evaluation and its report are not made).
+  void check_evaluation(const Eigen::VectorXd& obs, double reward, const char* source,
+                        std::int64_t episode, int step) const {
+    std::string what;
+    if (!std::isfinite(reward))
+      what = "a reward that is not finite (" + std::to_string(reward) + ")";
+    if (obs.size() != agent_.observation_dim())
+      what = "an observation of " + std::to_string(obs.size()) + " values, expected " +
+             std::to_string(agent_.observation_dim());
+    for (Index i = 0; what.empty() && i < obs.size(); ++i)
+      if (!std::isfinite(static_cast<Scalar>(obs[i])))
+        what = "an observation whose entry " + std::to_string(i) +
+               " is not finite in the agent's scalar (" + std::to_string(obs[i]) + ")";
+    if (what.empty()) return;
+    throw std::domain_error("Trainer::evaluate: the evaluation environment's " +
+                            std::string(source) + " returned " + what + " in evaluation episode " +
+                            std::to_string(episode + 1) + " at its step " + std::to_string(step) +
+                            ", in the evaluation of env step " + std::to_string(loop_.env_steps) +
+                            " (that training step is committed; its evaluation is not)");
+  }
+
   // Everything transition() may change before its commit point. The copies reuse their storage
   // after the first step.
   void save_for_rollback() {
@@ -716,6 +771,7 @@ class Trainer {
     backup_count_ = norm.count();
     backup_agent_rng_ = agent_.rng();
     backup_rng_ = loop_.rng;
+    backup_env_rng_ = loop_.env_rng;
     backup_action_ = loop_.action;
     if constexpr (kEnvRollback) *env_backup_ = train_env_;
   }
@@ -724,6 +780,7 @@ class Trainer {
     agent_.rsnorm().set_statistics(backup_mean_, backup_var_, backup_count_);
     agent_.rng() = backup_agent_rng_;
     loop_.rng = backup_rng_;
+    loop_.env_rng = backup_env_rng_;
     loop_.action = backup_action_;
     if constexpr (kEnvRollback) train_env_ = *env_backup_;
   }
@@ -753,7 +810,9 @@ class Trainer {
   double backup_count_ = 0;
   // The committed transition's reward and done, for observe_reward (has_observe_reward_v).
   double last_reward_ = 0, last_done_ = 0;
-  Rng backup_agent_rng_, backup_rng_;
+  Rng backup_agent_rng_, backup_rng_, backup_env_rng_;
+  // The final observation of an episode and the next one's first (transition()).
+  Eigen::VectorXd final_obs_, reset_obs_;
   TrainerConfig config_;
   TrainerCallbacks callbacks_;
   // The loop's state, held as checkpoints hold it, so that saving and loading copy it whole
