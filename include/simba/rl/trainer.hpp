@@ -271,7 +271,8 @@ struct has_alpha_getter<T, std::void_t<decltype(std::declval<const T&>().alpha()
 // Neither copyable nor movable.
 template <typename Env, typename AgentOrScalar = float>
 class Trainer {
-  static_assert(envs::is_environment_v<Env>, "Trainer needs a type of the environment concept");
+  static_assert(envs::check_environment<Env>(),
+                "Trainer needs a type of the environment concept (rl/envs/environment.hpp)");
 
  public:
   using Agent = typename detail::trainer_agent_type<AgentOrScalar>::type;

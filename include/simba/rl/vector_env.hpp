@@ -35,7 +35,8 @@ namespace simba {
 // environment steps) and std::logic_error for step() before reset().
 template <typename Env>
 class VectorEnv {
-  static_assert(envs::is_environment_v<Env>, "VectorEnv needs a type of the environment concept");
+  static_assert(envs::check_environment<Env>(),
+                "VectorEnv needs a type of the environment concept (rl/envs/environment.hpp)");
 
  public:
   static constexpr std::size_t kReservedEpisodes = 4096;

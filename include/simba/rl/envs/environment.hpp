@@ -158,4 +158,56 @@ struct is_environment<
 template <typename E>
 inline constexpr bool is_environment_v = is_environment<E>::value;
 
+// One trait per member of the concept, so that a type that misses one is told which
+// (check_environment below).
+namespace detail {
+#define SIMBA_ENV_MEMBER_TRAIT(name, expr, test) \
+  template <typename E, typename = void>         \
+  struct name : std::false_type {};              \
+  template <typename E>                          \
+  struct name<E, std::void_t<decltype(expr)>> : std::bool_constant<test<decltype(expr)>> {};
+template <typename T>
+inline constexpr bool kIndexLike = std::is_convertible_v<T, Index>;
+template <typename T>
+inline constexpr bool kIntLike = std::is_convertible_v<T, int>;
+template <typename T>
+inline constexpr bool kBool = std::is_same_v<T, bool>;
+template <typename T>
+inline constexpr bool kObservationRef = std::is_same_v<T, const Eigen::VectorXd&>;
+template <typename T>
+inline constexpr bool kStepResult = std::is_same_v<T, StepResult>;
+SIMBA_ENV_MEMBER_TRAIT(env_has_observation_dim, std::declval<const E&>().observation_dim(),
+                       kIndexLike)
+SIMBA_ENV_MEMBER_TRAIT(env_has_action_dim, std::declval<const E&>().action_dim(), kIndexLike)
+SIMBA_ENV_MEMBER_TRAIT(env_has_max_episode_steps, std::declval<const E&>().max_episode_steps(),
+                       kIntLike)
+SIMBA_ENV_MEMBER_TRAIT(env_has_can_terminate, std::declval<const E&>().can_terminate(), kBool)
+SIMBA_ENV_MEMBER_TRAIT(env_has_reset, std::declval<E&>().reset(std::declval<Rng&>()),
+                       kObservationRef)
+SIMBA_ENV_MEMBER_TRAIT(env_has_step,
+                       std::declval<E&>().step(std::declval<const Eigen::VectorXd&>()), kStepResult)
+#undef SIMBA_ENV_MEMBER_TRAIT
+}  // namespace detail
+
+// True for a type of the environment concept; otherwise a compile error for each member that is
+// missing or has another type, naming it: `static_assert(envs::check_environment<E>())` where a
+// type must be an environment (Trainer, VectorEnv).
+template <typename E>
+constexpr bool check_environment() {
+  static_assert(detail::env_has_observation_dim<E>::value,
+                "environment: needs `Index observation_dim() const`");
+  static_assert(detail::env_has_action_dim<E>::value,
+                "environment: needs `Index action_dim() const`");
+  static_assert(detail::env_has_max_episode_steps<E>::value,
+                "environment: needs `int max_episode_steps() const` (the time limit, > 0)");
+  static_assert(detail::env_has_can_terminate<E>::value,
+                "environment: needs `bool can_terminate() const`");
+  static_assert(detail::env_has_reset<E>::value,
+                "environment: needs `const Eigen::VectorXd& reset(Rng&)` returning a reference to "
+                "an observation the environment owns (not a vector by value)");
+  static_assert(detail::env_has_step<E>::value,
+                "environment: needs `StepResult step(const Eigen::Ref<const Eigen::VectorXd>&)`");
+  return is_environment_v<E>;
+}
+
 }  // namespace simba::envs

@@ -1,0 +1,17 @@
+// Must not compile: an environment without step(). The trainer names the missing member.
+// expect: environment: needs `StepResult step\(const Eigen::Ref<const Eigen::VectorXd>&\)`
+#include "simba/rl/trainer.hpp"
+
+struct NoStep {
+  simba::Index observation_dim() const { return 1; }
+  simba::Index action_dim() const { return 1; }
+  int max_episode_steps() const { return 10; }
+  bool can_terminate() const { return false; }
+  const Eigen::VectorXd& reset(simba::Rng&) { return obs_; }
+  Eigen::VectorXd obs_ = Eigen::VectorXd::Zero(1);
+};
+
+int main() {
+  simba::Sac<float> agent(1, 1);
+  simba::Trainer<NoStep> trainer(agent, NoStep{}, NoStep{});
+}
