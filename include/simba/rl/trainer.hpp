@@ -28,6 +28,7 @@
 #include "simba/rl/agent_checkpoint.hpp"
 #include "simba/rl/envs/env_checkpoint.hpp"
 #include "simba/rl/envs/environment.hpp"
+#include "simba/rl/evaluate.hpp"
 #include "simba/rl/replay_buffer.hpp"
 #include "simba/rl/replay_checkpoint.hpp"
 #include "simba/rl/sac.hpp"
@@ -45,13 +46,6 @@ struct TrainerConfig {
   std::string checkpoint_path;        // where periodic checkpoints go
 
   static constexpr std::int64_t kMaxEvalEpisodes = 1'000'000;
-};
-
-// M deterministic evaluation episodes. std is the population standard deviation.
-struct EvalResult {
-  std::vector<double> returns;
-  double mean = 0;
-  double std = 0;
 };
 
 // What the loop reports after each evaluation (one row of a learning curve). The loss columns are
@@ -169,13 +163,9 @@ struct TrainerCallbacks {
   std::function<bool()> stop_requested;
 };
 
-// Thrown by an evaluation that stop_requested ended. The step that led to it is committed and its
-// report is not: the trainer evaluates that step again before the next one (see step()), so a
-// checkpoint saved now resumes into the same run.
-class TrainingInterrupted : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+// An evaluation that stop_requested ended throws TrainingInterrupted (rl/evaluate.hpp). The step
+// that led to it is committed and its report is not: the trainer evaluates that step again before
+// the next one (see step()), so a checkpoint saved now resumes into the same run.
 
 // Seeds of the loop's engines, derived from the agent's seed with SplitMix64 so that the streams
 // are unrelated: 1 = trainer (warm-up actions, replay sampling), 2 = training resets, 3 =
@@ -370,31 +360,18 @@ class Trainer {
   // depends on. Throws TrainingInterrupted when callbacks().stop_requested says so.
   EvalResult evaluate() {
     Rng rng(derive_seed(agent_.config().seed, 3));
-    EvalResult result;
-    for (std::int64_t e = 0; e < config_.eval_episodes; ++e) {
-      Eigen::VectorXd obs = eval_env_.reset(rng);
-      check_evaluation(obs, 0.0, "reset()", e, 0);
-      double total = 0;
-      for (int t = 1;; ++t) {
-        if (callbacks_.stop_requested && callbacks_.stop_requested())
-          throw TrainingInterrupted("Trainer::evaluate: stopped at env step " +
-                                    std::to_string(loop_.env_steps) + ", in evaluation episode " +
-                                    std::to_string(e + 1) + " of " +
-                                    std::to_string(config_.eval_episodes));
-        const envs::StepResult r = eval_env_.step(agent_.act(obs, true));
-        check_evaluation(r.observation, r.reward, "step()", e, t);
-        total += r.reward;
-        if (r.terminated || r.truncated) break;
-        obs = r.observation;
-      }
-      result.returns.push_back(total);
+    const auto act = [&](const Eigen::VectorXd& obs) { return agent_.act(obs, true); };
+    const auto stop = [&] { return callbacks_.stop_requested && callbacks_.stop_requested(); };
+    try {
+      return evaluate_policy<Scalar>(eval_env_, act, config_.eval_episodes, rng, stop);
+    } catch (const TrainingInterrupted& e) {
+      throw TrainingInterrupted(std::string(e.what()) + ", at env step " +
+                                std::to_string(loop_.env_steps));
+    } catch (const std::domain_error& e) {
+      throw std::domain_error(std::string(e.what()) + ", in the evaluation of env step " +
+                              std::to_string(loop_.env_steps) +
+                              " (that training step is committed; its evaluation is not)");
     }
-    double sum = 0, sq = 0;
-    for (const double v : result.returns) sum += v;
-    result.mean = sum / static_cast<double>(result.returns.size());
-    for (const double v : result.returns) sq += (v - result.mean) * (v - result.mean);
-    result.std = std::sqrt(sq / static_cast<double>(result.returns.size()));
-    return result;
   }
 
   // Evaluates, builds the report of the window since the previous one, calls on_report and starts
@@ -739,28 +716,6 @@ class Trainer {
       if (!std::isfinite(static_cast<Scalar>(obs[i])))
         refuse("an observation whose entry " + std::to_string(i) +
                " is not finite in the agent's scalar (" + std::to_string(obs[i]) + ")");
-  }
-
-  // An evaluation observation or reward that is not finite, named with where it came from (the
-  // training step before it is committed; this evaluation and its report are not made).
-  void check_evaluation(const Eigen::VectorXd& obs, double reward, const char* source,
-                        std::int64_t episode, int step) const {
-    std::string what;
-    if (!std::isfinite(reward))
-      what = "a reward that is not finite (" + std::to_string(reward) + ")";
-    if (obs.size() != agent_.observation_dim())
-      what = "an observation of " + std::to_string(obs.size()) + " values, expected " +
-             std::to_string(agent_.observation_dim());
-    for (Index i = 0; what.empty() && i < obs.size(); ++i)
-      if (!std::isfinite(static_cast<Scalar>(obs[i])))
-        what = "an observation whose entry " + std::to_string(i) +
-               " is not finite in the agent's scalar (" + std::to_string(obs[i]) + ")";
-    if (what.empty()) return;
-    throw std::domain_error("Trainer::evaluate: the evaluation environment's " +
-                            std::string(source) + " returned " + what + " in evaluation episode " +
-                            std::to_string(episode + 1) + " at its step " + std::to_string(step) +
-                            ", in the evaluation of env step " + std::to_string(loop_.env_steps) +
-                            " (that training step is committed; its evaluation is not)");
   }
 
   // Everything transition() may change before its commit point. The copies reuse their storage
