@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -274,6 +275,23 @@ TEST(ReplayBuffer, UniformIndexCoversTheRange) {
     ++counts[static_cast<std::size_t>(i)];
   }
   for (int c : counts) EXPECT_NEAR(c, 10000, 500);  // 5.8 standard deviations
+}
+
+// Issue 23 item 9: uniform_index(rng, 0) divided by zero (the process died of SIGFPE). An empty
+// or negative range is refused with std::invalid_argument, before the engine is drawn from.
+TEST(ReplayBuffer, UniformIndexRefusesAnEmptyRange) {
+  Rng rng(5);
+  const Rng before = rng;
+  for (const Index n : {Index{0}, Index{-3}}) {
+    try {
+      uniform_index(rng, n);
+      ADD_FAILURE() << "uniform_index accepted n = " << n;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()), "uniform_index: the range [0, " + std::to_string(n) +
+                                           ") is empty; n must be positive");
+    }
+  }
+  EXPECT_EQ(rng, before);
 }
 
 // Issue 9: a capacity >= 2^31 ended in a bare std::bad_alloc. The limits are checked before any

@@ -3,6 +3,8 @@
 // expected and actual shapes.
 #pragma once
 
+#include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -20,6 +22,16 @@ inline std::string dim_string(Index d) {
 }
 
 }  // namespace detail
+
+// A value for an error message, as printf's %g writes it: 6 significant digits, "nan", "inf",
+// "-inf" (std::to_string would write 1e200 as 201 digits and 1e-9 as 0.000000). A NaN is "nan"
+// whatever its sign bit (x86 arithmetic makes negative ones, which %g writes "-nan").
+inline std::string number_string(double v) {
+  if (std::isnan(v)) return "nan";
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
 
 // Throws std::invalid_argument unless rows x cols matches expected_rows x expected_cols
 // (kAnyDim matches anything). `where` names the layer, e.g. "Linear 'block0.fc1'".

@@ -18,8 +18,11 @@
 namespace simba {
 
 // Uniform integer in [0, n) without modulo bias (rejection of the engine's top partial range).
-// Requires n > 0.
+// Throws std::invalid_argument for n <= 0 (an empty range), before drawing from the engine.
 inline Index uniform_index(Rng& rng, Index n) {
+  if (n <= 0)
+    throw std::invalid_argument("uniform_index: the range [0, " + std::to_string(n) +
+                                ") is empty; n must be positive");
   const std::uint64_t range = static_cast<std::uint64_t>(n);
   const std::uint64_t limit =
       std::numeric_limits<std::uint64_t>::max() - std::numeric_limits<std::uint64_t>::max() % range;
