@@ -353,10 +353,12 @@ std::vector<unsigned char> edited_checkpoint(
   CheckpointWriter w;
   SacCheckpointState<float> s = sac_state(t.agent());
   if (edit_agent) edit_agent(s);
-  write_staged_agent<float>(w, t.agent(), "sac.", sac_config_fields(t.agent().config()), s);
+  // Counts unchecked: the edits write values that a save refuses (and a load must refuse).
+  write_staged_agent<float>(w, t.agent(), "sac.", sac_config_fields(t.agent().config()), s,
+                            /*check_counts=*/false);
   TrainerLoopState loop = t.loop_state();
   if (edit_loop) edit_loop(loop);
-  CheckpointOutArchive loop_out(w);
+  CheckpointOutArchive loop_out(w, "", /*check_counts=*/false);
   describe(loop_out, loop, t.state_shape());
   w.begin_section("trainer.env");
   EnvCheckpoint<Env>::write(w, const_cast<Trainer<Env>&>(t).train_env());
@@ -528,6 +530,71 @@ TEST(AgentCheckpoint, EveryTrainerLoopFieldSurvivesARoundTrip) {
   EXPECT_EQ(r.last_report.env_steps_per_s, s.last_report.env_steps_per_s);
   EXPECT_EQ(r.last_report.updates_per_s, s.last_report.updates_per_s);
   EXPECT_EQ(r.action, s.action);
+}
+
+// Issue 23 item 9: the bound on a saved counter is the same when saving as when loading. A count
+// of exactly kMaxCheckpointCount (2^53) is written and read back; one beyond it (or a negative
+// one) is refused by the save, naming the section and the field, as the load would refuse it,
+// instead of being written into a file that cannot be loaded.
+TEST(AgentCheckpoint, CountBoundsAreTheSameWhenSavingAsWhenLoading) {
+  const auto round_trip = [](std::int64_t value) {
+    CheckpointWriter w;
+    CheckpointOutArchive out(w, "x.");
+    std::int64_t written = value;
+    out.section("counts");
+    out.count("update count", written);
+    const CheckpointReader reader = CheckpointReader::from_memory(w.bytes());
+    CheckpointInArchive in(reader, "x.");
+    std::int64_t read = -7;
+    in.section("counts");
+    in.count("update count", read);
+    in.finish();
+    return read;
+  };
+  EXPECT_EQ(round_trip(0), 0);
+  EXPECT_EQ(round_trip(kMaxCheckpointCount), kMaxCheckpointCount);
+  const std::string bound = std::to_string(kMaxCheckpointCount);
+  for (const std::int64_t bad :
+       {kMaxCheckpointCount + 1, std::int64_t{-1}, std::numeric_limits<std::int64_t>::max()}) {
+    try {
+      round_trip(bad);
+      ADD_FAILURE() << "a count of " << bad << " was saved";
+    } catch (const CheckpointError& e) {
+      EXPECT_EQ(e.kind(), CheckpointError::Kind::kLayout);
+      EXPECT_EQ(std::string(e.what()),
+                "checkpoint '': layout mismatch: section 'x.counts': cannot save update count " +
+                    std::to_string(bad) + ", outside [0, " + bound +
+                    "]: a checkpoint with it would not load");
+    }
+  }
+  // A smaller bound given to count() (e.g. the episode length) is the same on both sides too.
+  CheckpointWriter w;
+  CheckpointOutArchive out(w);
+  out.section("s");
+  int length = 5;
+  EXPECT_NO_THROW(out.count("episode_length", length, 5));
+  length = 6;
+  EXPECT_THROW(out.count("episode_length", length, 5), CheckpointError);
+  // The trainer's loop state: env steps at the bound save; beyond it the save is refused.
+  TrainerLoopState s;
+  s.obs = Eigen::VectorXd::Zero(2);
+  s.action = Eigen::VectorXd::Zero(1);
+  s.env_steps = kMaxCheckpointCount;
+  const TrainerStateShape shape{2, 1, 10, false};
+  CheckpointWriter ok;
+  CheckpointOutArchive ok_out(ok);
+  EXPECT_NO_THROW(describe(ok_out, s, shape));
+  s.env_steps = kMaxCheckpointCount + 1;
+  CheckpointWriter refused;
+  CheckpointOutArchive refused_out(refused);
+  try {
+    describe(refused_out, s, shape);
+    ADD_FAILURE() << "env_steps beyond the bound was saved";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("section 'trainer.state': cannot save env_steps"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(AgentCheckpoint, EveryAgentStateFieldSurvivesARoundTrip) {

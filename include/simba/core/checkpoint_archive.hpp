@@ -9,7 +9,8 @@
 //     ...
 //   }
 //
-// called with a CheckpointOutArchive (writes each field; checks are no-ops) or a
+// called with a CheckpointOutArchive (writes each field; checks are no-ops, but a count outside
+// its bound is refused as reading would refuse it) or a
 // CheckpointInArchive (reads each field into `s` and validates it at once, throwing
 // CheckpointError kLayout naming the section and field). Each field's bound or finiteness check
 // sits next to the field. The order of calls is the order of the values in the section, so a
@@ -31,24 +32,49 @@
 
 namespace simba {
 
+namespace detail {
+
+// The bound count(what, v, max) enforces for an Int, the same when writing as when reading:
+// [0, min(max, the largest Int)].
+template <typename Int>
+std::int64_t archive_count_limit(std::int64_t max) {
+  return std::min<std::int64_t>(max, static_cast<std::int64_t>(std::numeric_limits<Int>::max()));
+}
+
+}  // namespace detail
+
 // Writes the fields of descriptions into a CheckpointWriter; section names get `prefix`.
+// A count outside the bound that reading enforces is refused when writing too (CheckpointError
+// kLayout naming the section and the field), so that no save writes a file its load refuses.
+// With check_counts false it is written as it is: for tests that craft such files.
 class CheckpointOutArchive {
  public:
   static constexpr bool kReading = false;
 
-  explicit CheckpointOutArchive(CheckpointWriter& w, std::string prefix = "")
-      : w_(w), prefix_(std::move(prefix)) {}
+  explicit CheckpointOutArchive(CheckpointWriter& w, std::string prefix = "",
+                                bool check_counts = true)
+      : w_(w), prefix_(std::move(prefix)), check_counts_(check_counts) {}
 
   CheckpointWriter& writer() { return w_; }
   std::string name(const std::string& section) const { return prefix_ + section; }
 
-  void section(const std::string& section) { w_.begin_section(name(section)); }
+  void section(const std::string& section) {
+    section_ = name(section);
+    w_.begin_section(section_);
+  }
 
-  // An integer count as i64, in [0, max] (checked on reading).
+  // An integer count as i64, in [0, max] (the same bound as reading, checked here too).
   template <typename Int>
-  void count(const char*, Int& v, std::int64_t = kMaxCheckpointCount) {
+  void count(const char* what, Int& v, std::int64_t max = kMaxCheckpointCount) {
     static_assert(std::is_integral_v<Int>, "count() takes an integer");
-    w_.write_i64(static_cast<std::int64_t>(v));
+    const std::int64_t limit = detail::archive_count_limit<Int>(max);
+    const auto value = static_cast<std::int64_t>(v);
+    if (check_counts_ && (value < 0 || value > limit))
+      throw CheckpointError(CheckpointError::Kind::kLayout, "",
+                            "section '" + section_ + "': cannot save " + what + " " +
+                                std::to_string(value) + ", outside [0, " + std::to_string(limit) +
+                                "]: a checkpoint with it would not load");
+    w_.write_i64(value);
   }
   // A finite f64.
   void finite(const char*, double& v) { w_.write_f64(v); }
@@ -66,6 +92,8 @@ class CheckpointOutArchive {
  private:
   CheckpointWriter& w_;
   std::string prefix_;
+  bool check_counts_;
+  std::string section_;  // the open section's full name, for messages
 };
 
 // Reads the fields of descriptions from a verified CheckpointReader, validating each.
@@ -94,9 +122,7 @@ class CheckpointInArchive {
   template <typename Int>
   void count(const char* what, Int& v, std::int64_t max = kMaxCheckpointCount) {
     static_assert(std::is_integral_v<Int>, "count() takes an integer");
-    const std::int64_t limit =
-        std::min<std::int64_t>(max, static_cast<std::int64_t>(std::numeric_limits<Int>::max()));
-    v = static_cast<Int>(open().read_count(what, limit));
+    v = static_cast<Int>(open().read_count(what, detail::archive_count_limit<Int>(max)));
   }
   void finite(const char* what, double& v) { v = open().read_finite_f64(what); }
   void real(const char*, double& v) { v = open().read_f64(); }

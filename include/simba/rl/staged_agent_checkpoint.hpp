@@ -166,13 +166,15 @@ std::uint32_t parameter_checksum(const Agent& agent) {
 }
 
 // Appends the agent's configuration section and its state sections (describe(archive, s, agent)),
-// all named `prefix` + the section's name.
+// all named `prefix` + the section's name. A count outside its checkpoint bound throws
+// CheckpointError (kLayout) unless check_counts is false (CheckpointOutArchive: for tests that
+// craft files a load must refuse).
 template <typename Scalar, class Agent, class State>
 void write_staged_agent(CheckpointWriter& w, const Agent& agent, const std::string& prefix,
-                        const ConfigFields& fields, State s) {
+                        const ConfigFields& fields, State s, bool check_counts = true) {
   detail::write_agent_config<Scalar>(w, prefix + "config", agent.observation_dim(),
                                      agent.action_dim(), fields);
-  CheckpointOutArchive out(w, prefix);
+  CheckpointOutArchive out(w, prefix, check_counts);
   describe(out, s, agent);
 }
 
