@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <limits>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "support/gradient_check.hpp"
@@ -127,6 +129,52 @@ TEST(RunningNorm, RejectsNonFiniteValuesAndLeavesStatisticsUnchanged) {
   EXPECT_EQ(norm.count(), count);
   norm.update(Eigen::MatrixXd(4, 0));  // empty: nothing to fold in
   EXPECT_EQ(norm.count(), count);
+}
+
+// Issue 23 item 8: a finite batch whose square overflows (1e200 in double) made the variance
+// infinite without a word (and the normalisation of that feature 0 from then on). Such a batch is
+// refused before the statistics change, naming the row and the statistic.
+TEST(RunningNorm, RefusesABatchThatWouldMakeTheStatisticsNonFinite) {
+  RunningNorm<double> norm("rsnorm", 4);
+  norm.update(samples(10));
+  const Eigen::VectorXd mean = norm.mean(), var = norm.var();
+  const double count = norm.count();
+  Eigen::MatrixXd batch = Eigen::MatrixXd::Ones(4, 3);
+  batch(1, 2) = 1e200;
+  const auto expect_refused = [&](const auto& call) {
+    try {
+      call();
+      ADD_FAILURE() << "a batch with 1e200 was folded in";
+    } catch (const std::domain_error& e) {
+      EXPECT_EQ(std::string(e.what()),
+                "RunningNorm 'rsnorm': the batch would make the variance of row 1 non-finite "
+                "(inf; the batch's values in that row reach 1e+200); statistics unchanged");
+    }
+    EXPECT_EQ(norm.mean(), mean);
+    EXPECT_EQ(norm.var(), var);
+    EXPECT_EQ(norm.count(), count);
+  };
+  expect_refused([&] { norm.update(batch); });
+  // check_update runs the same checks and changes nothing either way.
+  expect_refused([&] { norm.check_update(batch); });
+  norm.check_update(samples(3));
+  EXPECT_EQ(norm.count(), count);
+  // A mean that would overflow (two values at the largest double) is refused too.
+  RunningNorm<double> fresh("rsnorm", 4);
+  Eigen::MatrixXd huge = Eigen::MatrixXd::Zero(4, 2);
+  huge(0, 0) = huge(0, 1) = std::numeric_limits<double>::max();
+  try {
+    fresh.update(huge);
+    ADD_FAILURE() << "an overflowing mean was folded in";
+  } catch (const std::domain_error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "RunningNorm 'rsnorm': the batch would make the mean of row 0 non-finite (inf; "
+              "the batch's values in that row reach 1.79769e+308); statistics unchanged");
+  }
+  EXPECT_EQ(fresh.count(), RunningNorm<double>::kInitialCount);
+  // A large value that does not overflow is still accepted.
+  norm.update(Eigen::MatrixXd::Constant(4, 1, 1e150));
+  EXPECT_TRUE(norm.var().allFinite());
 }
 
 struct FittedNorm {

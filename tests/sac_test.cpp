@@ -640,6 +640,49 @@ TEST(SacErrors, NonFiniteObservationLeavesStatisticsUnchanged) {
   EXPECT_EQ(agent.rsnorm().count(), count);
 }
 
+// Issue 23 item 8: Sac::observe names the observation, not the RSNorm layer, when an entry is not
+// finite (e.g. an environment's reset() returned NaN), and refuses one whose square overflows
+// the statistics (1e200 in double made the variance infinite without a word). Nothing changes.
+TEST(SacErrors, ObserveNamesTheObservationAndRefusesAnOverflowingOne) {
+  Agent agent(kObs, kAct, tiny_config(1));
+  Rng rng(9);
+  warm_up(agent, rng, 0);
+  const Eigen::VectorXd mean = agent.rsnorm().mean(), var = agent.rsnorm().var();
+  const double count = agent.rsnorm().count();
+  const auto expect_message = [&](const Eigen::VectorXd& obs, const std::string& expected) {
+    try {
+      agent.observe(obs);
+      ADD_FAILURE() << "observe took " << obs.transpose();
+    } catch (const std::domain_error& e) {
+      EXPECT_EQ(std::string(e.what()), expected);
+    }
+    EXPECT_TRUE(same_bits(agent.rsnorm().mean(), mean));
+    EXPECT_TRUE(same_bits(agent.rsnorm().var(), var));
+    EXPECT_EQ(agent.rsnorm().count(), count);
+  };
+  Eigen::VectorXd obs = Eigen::VectorXd::Ones(kObs);
+  obs(2) = std::numeric_limits<double>::quiet_NaN();
+  expect_message(obs,
+                 "Sac::observe: the observation is not finite: entry 2 is nan; the RSNorm "
+                 "statistics are unchanged");
+  obs(2) = 1e200;
+  expect_message(obs,
+                 "Sac::observe: RunningNorm 'rsnorm': the batch would make the variance of row 2 "
+                 "non-finite (inf; the batch's values in that row reach 1e+200); statistics "
+                 "unchanged");
+  // In float, 1e200 is beyond the scalar's range: refused as not finite in the agent's scalar.
+  Sac<float> small(kObs, kAct, tiny_config(1));
+  try {
+    small.observe(obs);
+    ADD_FAILURE() << "a float agent took 1e200";
+  } catch (const std::domain_error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "Sac::observe: the observation is not finite in the agent's scalar: entry 2 is "
+              "1e+200; the RSNorm statistics are unchanged");
+  }
+  EXPECT_EQ(small.rsnorm().count(), RunningNorm<float>::kInitialCount);
+}
+
 TEST(SacErrors, InvalidConfigThrows) {
   const auto expect_rejected = [](const SacConfig& c, const std::string& fragment) {
     testing::expect_invalid_argument([&] { validate(c); }, {fragment});

@@ -1,6 +1,7 @@
 // RSNorm: observation normalisation by running statistics (REFERENCE.md section 2).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -38,6 +39,8 @@ class RunningNorm {
     require(eps >= 0 && std::isfinite(eps), label_, "eps must be non-negative and finite");
     batch_mean_.resize(dim);
     batch_m2_.resize(dim);
+    next_mean_.resize(dim);
+    next_var_.resize(dim);
     reset();
   }
   // The layer shape's constructor; declares nothing.
@@ -68,9 +71,15 @@ class RunningNorm {
   //   var = (var * count + var_b * B + delta^2 * count * B / tot) / tot; count = tot,
   // with var_b the biased batch variance. An empty batch changes nothing. Throws
   // std::invalid_argument for a wrong row count and std::domain_error for a NaN or infinite value
-  // (naming the row and column of the first one, in column order); the statistics are then left
-  // unchanged.
+  // (naming the row and column of the first one, in column order) or for a finite batch that would
+  // make a mean or a variance non-finite (e.g. 1e200 in double, whose square overflows; naming the
+  // row); the statistics are then left unchanged.
   void update(const ConstMatrixRef<Scalar>& batch);
+
+  // Throws exactly what update(batch) would throw, and changes no statistics (it works in the
+  // layer's update scratch): for a caller that must know before committing other state that a
+  // later update(batch) will not throw.
+  void check_update(const ConstMatrixRef<Scalar>& batch);
 
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& x);
 
@@ -93,6 +102,10 @@ class RunningNorm {
   // The layer's maths, shared by forward and predict: y = (x - mean) / sqrt(var + eps).
   void normalize(const ConstMatrixRef<Scalar>& x, Matrix<Scalar>& y) const;
 
+  // The statistics update(batch) makes, into next_mean_ and next_var_, or update's exception.
+  // Returns false for an empty batch (nothing to fold in).
+  bool prepare(const ConstMatrixRef<Scalar>& batch);
+
   // The normalisation's shift and 1/std in Scalar, recomputed whenever the statistics change.
   void refresh();
 
@@ -102,7 +115,7 @@ class RunningNorm {
   double eps_;
   Eigen::VectorXd mean_, var_;
   double count_ = kInitialCount;
-  Eigen::VectorXd batch_mean_, batch_m2_;  // update() scratch, sized once
+  Eigen::VectorXd batch_mean_, batch_m2_, next_mean_, next_var_;  // update() scratch, sized once
   Vector<Scalar> shift_, inv_std_;
   Matrix<Scalar> output_, input_grad_, inference_;
 };
@@ -131,7 +144,7 @@ void RunningNorm<Scalar>::set_statistics(const Eigen::VectorXd& mean, const Eige
 }
 
 template <typename Scalar>
-void RunningNorm<Scalar>::update(const ConstMatrixRef<Scalar>& batch) {
+bool RunningNorm<Scalar>::prepare(const ConstMatrixRef<Scalar>& batch) {
   require_shape(label_, "batch", batch, dim_, kAnyDim);
   const Index b = batch.cols();
   for (Index j = 0; j < b; ++j)
@@ -140,7 +153,7 @@ void RunningNorm<Scalar>::update(const ConstMatrixRef<Scalar>& batch) {
         throw std::domain_error(label_ + ": non-finite value " + std::to_string(batch(i, j)) +
                                 " at row " + std::to_string(i) + ", column " + std::to_string(j) +
                                 " of the batch; statistics unchanged");
-  if (b == 0) return;
+  if (b == 0) return false;
 
   batch_mean_.setZero();
   for (Index j = 0; j < b; ++j) batch_mean_ += batch.col(j).template cast<double>();
@@ -152,10 +165,37 @@ void RunningNorm<Scalar>::update(const ConstMatrixRef<Scalar>& batch) {
   const double nb = static_cast<double>(b);
   const double total = count_ + nb;
   batch_mean_ -= mean_;  // now delta
-  mean_ += batch_mean_ * (nb / total);
-  var_ = (var_ * count_ + batch_m2_ + batch_mean_.cwiseAbs2() * (count_ * nb / total)) / total;
-  count_ = total;
+  next_mean_ = mean_ + batch_mean_ * (nb / total);
+  next_var_ = (var_ * count_ + batch_m2_ + batch_mean_.cwiseAbs2() * (count_ * nb / total)) / total;
+  if (next_mean_.allFinite() && next_var_.allFinite()) return true;
+  for (Index i = 0; i < dim_; ++i) {
+    const bool mean_bad = !std::isfinite(next_mean_(i));
+    if (!mean_bad && std::isfinite(next_var_(i))) continue;
+    double reach = 0;
+    for (Index j = 0; j < b; ++j)
+      reach = std::max(reach, std::abs(static_cast<double>(batch(i, j))));
+    throw std::domain_error(label_ + ": the batch would make the " +
+                            (mean_bad ? "mean" : "variance") + " of row " + std::to_string(i) +
+                            " non-finite (" +
+                            number_string(mean_bad ? next_mean_(i) : next_var_(i)) +
+                            "; the batch's values in that row reach " + number_string(reach) +
+                            "); statistics unchanged");
+  }
+  return true;
+}
+
+template <typename Scalar>
+void RunningNorm<Scalar>::update(const ConstMatrixRef<Scalar>& batch) {
+  if (!prepare(batch)) return;
+  mean_.swap(next_mean_);
+  var_.swap(next_var_);
+  count_ += static_cast<double>(batch.cols());
   refresh();
+}
+
+template <typename Scalar>
+void RunningNorm<Scalar>::check_update(const ConstMatrixRef<Scalar>& batch) {
+  static_cast<void>(prepare(batch));
 }
 
 template <typename Scalar>

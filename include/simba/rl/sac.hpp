@@ -88,10 +88,12 @@ class Sac {
   double alpha() const { return std::exp(static_cast<double>(temperature_.values()(0))); }
 
   // Adds one raw observation (obs_dim values) to the RSNorm statistics. NaN or infinite values
-  // throw std::domain_error and change nothing.
+  // (after conversion to Scalar), and values whose square would overflow the statistics, throw
+  // std::domain_error naming the entry and change nothing (observe_into_rsnorm,
+  // transition_batch_checks.hpp).
   void observe(const Eigen::Ref<const Eigen::VectorXd>& obs) {
     require_shape("Sac::observe", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
-    rsnorm_.update(obs.cast<Scalar>());
+    observe_into_rsnorm<Scalar>("Sac::observe", rsnorm_, obs);
   }
 
   // An action in [-1, 1]^A for one raw observation: tanh(mean) when deterministic, else a sample

@@ -85,7 +85,7 @@ class Td3 {
   // Adds one raw observation to the RSNorm statistics (as Sac::observe).
   void observe(const Eigen::Ref<const Eigen::VectorXd>& obs) {
     require_shape("Td3::observe", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
-    rsnorm_.update(obs.cast<Scalar>());
+    observe_into_rsnorm<Scalar>("Td3::observe", rsnorm_, obs);
   }
 
   // An action in [-1, 1]^A for one raw observation: pi(s) when deterministic, else

@@ -28,6 +28,28 @@ void require_finite_entries(const char* where, const char* what, const ConstMatr
 
 }  // namespace detail
 
+// An off-policy agent's observe(obs): folds one raw observation into its RSNorm statistics
+// (norm.update of obs converted to Scalar). Throws std::domain_error, with the statistics
+// unchanged, when an entry is not finite ("<where>: the observation is not finite: entry i is
+// nan; ...", or "not finite in the agent's scalar" for a finite double beyond Scalar's range), and
+// when the RSNorm refuses the observation (its message, after "<where>: "), e.g. a value whose
+// square overflows the variance.
+template <typename Scalar, typename Norm>
+void observe_into_rsnorm(const char* where, Norm& norm,
+                         const Eigen::Ref<const Eigen::VectorXd>& obs) {
+  for (Index i = 0; i < obs.size(); ++i)
+    if (!std::isfinite(static_cast<Scalar>(obs(i))))
+      throw std::domain_error(std::string(where) + ": the observation is not finite" +
+                              (std::isfinite(obs(i)) ? " in the agent's scalar" : "") + ": entry " +
+                              std::to_string(i) + " is " + number_string(obs(i)) +
+                              "; the RSNorm statistics are unchanged");
+  try {
+    norm.update(obs.cast<Scalar>());
+  } catch (const std::domain_error& e) {
+    throw std::domain_error(std::string(where) + ": " + e.what());
+  }
+}
+
 // Checks one batch of B transitions, columns are samples: obs and next_obs obs_dim x B, action
 // act_dim x B, reward and terminated 1 x B. `where` names the agent's entry point, e.g.
 // "Sac::update"; every message starts with it and names the offending argument.
