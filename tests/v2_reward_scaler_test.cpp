@@ -4,6 +4,9 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "simba/core/checkpoint.hpp"
 #include "simba/v2/reward_scaler.hpp"
@@ -137,6 +140,41 @@ TEST(RewardScaler, RejectsBadInputAndKeepsItsStatistics) {
   RewardScalerStatistics negative;
   negative.var = -1;
   EXPECT_THROW(s.set_statistics(negative), std::invalid_argument);
+}
+
+// Issue 23 item 8: a training loop folds the step's reward in after the step's updates (the
+// reference's order), so an overflow there escaped a step that had already committed. check()
+// tells beforehand, with observe()'s exact exception, and changes nothing; the overflow message
+// says what overflowed.
+TEST(RewardScaler, CheckRefusesExactlyWhatObserveRefusesAndChangesNothing) {
+  RewardScaler s(0.9);
+  s.observe(1.0, 0.0);
+  const RewardScalerStatistics before = s.statistics();
+  const auto message = [](const auto& call) {
+    try {
+      call();
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no exception)");
+  };
+  for (const auto& [reward, done] : std::vector<std::pair<double, double>>{
+           {std::numeric_limits<double>::quiet_NaN(), 0.0}, {1.0, 2.0}, {1e200, 0.0}}) {
+    const std::string checked = message([&] { s.check(reward, done); });
+    EXPECT_EQ(checked, message([&] { s.observe(reward, done); }));
+    EXPECT_NE(checked, "(no exception)");
+    EXPECT_EQ(s.statistics().G, before.G);
+    EXPECT_EQ(s.statistics().var, before.var);
+    EXPECT_EQ(s.statistics().count, before.count);
+  }
+  EXPECT_EQ(message([&] { s.observe(1e200, 0.0); }),
+            "RewardScaler::observe: the return's statistics would overflow (reward 1e+200, "
+            "discounted return 1 -> 1e+200, variance " +
+                number_string(before.var) + " -> inf); statistics unchanged");
+  s.check(2.0, 1.0);  // a reward that fits: no exception, no change
+  EXPECT_EQ(s.statistics().count, before.count);
+  s.observe(2.0, 1.0);
+  EXPECT_EQ(s.statistics().G, 2.0);
 }
 
 }  // namespace

@@ -57,23 +57,11 @@ class RewardScaler {
   // One environment step's reward and its done flag (terminated or truncated). Throws
   // std::invalid_argument for a NaN or infinite reward, or a done outside [0, 1], and for a return
   // whose statistics would overflow; nothing changes then.
-  void observe(double reward, double done) {
-    require(std::isfinite(reward), "RewardScaler::observe",
-            "reward is not finite (" + std::to_string(reward) + "); statistics unchanged");
-    require(done >= 0 && done <= 1, "RewardScaler::observe",
-            "done must be in [0, 1], got " + std::to_string(done) + "; statistics unchanged");
-    RewardScalerStatistics n = s_;
-    n.G = gamma_ * (1.0 - done) * n.G + reward;
-    const double delta = n.G - n.mean;
-    const double tot = n.count + 1.0;
-    n.mean += delta / tot;
-    n.var = (n.var * n.count + delta * delta * n.count / tot) / tot;
-    n.count = tot;
-    n.G_max = std::max(n.G_max, std::abs(n.G));
-    require(std::isfinite(n.G) && std::isfinite(n.mean) && std::isfinite(n.var),
-            "RewardScaler::observe", "the return's statistics overflow; statistics unchanged");
-    s_ = n;
-  }
+  void observe(double reward, double done) { s_ = next(reward, done); }
+
+  // Throws exactly what observe(reward, done) would throw, and changes nothing: for a caller that
+  // must know, before committing a step, that observe() will not throw after it.
+  void check(double reward, double done) const { static_cast<void>(next(reward, done)); }
 
   // The denominator max(sqrt(var + eps), G_max / g_max) (positive).
   double denominator() const { return std::max(std::sqrt(s_.var + kEps), s_.G_max / g_max_); }
@@ -134,6 +122,31 @@ class RewardScaler {
   }
 
  private:
+  // The statistics observe(reward, done) makes, or the exception it throws.
+  RewardScalerStatistics next(double reward, double done) const {
+    if (!std::isfinite(reward))
+      require(false, "RewardScaler::observe",
+              "reward is not finite (" + std::to_string(reward) + "); statistics unchanged");
+    if (!(done >= 0 && done <= 1))
+      require(false, "RewardScaler::observe",
+              "done must be in [0, 1], got " + std::to_string(done) + "; statistics unchanged");
+    RewardScalerStatistics n = s_;
+    n.G = gamma_ * (1.0 - done) * n.G + reward;
+    const double delta = n.G - n.mean;
+    const double tot = n.count + 1.0;
+    n.mean += delta / tot;
+    n.var = (n.var * n.count + delta * delta * n.count / tot) / tot;
+    n.count = tot;
+    n.G_max = std::max(n.G_max, std::abs(n.G));
+    if (!(std::isfinite(n.G) && std::isfinite(n.mean) && std::isfinite(n.var)))
+      require(false, "RewardScaler::observe",
+              "the return's statistics would overflow (reward " + number_string(reward) +
+                  ", discounted return " + number_string(s_.G) + " -> " + number_string(n.G) +
+                  ", variance " + number_string(s_.var) + " -> " + number_string(n.var) +
+                  "); statistics unchanged");
+    return n;
+  }
+
   double gamma_, g_max_;
   RewardScalerStatistics s_;
 };
