@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <stdexcept>
+#include <string>
 
 #include "simba/core/random.hpp"
 #include "simba/v2/categorical_projection.hpp"
@@ -132,6 +134,53 @@ TEST(CategoricalProjection, RejectsWrongShapes) {
       std::invalid_argument);
   EXPECT_THROW(project_categorical<double>(CategoricalSupport{1, 0, 1}, p, one, one, one, 0.9, out),
                std::invalid_argument);
+}
+
+// Issue 23 item 3: a NaN or infinite target input used to be clamped (NaN stays NaN) and cast to
+// an atom index (an assertion abort with Eigen's asserts, silent mass at a wrong atom, or a write
+// out of bounds). Each is refused before anything is written, naming the input and the sample.
+TEST(CategoricalProjection, RefusesNonFiniteInputsNamingTheInputAndTheSample) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  const Eigen::MatrixXd p = Eigen::MatrixXd::Constant(5, 3, 0.2);
+  const Eigen::MatrixXd zero = Eigen::MatrixXd::Zero(1, 3);
+  const auto expect_refused = [&](const Eigen::MatrixXd& probs, const Eigen::MatrixXd& reward,
+                                  const Eigen::MatrixXd& term, const Eigen::MatrixXd& entropy,
+                                  const std::string& expected) {
+    Eigen::MatrixXd out = Eigen::MatrixXd::Constant(5, 3, 7.0);
+    try {
+      project_categorical<double>(kDyadic, probs, reward, term, entropy, 0.9, out);
+      ADD_FAILURE() << "no throw, expected: " << expected;
+    } catch (const std::domain_error& e) {
+      EXPECT_EQ(std::string(e.what()), expected);
+    }
+    EXPECT_EQ(out, Eigen::MatrixXd::Constant(5, 3, 7.0)) << "the output was written";
+  };
+  Eigen::MatrixXd bad = zero;
+  bad(0, 1) = nan;
+  expect_refused(p, bad, zero, zero,
+                 "project_categorical: reward(0, 1) is not finite (nan); nothing was projected");
+  expect_refused(p, zero, zero, bad,
+                 "project_categorical: entropy(0, 1) is not finite (nan); nothing was projected");
+  expect_refused(p, zero, bad, zero,
+                 "project_categorical: terminated(0, 1) is not finite (nan); nothing was "
+                 "projected");
+  bad(0, 1) = 0;
+  bad(0, 2) = -inf;
+  expect_refused(p, zero, zero, bad,
+                 "project_categorical: entropy(0, 2) is not finite (-inf); nothing was projected");
+  Eigen::MatrixXd bad_p = p;
+  bad_p(3, 2) = nan;
+  expect_refused(bad_p, zero, zero, zero,
+                 "project_categorical: target probabilities(3, 2) is not finite (nan); nothing "
+                 "was projected");
+  // Finite but extreme inputs still project (clipped to the support's ends), conserving mass.
+  Eigen::MatrixXd big = zero;
+  big(0, 0) = 1e308;
+  big(0, 1) = -1e308;
+  Eigen::MatrixXd out(5, 3);
+  project_categorical<double>(kDyadic, p, big, zero, big, 1.0, out);
+  for (Index j = 0; j < 3; ++j) EXPECT_NEAR(out.col(j).sum(), 1.0, 1e-12);
 }
 
 TEST(CategoricalCrossEntropy, IsTheMeanOverTheBatch) {

@@ -458,6 +458,139 @@ TEST(SimbaV2Sac, RejectsBadInputAndStaysUnchanged) {
   EXPECT_THROW(SimbaV2Sac<float>(kObs, kAct, bad), std::invalid_argument);
 }
 
+// Issue 23 item 8: the trainer folds the step's reward into the scaler after the step's updates;
+// check_reward() lets it refuse an overflowing reward before it commits the step. It throws what
+// observe_reward() would and changes nothing.
+TEST(SimbaV2Sac, CheckRewardRefusesWhatObserveRewardWouldAndChangesNothing) {
+  SimbaV2Sac<float> agent(kObs, kAct, tiny_config(2));
+  feed(agent, 1);
+  const RewardScalerStatistics before = agent.reward_scaler().statistics();
+  EXPECT_THROW(agent.check_reward(1e200, 0.0), std::invalid_argument);
+  EXPECT_THROW(agent.check_reward(std::nan(""), 0.0), std::invalid_argument);
+  EXPECT_THROW(agent.observe_reward(1e200, 0.0), std::invalid_argument);
+  EXPECT_EQ(agent.reward_scaler().statistics().G, before.G);
+  EXPECT_EQ(agent.reward_scaler().statistics().count, before.count);
+  agent.check_reward(1.0, 0.0);
+  EXPECT_EQ(agent.reward_scaler().statistics().count, before.count);
+}
+
+// Issue 23 item 3: a temperature beyond the agent's scalar (initial_temperature 1e300 is a valid
+// configuration, and a crafted checkpoint can hold such a log_alpha) made every target atom NaN,
+// which the projection cast to an index. update() refuses it before anything changes.
+TEST(SimbaV2Sac, RefusesATemperatureBeyondTheScalarAndStaysUnchanged) {
+  SimbaV2SacConfig c = tiny_config(2);
+  c.initial_temperature = 1e300;  // finite in double, infinite in float
+  SimbaV2Sac<float> agent(kObs, kAct, c);
+  feed(agent, 1);
+  const auto params = all_parameters(agent);
+  const Rng rng = agent.rng();
+  try {
+    agent.update(random_batch<float>(4));
+    ADD_FAILURE() << "an infinite temperature was used";
+  } catch (const std::domain_error& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m, "SimbaV2Sac::update: the temperature alpha = exp(log_alpha = 690.776) = " +
+                     number_string(agent.alpha()) +
+                     " is not finite in the agent's scalar, so the actor loss and the target's "
+                     "entropy term would not be; the agent is unchanged");
+  }
+  EXPECT_EQ(all_parameters(agent), params);
+  EXPECT_EQ(agent.rng(), rng);
+  EXPECT_EQ(agent.updates(), 0);
+  EXPECT_EQ(agent.actor_optimizer().step_count(), 0);
+  EXPECT_EQ(agent.temperature_optimizer().step_count(), 0);
+}
+
+// Issue 23 item 3: a finite reward that the reward scaler's denominator (small after constant
+// rewards) carries beyond float is refused before anything changes, naming the sample.
+TEST(SimbaV2Sac, RefusesARewardThatOverflowsWhenScaledAndStaysUnchanged) {
+  SimbaV2Sac<float> agent(kObs, kAct, tiny_config(2));
+  for (int t = 0; t < 10; ++t) {
+    agent.observe(Eigen::VectorXd::Ones(kObs) * t);
+    agent.observe_reward(0.0, 0.0);  // the return's variance shrinks towards 0
+  }
+  const auto params = all_parameters(agent);
+  const Rng rng = agent.rng();
+  Batch<float> b = random_batch<float>(4);
+  b.reward(0, 2) = 3e38f;
+  try {
+    agent.update(b);
+    ADD_FAILURE() << "a scaled reward of inf was used";
+  } catch (const std::domain_error& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("SimbaV2Sac::update: reward(0, 2) = 3e+38 divided by the reward scaler's "
+                      "denominator ",
+                      0),
+              0)
+        << m;
+    EXPECT_NE(m.find(" is not finite in the agent's scalar; the agent is unchanged"),
+              std::string::npos)
+        << m;
+  }
+  EXPECT_EQ(all_parameters(agent), params);
+  EXPECT_EQ(agent.rng(), rng);
+  EXPECT_EQ(agent.updates(), 0);
+}
+
+// Issue 23 item 3: a target that becomes non-finite inside the update (here an entropy term
+// alpha * log pi(a'|s') beyond float: alpha is finite, about 3.3e38, but its product with the
+// log-probability is not) is refused before the projection. The actor and temperature steps of
+// that update have been applied; the error says so, and the critics, their targets and the update
+// count are unchanged.
+TEST(SimbaV2Sac, ATargetThatOverflowsInsideTheUpdateSaysWhatWasApplied) {
+  SimbaV2Sac<float> agent(kObs, kAct, tiny_config(2));
+  feed(agent, 1);
+  agent.temperature().values()(0) = 88.7f;  // exp(88.7) = 3.3e38 < FLT_MAX
+  std::vector<Vector<float>> critics;
+  for (int i = 0; i < agent.num_critics(); ++i) {
+    critics.push_back(agent.critic(i).params().values());
+    critics.push_back(agent.target_critic(i).params().values());
+  }
+  try {
+    agent.update(random_batch<float>(4));
+    ADD_FAILURE() << "the overflowing target was projected";
+  } catch (const std::domain_error& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("SimbaV2Sac::update: this update's actor and temperature steps were applied "
+                      "(committed); its critic and target steps were not and updates() is "
+                      "unchanged: SimbaV2Sac::critic_loss: the target's entropy term ",
+                      0),
+              0)
+        << m;
+    EXPECT_NE(m.find("; nothing was projected"), std::string::npos) << m;
+    if (std::getenv("SIMBA_V2_SAC_TEST_VERBOSE")) std::printf("%s\n", m.c_str());
+  }
+  std::vector<Vector<float>> after;
+  for (int i = 0; i < agent.num_critics(); ++i) {
+    after.push_back(agent.critic(i).params().values());
+    after.push_back(agent.target_critic(i).params().values());
+  }
+  EXPECT_EQ(after, critics);
+  EXPECT_EQ(agent.updates(), 0);
+  EXPECT_EQ(agent.actor_optimizer().step_count(), 1);
+  EXPECT_EQ(agent.critic_optimizer(0).step_count(), 0);
+}
+
+// Issue 23 item 3: lr_init 1e4 is a valid configuration that drives the temperature beyond any
+// scalar within an update or two. Whatever happens first is a std::domain_error from update()
+// naming its cause, never an abort, an out-of-bounds write or a silent NaN target.
+TEST(SimbaV2Sac, AHugeLearningRateEndsInAPreciseErrorNotANaNTarget) {
+  SimbaV2SacConfig c = tiny_config(2);
+  c.lr_init = c.lr_end = 1e4;
+  SimbaV2Sac<float> agent(kObs, kAct, c);
+  feed(agent, 1);
+  for (int k = 0; k < 30; ++k) {
+    try {
+      agent.update(random_batch<float>(static_cast<std::uint64_t>(k)));
+    } catch (const std::domain_error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("SimbaV2Sac::update: ", 0), 0) << e.what();
+      if (std::getenv("SIMBA_V2_SAC_TEST_VERBOSE")) std::printf("update %d: %s\n", k, e.what());
+      return;
+    }
+    ASSERT_TRUE(agent.projected_target().allFinite()) << "update " << k;
+  }
+}
+
 // act() into the caller's vector (issue 11): the returning call's bits and draws, which are the
 // actor's predict path on the RSNorm-normalised observation with act_dim draws from the engine,
 // as before acting went through infer(); updates in between (other batch sizes in the networks'

@@ -92,7 +92,9 @@ class SimbaV2Sac {
   double learning_rate_at(std::int64_t count) const { return learning_rate(config_, count); }
 
   // One raw observation into the RSNorm statistics (double). A wrong size or a NaN or infinite
-  // value throws std::invalid_argument (naming the entry) and changes nothing.
+  // value throws std::invalid_argument (naming the entry) and changes nothing; so does, with
+  // std::domain_error ("SimbaV2Sac::observe: RunningNorm ..."), a value whose square would
+  // overflow the statistics.
   void observe(const Eigen::Ref<const Eigen::VectorXd>& obs) {
     require_shape("SimbaV2Sac::observe", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
     for (Index i = 0; i < obs_dim_; ++i)
@@ -100,11 +102,19 @@ class SimbaV2Sac {
         require(false, "SimbaV2Sac::observe",
                 "observation(" + std::to_string(i) + ") is not finite (" + std::to_string(obs(i)) +
                     "); the statistics are unchanged");
-    rsnorm_.update(obs);
+    try {
+      rsnorm_.update(obs);
+    } catch (const std::domain_error& e) {
+      throw std::domain_error(std::string("SimbaV2Sac::observe: ") + e.what());
+    }
   }
   // One environment step's reward and done (terminated or truncated) into the reward scaler
-  // (RewardScaler::observe; std::invalid_argument for a NaN or infinite reward).
+  // (RewardScaler::observe; std::invalid_argument for a NaN or infinite reward, a done outside
+  // [0, 1] or a return whose statistics would overflow, with the scaler unchanged).
   void observe_reward(double reward, double done) { reward_scaler_.observe(reward, done); }
+  // Throws exactly what observe_reward(reward, done) would throw, and changes nothing: a training
+  // loop that folds the reward in after the step's updates checks it before committing the step.
+  void check_reward(double reward, double done) const { reward_scaler_.check(reward, done); }
 
   // An action in [-1, 1]^A for one raw observation: tanh(mean) when deterministic, else a sample
   // with act_dim standard normal draws from the agent's engine. Does not change the RSNorm
@@ -158,6 +168,15 @@ class SimbaV2Sac {
   // Every input is checked first (check_transition_batch, rl/transition_batch_checks.hpp): a
   // wrong shape throws std::invalid_argument, a NaN or infinite value or a terminated outside
   // [0, 1] std::domain_error, naming the input and entry, and the agent is unchanged.
+  // Also before anything changes, std::domain_error (agent unchanged) for: a temperature alpha
+  // that is not finite in Scalar (initial_temperature 1e300 in float; a crafted checkpoint), a
+  // normalised observation or a scaled reward (reward / the scaler's denominator) that is not
+  // finite in Scalar, naming the entry.
+  // A target that becomes non-finite inside the update (the entropy term alpha * log pi(a'|s') of
+  // the updated actor and temperature, or the target critics' probabilities) is refused before the
+  // projection (critic_loss) with std::domain_error naming the cause and the sample; the actor and
+  // temperature steps of that update have then been applied, which the message says, while the
+  // critics, the targets and updates() are unchanged.
   // Runs with subnormals flushed to zero (FlushDenormalsScope), as Sac::update.
   SimbaV2SacUpdateStats update(const ConstMatrixRef<Scalar>& obs,
                                const ConstMatrixRef<Scalar>& action,
@@ -168,8 +187,26 @@ class SimbaV2Sac {
                                    next_obs, terminated);
     const FlushDenormalsScope flush;
     const Index batch = obs.cols();
+    // Checks of what the inputs become, before anything changes (the buffers are scratch).
+    if (!std::isfinite(static_cast<Scalar>(alpha())))
+      throw std::domain_error(
+          "SimbaV2Sac::update: the temperature alpha = exp(log_alpha = " +
+          number_string(static_cast<double>(temperature_.values()(0))) +
+          ") = " + number_string(alpha()) +
+          " is not finite in the agent's scalar, so the actor loss and the target's entropy term "
+          "would not be; the agent is unchanged");
     normalize_batch(obs, next_obs);
+    require_finite_normalized("obs", obs, obs_n_);
+    require_finite_normalized("next_obs", next_obs, next_n_);
     scale_rewards(reward);
+    if (!reward_s_.allFinite())
+      for (Index j = 0; j < batch; ++j)
+        if (!std::isfinite(reward_s_(0, j)))
+          throw std::domain_error("SimbaV2Sac::update: reward(0, " + std::to_string(j) +
+                                  ") = " + number_string(static_cast<double>(reward(0, j))) +
+                                  " divided by the reward scaler's denominator " +
+                                  number_string(reward_scaler_.denominator()) +
+                                  " is not finite in the agent's scalar; the agent is unchanged");
     noise_.resize(act_dim_, batch);
     next_noise_.resize(act_dim_, batch);
     fill_standard_normal(noise_, rng_);
@@ -181,7 +218,16 @@ class SimbaV2Sac {
     stats.entropy = -static_cast<double>(actor_.log_prob().mean());
     stats.temperature_loss = update_temperature(stats.entropy);
     stats.alpha = alpha();
-    stats.critic_loss = update_critics(obs_n_, action, reward_s_, next_n_, terminated, next_noise_);
+    try {
+      stats.critic_loss =
+          update_critics(obs_n_, action, reward_s_, next_n_, terminated, next_noise_);
+    } catch (const std::domain_error& e) {
+      throw std::domain_error(
+          std::string("SimbaV2Sac::update: this update's actor and temperature steps were applied "
+                      "(committed); its critic and target steps were not and updates() is "
+                      "unchanged: ") +
+          e.what());
+    }
     stats.q_mean = q_mean_;
     update_targets();
     ++updates_;
@@ -274,6 +320,9 @@ class SimbaV2Sac {
   // (s', a') (ties: the first) gives the probabilities p, projected with the atoms
   // clip(r + gamma (1 - terminated) (z - alpha log pi(a'|s')), v_min, v_max)
   // (project_categorical). With `accumulate`, adds the gradients into the critics' gradients.
+  // Before projecting, std::domain_error ("SimbaV2Sac::critic_loss: ...") naming the cause and the
+  // sample when the entropy term, a scaled reward or the chosen target probabilities are not
+  // finite; the critics are then unchanged.
   double critic_loss(const ConstMatrixRef<Scalar>& obs_n, const ConstMatrixRef<Scalar>& action,
                      const ConstMatrixRef<Scalar>& reward_scaled,
                      const ConstMatrixRef<Scalar>& next_n, const ConstMatrixRef<Scalar>& terminated,
@@ -290,6 +339,7 @@ class SimbaV2Sac {
     target_probs_.resize(atoms, batch);
     for (Index j = 0; j < batch; ++j)
       target_probs_.col(j) = targets_[static_cast<std::size_t>(argmin_(0, j))]->probs().col(j);
+    check_target_inputs(reward_scaled, alpha_s);
     projected_.resize(atoms, batch);
     project_categorical<Scalar>(config_.support, target_probs_, reward_scaled, terminated,
                                 entropy_term_, *config_.gamma, projected_);
@@ -391,6 +441,56 @@ class SimbaV2Sac {
     throw std::domain_error(
         "SimbaV2Sac::act: the action is not finite (the observation is so large that the "
         "networks overflow the agent's scalar); nothing changed");
+  }
+
+  // update()'s check of a normalised batch (raw: the input, normalized: its RSNorm image).
+  void require_finite_normalized(const char* what, const ConstMatrixRef<Scalar>& raw,
+                                 const Matrix<Scalar>& normalized) const {
+    if (normalized.allFinite()) return;
+    for (Index j = 0; j < normalized.cols(); ++j)
+      for (Index i = 0; i < normalized.rows(); ++i)
+        if (!std::isfinite(normalized(i, j)))
+          throw std::domain_error(
+              std::string("SimbaV2Sac::update: ") + what + "(" + std::to_string(i) + ", " +
+              std::to_string(j) + ") = " + number_string(static_cast<double>(raw(i, j))) +
+              " normalised by the RSNorm statistics (mean " + number_string(rsnorm_.mean()(i)) +
+              ", var " + number_string(rsnorm_.var()(i)) +
+              ") is not finite in the agent's scalar; the agent is unchanged");
+  }
+
+  // critic_loss()'s check of the projection's inputs: entropy_term_ and target_probs_ (computed
+  // with alpha_s) and the scaled rewards. Builds a message only when one is not finite.
+  void check_target_inputs(const ConstMatrixRef<Scalar>& reward_scaled, Scalar alpha_s) const {
+    if (entropy_term_.allFinite() && target_probs_.allFinite() && reward_scaled.allFinite()) return;
+    const auto fail = [](const std::string& cause) {
+      throw std::domain_error("SimbaV2Sac::critic_loss: " + cause +
+                              "; nothing was projected, the critics are unchanged");
+    };
+    if (!std::isfinite(alpha_s))
+      fail(
+          "the target's entropy term alpha * log pi(a'|s') is not finite: the temperature alpha "
+          "= exp(log_alpha = " +
+          number_string(static_cast<double>(temperature_.values()(0))) +
+          ") = " + number_string(alpha()) + " is not finite in the agent's scalar");
+    for (Index j = 0; j < entropy_term_.cols(); ++j)
+      if (!std::isfinite(entropy_term_(0, j))) {
+        const auto log_p = static_cast<double>(actor_.log_prob()(0, j));
+        fail("the target's entropy term alpha * log pi(a'|s') of sample " + std::to_string(j) +
+             " is " + number_string(static_cast<double>(entropy_term_(0, j))) +
+             " (alpha = " + number_string(static_cast<double>(alpha_s)) +
+             ", log pi(a'|s') = " + number_string(log_p) + "): " +
+             (std::isfinite(log_p) ? "the product overflows the agent's scalar"
+                                   : "the actor's log-probability is not finite (its parameters "
+                                     "are not)"));
+      }
+    for (Index j = 0; j < reward_scaled.cols(); ++j)
+      if (!std::isfinite(reward_scaled(0, j)))
+        fail("the scaled reward(0, " + std::to_string(j) + ") is not finite (" +
+             number_string(static_cast<double>(reward_scaled(0, j))) + ")");
+    for (Index j = 0; j < target_probs_.cols(); ++j)
+      if (!target_probs_.col(j).allFinite())
+        fail("the target critic's probabilities for sample " + std::to_string(j) +
+             " are not finite (its parameters are not)");
   }
 
   // Forward of every network on x; min_q_ (1 x B) the lowest expected Q, argmin_ which network

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 
 #include "simba/core/error.hpp"
@@ -11,6 +12,23 @@
 #include "simba/v2/hyper_categorical_value_head.hpp"
 
 namespace simba {
+
+namespace detail {
+
+// Throws std::domain_error naming the first (column-major) entry of m that is NaN or infinite.
+template <typename Scalar>
+void require_finite_projection_input(const char* what, const ConstMatrixRef<Scalar>& m) {
+  if (m.allFinite()) return;
+  for (Index j = 0; j < m.cols(); ++j)
+    for (Index i = 0; i < m.rows(); ++i)
+      if (!std::isfinite(m(i, j)))
+        throw std::domain_error(std::string("project_categorical: ") + what + "(" +
+                                std::to_string(i) + ", " + std::to_string(j) + ") is not finite (" +
+                                number_string(static_cast<double>(m(i, j))) +
+                                "); nothing was projected");
+}
+
+}  // namespace detail
 
 // Projects, for each sample j (column), the target distribution with probabilities
 // target_probs(:, j) on the shifted atoms
@@ -25,7 +43,11 @@ namespace simba {
 //   column (mass conservation, up to rounding).
 // b is computed in double and kept in [0, atoms - 1] (in exact arithmetic the clip already does
 // that; the reference's float32 division could land a hair outside, where its one_hot would drop
-// the mass). Throws std::invalid_argument for wrong shapes or an out of the wrong size.
+// the mass). Throws std::invalid_argument for wrong shapes or an out of the wrong size, and
+// std::domain_error naming the input and the entry (row, sample) for a NaN or infinite target
+// probability, reward, terminated or entropy; both before `out` is written. Finite inputs always
+// give atoms in [min, max]: a bootstrap factor gamma (1 - terminated) of 0 contributes 0 even when
+// z - entropy overflows, and the support's width must be finite.
 template <typename Scalar>
 void project_categorical(const CategoricalSupport& support,
                          const ConstMatrixRef<Scalar>& target_probs,
@@ -35,8 +57,10 @@ void project_categorical(const CategoricalSupport& support,
                          Eigen::Ref<Matrix<Scalar>> out) {
   const char* where = "project_categorical";
   require(support.atoms >= 2 && std::isfinite(support.min) && std::isfinite(support.max) &&
-              support.min < support.max,
-          where, "the support needs at least 2 atoms and finite bounds with min < max");
+              support.min < support.max && std::isfinite(support.max - support.min),
+          where,
+          "the support needs at least 2 atoms and finite bounds with min < max (and a finite "
+          "width)");
   const Index atoms = support.atoms;
   const Index batch = target_probs.cols();
   require_shape(where, "target probabilities", target_probs, atoms, kAnyDim);
@@ -45,6 +69,11 @@ void project_categorical(const CategoricalSupport& support,
   require_shape(where, "entropy", entropy, 1, batch);
   require_shape(where, "output", out.rows(), out.cols(), atoms, batch);
   require(std::isfinite(gamma), where, "gamma must be finite");
+  // Before any indexing: a NaN atom would be cast to an index.
+  detail::require_finite_projection_input<Scalar>("target probabilities", target_probs);
+  detail::require_finite_projection_input<Scalar>("reward", reward);
+  detail::require_finite_projection_input<Scalar>("terminated", terminated);
+  detail::require_finite_projection_input<Scalar>("entropy", entropy);
   const double lo = support.min, hi = support.max;
   const double dz = (hi - lo) / static_cast<double>(atoms - 1);
   const auto last = static_cast<double>(atoms - 1);
@@ -56,7 +85,7 @@ void project_categorical(const CategoricalSupport& support,
     for (Index i = 0; i < atoms; ++i) {
       // The support's atoms as the head defines them: linspace, the last one exactly max.
       const double z = i + 1 == atoms ? hi : lo + dz * static_cast<double>(i);
-      const double t = std::clamp(r + g * (z - e), lo, hi);
+      const double t = std::clamp(r + (g == 0 ? 0.0 : g * (z - e)), lo, hi);
       const double b = std::clamp((t - lo) / dz, 0.0, last);
       const double l = std::floor(b), u = std::ceil(b);
       const double p = static_cast<double>(target_probs(i, j));
