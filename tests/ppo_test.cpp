@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -44,6 +45,7 @@ PpoConfig tiny(std::uint64_t seed = 3) {
 // truncated at `max_steps`. reset() draws one engine output (so the engine's use is visible).
 struct CountingEnv {
   int terminate_at = 0, max_steps = 3;
+  int nan_reward_at = 0;  // the count whose reward is NaN (0: none)
   int count = 0;
   Eigen::VectorXd obs = Eigen::VectorXd::Zero(1);
   int observation_dim() const { return 1; }
@@ -60,7 +62,8 @@ struct CountingEnv {
     ++count;
     obs(0) = count + action(0);
     const bool term = terminate_at > 0 && count == terminate_at;
-    return {obs, static_cast<double>(count), term, !term && count >= max_steps};
+    const double reward = count == nan_reward_at ? std::nan("") : static_cast<double>(count);
+    return {obs, reward, term, !term && count >= max_steps};
   }
 };
 
@@ -457,6 +460,99 @@ TEST(Ppo, BadInputsThrowPreciseMessages) {
                            Eigen::MatrixXd::Zero(1, 2), Eigen::MatrixXd::Zero(1, 2),
                            Eigen::MatrixXd::Zero(1, 2), Eigen::MatrixXd::Zero(1, 2), false),
       std::invalid_argument);
+}
+
+// Issue 23 item 4: a NaN reward went into the rollout and turned the value network to NaN in the
+// next update (and its checkpoint was then refused by the loader); a collect() that threw left
+// steps() advanced by the partial rollout. Now collect() refuses the reward, naming the
+// environment and the step, and leaves steps(), updates() and the engine as before the call, with
+// the rollout incomplete (update() refuses it).
+TEST(Ppo, CollectRefusesANonFiniteRewardAndKeepsItsCounters) {
+  const auto make_envs = [](int nan_at) {
+    std::vector<CountingEnv> envs(2);
+    for (auto& e : envs) e.max_steps = 100;
+    envs[1].nan_reward_at = nan_at;  // env 1's third step (rollout step 2) when nan_at = 3
+    return VectorEnv<CountingEnv>(std::move(envs), 5);
+  };
+  Ppo<double> agent(1, 1, tiny());
+  auto good = make_envs(0);
+  agent.collect(good);
+  agent.update();
+  ASSERT_EQ(agent.steps(), 16);
+  const Rng rng = agent.rng();
+  const auto actor = agent.actor().params().values();
+  const auto critic = agent.critic().params().values();
+  auto bad = make_envs(3);
+  try {
+    agent.collect(bad);
+    ADD_FAILURE() << "a NaN reward was collected";
+  } catch (const std::domain_error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "Ppo::collect: environment 1 returned a reward that is not finite in the agent's "
+              "scalar (nan, times reward_scale 1) at rollout step 2 of 8; the rollout is "
+              "incomplete (collect again before update()), steps(), updates() and the agent's "
+              "engine are as before the call");
+  }
+  EXPECT_EQ(agent.steps(), 16);
+  EXPECT_EQ(agent.updates(), 1);
+  EXPECT_EQ(agent.rng(), rng);
+  EXPECT_FALSE(agent.rollout_ready());
+  EXPECT_THROW(agent.update(), std::logic_error);
+  EXPECT_EQ(agent.actor().params().values(), actor);
+  EXPECT_EQ(agent.critic().params().values(), critic);
+  // A clean collect afterwards counts only its own steps.
+  auto again = make_envs(0);
+  agent.collect(again);
+  EXPECT_EQ(agent.steps(), 32);
+  agent.update();
+  EXPECT_TRUE(agent.critic().params().values().allFinite());
+}
+
+// Issue 23 item 4: with a bad network state (here NaN parameters, as a NaN update would leave
+// them) act() returned NaN actions and collect() sent them to the environments. Both refuse, saying
+// that the actor produced them; nothing changes (the engine included), and collect() steps no
+// environment. A non-finite observation was already refused by act() (std::invalid_argument).
+TEST(Ppo, ActAndCollectRefuseANonFiniteActionFromTheActor) {
+  Ppo<double> agent(kObs, kAct, tiny());
+  try {
+    agent.act(Eigen::VectorXd::Constant(kObs, std::numeric_limits<double>::infinity()), true);
+    ADD_FAILURE() << "an infinite observation was taken";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "Ppo::act: observation contains NaN or infinite values (or values beyond the range "
+              "of the agent's scalar)");
+  }
+  agent.actor().params().values()(0) = std::numeric_limits<double>::quiet_NaN();
+  const Rng rng = agent.rng();
+  for (const bool deterministic : {true, false}) {
+    try {
+      agent.act(Eigen::VectorXd::Ones(kObs), deterministic);
+      ADD_FAILURE() << "a NaN action was returned";
+    } catch (const std::domain_error& e) {
+      EXPECT_EQ(std::string(e.what()),
+                "Ppo::act: the actor produced a non-finite action (nan) from a finite "
+                "observation: the networks' state is bad (non-finite parameters or log-std); "
+                "nothing changed");
+    }
+    EXPECT_EQ(agent.rng(), rng);
+  }
+  auto venv = pendulums(2, 3);
+  venv.reset();
+  const Eigen::MatrixXd obs = venv.observations();
+  try {
+    agent.collect(venv);
+    ADD_FAILURE() << "a NaN action was sent to the environments";
+  } catch (const std::domain_error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "Ppo::collect: the actor produced a non-finite action (nan) for environment 0 at "
+              "rollout step 0 of 8: the networks' state is bad (non-finite parameters or "
+              "log-std); the rollout is incomplete (collect again before update()), steps(), "
+              "updates() and the agent's engine are as before the call");
+  }
+  EXPECT_EQ(venv.observations(), obs);  // no environment was stepped
+  EXPECT_EQ(agent.steps(), 0);
+  EXPECT_EQ(agent.rng(), rng);
+  EXPECT_FALSE(agent.rollout_ready());
 }
 
 }  // namespace

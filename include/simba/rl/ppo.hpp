@@ -120,6 +120,8 @@ class Ppo {
   // An action in [-1, 1]^A for one raw observation: clip(mean, -1, 1) when deterministic, else
   // clip(mean + std * N(0, 1), -1, 1) with act_dim draws from the agent's engine. Does not change
   // the RSNorm statistics. A non-finite observation throws std::invalid_argument, nothing changed.
+  // A non-finite action from a finite observation (the networks' state is bad: non-finite
+  // parameters or log-std) throws std::domain_error, nothing changed (the engine is restored).
   Eigen::VectorXd act(const Eigen::Ref<const Eigen::VectorXd>& obs, bool deterministic) {
     Eigen::VectorXd action(act_dim_);
     act(obs, deterministic, action);
@@ -138,16 +140,30 @@ class Ppo {
     act_out_ = actor_.infer_mean(rsnorm_.infer(act_obs_));
     if (!deterministic) {
       act_noise_.resize(act_dim_, 1);
+      const Rng before = rng_;
       fill_standard_normal(act_noise_, rng_);
       act_out_.array() += actor_.log_std().array().exp() * act_noise_.array();
+      if (!act_out_.allFinite()) rng_ = before;
     }
+    // (Clipping would pass a NaN on: std::max(NaN, -1) is NaN.)
+    if (!act_out_.allFinite())
+      throw std::domain_error(
+          "Ppo::act: the actor produced a non-finite action (" +
+          number_string(static_cast<double>(first_non_finite(act_out_))) +
+          ") from a finite observation: the networks' state is bad (non-finite parameters or "
+          "log-std); nothing changed");
     action = act_out_.template cast<double>().cwiseMax(-1.0).cwiseMin(1.0);
   }
 
   // Collects one rollout (see the class comment) from `venv`, resetting it first if it has not
   // been. Throws std::invalid_argument, before stepping, if venv's number of environments or
-  // dimensions differ from the configuration, and if an observation is not finite (the rollout is
-  // then incomplete: collect again before update()).
+  // dimensions differ from the configuration, and if an observation is not finite; and
+  // std::domain_error naming the environment and the rollout step when an environment returns a
+  // reward that is not finite in Scalar (after reward_scale), or when the actor or the value
+  // network produces a non-finite action or value (the networks' state is bad; no environment is
+  // stepped with such an action). Whatever throws (the environments' own exceptions included),
+  // the rollout is incomplete (update() refuses it until a complete collect()) and steps(),
+  // updates() and the agent's engine are as before the call; the environments have advanced.
   template <typename Env>
   void collect(VectorEnv<Env>& venv) {
     const Index n = config_.num_envs, steps = config_.rollout_steps;
@@ -160,6 +176,22 @@ class Ppo {
             "the environments' observation/action dimensions differ from the agent's");
     if (!venv.started()) venv.reset();
     rollout_ready_ = false;
+    const Rng rng_before = rng_;
+    try {
+      collect_steps(venv);
+    } catch (...) {
+      rng_ = rng_before;
+      throw;
+    }
+    steps_ += n * steps;
+    rollout_ready_ = true;
+  }
+
+ private:
+  // collect()'s rollout and GAE; steps_ and rollout_ready_ are collect()'s to commit.
+  template <typename Env>
+  void collect_steps(VectorEnv<Env>& venv) {
+    const Index n = config_.num_envs, steps = config_.rollout_steps;
     const Scalar half_log_2pi = Scalar(0.5 * std::log(2.0 * 3.14159265358979323846));
     const Scalar log_std_sum = actor_.log_std().sum();
     const auto scale = static_cast<Scalar>(config_.reward_scale);
@@ -170,10 +202,12 @@ class Ppo {
       const Matrix<Scalar>& obs_n = rsnorm_.infer(step_obs_);
       step_mean_ = actor_.infer_mean(obs_n);
       values_.middleCols(c0, n) = critic_.infer(obs_n);
+      require_finite_from_networks("value", "value network", values_.middleCols(c0, n), t);
       fill_standard_normal(step_noise_, rng_);
       step_std_ = actor_.log_std().col(0).array().exp().matrix();
       step_action_.array() =
           step_mean_.array() + (step_noise_.array().colwise() * step_std_.array());
+      require_finite_from_networks("action", "actor", step_action_, t);
       actions_.middleCols(c0, n) = step_action_;
       log_prob_.middleCols(c0, n) =
           (Scalar(-0.5) * step_noise_.array().square()).matrix().colwise().sum();
@@ -184,6 +218,13 @@ class Ppo {
       bool any_truncated = false;
       for (Index i = 0; i < n; ++i) {
         rewards_(0, c0 + i) = static_cast<Scalar>(venv.rewards()(0, i)) * scale;
+        if (!std::isfinite(rewards_(0, c0 + i)))
+          throw std::domain_error("Ppo::collect: environment " + std::to_string(i) +
+                                  " returned a reward that is not finite in the agent's scalar (" +
+                                  number_string(venv.rewards()(0, i)) + ", times reward_scale " +
+                                  number_string(config_.reward_scale) + ") at rollout step " +
+                                  std::to_string(t) + " of " + std::to_string(steps) + "; " +
+                                  kIncompleteRollout);
         const bool term = venv.terminated()(0, i) != 0, trunc = venv.truncated()(0, i) != 0;
         terminated_(0, c0 + i) = term ? Scalar(1) : Scalar(0);
         done_(0, c0 + i) = term || trunc ? Scalar(1) : Scalar(0);
@@ -193,14 +234,15 @@ class Ppo {
       if (any_truncated) {
         load_observations(venv.final_observations());
         const Matrix<Scalar>& v = critic_.infer(rsnorm_.infer(step_obs_));
+        require_finite_from_networks("value", "value network", v, t);
         for (Index i = 0; i < n; ++i)
           if (done_(0, c0 + i) != 0 && terminated_(0, c0 + i) == 0)
             next_values_(0, c0 + i) = v(0, i);
       }
-      steps_ += n;
     }
     load_observations(venv.observations());
     const Matrix<Scalar>& last = critic_.infer(rsnorm_.infer(step_obs_));
+    require_finite_from_networks("value", "value network", last, steps);
     for (Index t = 0; t < steps; ++t)
       for (Index i = 0; i < n; ++i) {
         const Index c = t * n + i;
@@ -212,14 +254,54 @@ class Ppo {
                         ConstMap(next_values_.data(), n, steps),
                         ConstMap(terminated_.data(), n, steps), ConstMap(done_.data(), n, steps),
                         *config_.gamma, config_.gae_lambda, advantages_, returns_);
-    rollout_ready_ = true;
   }
 
+  // The tail of collect()'s messages.
+  static constexpr const char* kIncompleteRollout =
+      "the rollout is incomplete (collect again before update()), steps(), updates() and the "
+      "agent's engine are as before the call";
+
+  // collect()'s check of what the networks produced at rollout step t (one column per
+  // environment): std::domain_error naming the environment unless every entry is finite.
+  template <typename Derived>
+  void require_finite_from_networks(const char* what, const char* network,
+                                    const Eigen::MatrixBase<Derived>& m, Index t) const {
+    if (m.allFinite()) return;
+    for (Index i = 0; i < m.cols(); ++i)
+      if (!m.col(i).allFinite())
+        throw std::domain_error(
+            std::string("Ppo::collect: the ") + network + " produced a non-finite " + what + " (" +
+            number_string(static_cast<double>(first_non_finite(m.col(i)))) + ") for environment " +
+            std::to_string(i) + " at rollout step " + std::to_string(t) + " of " +
+            std::to_string(config_.rollout_steps) +
+            ": the networks' state is bad (non-finite parameters or log-std); " +
+            kIncompleteRollout);
+  }
+  // The first (column-major) entry of m that is not finite (m has one).
+  template <typename Derived>
+  static typename Derived::Scalar first_non_finite(const Eigen::MatrixBase<Derived>& m) {
+    for (Index j = 0; j < m.cols(); ++j)
+      for (Index i = 0; i < m.rows(); ++i)
+        if (!std::isfinite(m(i, j))) return m(i, j);
+    return 0;
+  }
+
+ public:
   // The PPO update on the last collected rollout (see the class comment). Throws std::logic_error
   // unless a complete rollout has been collected since the last update.
   PpoUpdateStats update() {
     if (!rollout_ready_)
       throw std::logic_error("Ppo::update: no complete rollout; call collect() first");
+    // The rollout's observations are folded into the RSNorm statistics after the optimiser
+    // steps: check first that they can be (RunningNorm::check_update), so that nothing changes
+    // when they cannot.
+    try {
+      rsnorm_.check_update(obs_);
+    } catch (const std::domain_error& e) {
+      throw std::domain_error(std::string("Ppo::update: the rollout's observations cannot be "
+                                          "folded into the RSNorm statistics (") +
+                              e.what() + "); nothing changed, the rollout is kept");
+    }
     const FlushDenormalsScope flush;
     if (config_.lr_anneal_steps > 0) {
       const std::int64_t before = steps_ - obs_.cols();  // the steps before this rollout
