@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <string>
 
 #include "simba/core/checkpoint.hpp"
@@ -28,6 +29,31 @@ using envs::Pendulum;
 static_assert(is_trainer_agent_v<SimbaV2Sac<float>> && is_trainer_agent_v<SimbaV2Sac<double>>);
 static_assert(has_observe_reward_v<SimbaV2Sac<float>>);
 static_assert(!has_observe_reward_v<Sac<float>>);
+static_assert(has_check_reward_v<SimbaV2Sac<float>> && !has_check_reward_v<Sac<float>>);
+
+// Pendulum-shaped (3 observations, 1 action, 200-step episodes) with a reward that can be set.
+class RewardEnv {
+ public:
+  explicit RewardEnv(std::shared_ptr<double> reward) : reward_(std::move(reward)) {}
+  Index observation_dim() const { return 3; }
+  Index action_dim() const { return 1; }
+  int max_episode_steps() const { return 200; }
+  bool can_terminate() const { return false; }
+  const Eigen::VectorXd& reset(Rng&) {
+    t_ = 0;
+    return obs_;
+  }
+  envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>&) {
+    ++t_;
+    obs_[2] = t_ * 0.01;
+    return {obs_, *reward_, false, t_ == 200};
+  }
+
+ private:
+  std::shared_ptr<double> reward_;
+  int t_ = 0;
+  Eigen::VectorXd obs_ = Eigen::VectorXd::Zero(3);
+};
 
 using testing::expect_refused;
 using testing::tiny_trainer_sac;
@@ -56,6 +82,32 @@ SimbaV2SacConfig tiny_v2() {
 
 template <typename S>
 using V2Trainer = Trainer<Pendulum, SimbaV2Sac<S>>;
+
+// A reward finite in the agent's scalar whose discounted return overflows the reward scaler's
+// statistics (1e200 in double: its square is past DBL_MAX) was
+// refused by observe_reward after the step had committed and its updates had run. The loop now
+// asks check_reward before the commit: the step is refused and changes nothing.
+TEST(TrainerSimbaV2, ARewardTheScalerWouldRefuseIsRefusedBeforeTheStepCommits) {
+  const auto reward = std::make_shared<double>(-1.0);
+  SimbaV2Sac<double> agent(RewardEnv(reward), tiny_v2());
+  Trainer<RewardEnv, SimbaV2Sac<double>> t(agent, RewardEnv(reward), RewardEnv(reward),
+                                           trainer_loop_config());
+  t.train(50);
+  const std::int64_t updates = t.updates();
+  const Index stored = t.buffer().size();
+  *reward = 1e200;
+  try {
+    t.step();
+    ADD_FAILURE() << "an overflowing reward accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("RewardScaler"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(t.env_steps(), 50);
+  EXPECT_EQ(t.updates(), updates);
+  EXPECT_EQ(t.buffer().size(), stored);
+  *reward = -1.0;
+  EXPECT_NO_THROW(t.train(60));
+}
 
 TEST(TrainerSimbaV2, TrainsAndFeedsTheRewardScalerExactlyTheStoredTransitions) {
   SimbaV2Sac<double> agent(Pendulum(60), tiny_v2());

@@ -298,6 +298,7 @@ class Trainer {
     require(config_.checkpoint_every == 0 || has_env_checkpoint_v<Env>, "Trainer",
             "checkpoints need an EnvCheckpoint specialisation for the environment type");
     loop_.obs = train_env_.reset(loop_.env_rng);
+    check_reset(loop_.obs, "first");
     if constexpr (kEnvRollback) env_backup_.emplace(train_env_);
     session_start_ = Clock::now();
     start_rate_window();
@@ -332,7 +333,7 @@ class Trainer {
     if (!warm) {
       const std::int64_t n =
           replay_updates_for_step(agent_.config().replay_ratio, loop_.accumulator);
-      for (std::int64_t i = 0; i < n; ++i) update_once();
+      for (std::int64_t i = 0; i < n; ++i) update_once(i, n);
     }
     if constexpr (has_observe_reward_v<Agent>) agent_.observe_reward(last_reward_, last_done_);
     if (config_.eval_every > 0 && loop_.env_steps % config_.eval_every == 0) report();
@@ -643,6 +644,7 @@ class Trainer {
       const envs::StepResult r = train_env_.step(loop_.action);
       check_transition(r);
       const bool ends = r.terminated || r.truncated;
+      if constexpr (has_check_reward_v<Agent>) agent_.check_reward(r.reward, ends ? 1.0 : 0.0);
       const double reward = r.reward;
       const bool terminated = r.terminated, truncated = r.truncated;
       // The next episode's first observation is checked before the commit too. r.observation may
@@ -652,7 +654,7 @@ class Trainer {
         final_obs_ = r.observation;  // no allocation once sized
         next = &final_obs_;
         const Eigen::VectorXd& first = train_env_.reset(loop_.env_rng);
-        check_reset(first);
+        check_reset(first, "next");
         reset_obs_ = first;
       }
       // Commit: nothing below can fail on the checked values.
@@ -702,12 +704,15 @@ class Trainer {
 
   // The first observation of the training environment's next episode must be finite in Scalar:
   // refused here, naming the reset, rather than by the agent's RSNorm at the next step.
-  void check_reset(const Eigen::VectorXd& obs) const {
+  void check_reset(const Eigen::VectorXd& obs, const char* which) const {
+    const bool first = std::string(which) == "first";
     const auto refuse = [&](const std::string& what) {
       throw std::domain_error(
-          "Trainer::step: the training environment's reset() after env step " +
-          std::to_string(loop_.env_steps + 1) + " returned " + what +
-          "; the trainer, its agent and (if kEnvRollback) the environment are unchanged");
+          first ? "Trainer: the training environment's first reset() returned " + what
+                : "Trainer::step: the training environment's reset() after env step " +
+                      std::to_string(loop_.env_steps + 1) + " returned " + what +
+                      "; the trainer, its agent and (if kEnvRollback) the environment are "
+                      "unchanged");
     };
     if (obs.size() != agent_.observation_dim())
       refuse("an observation of " + std::to_string(obs.size()) + " values, expected " +
@@ -741,9 +746,23 @@ class Trainer {
     if constexpr (kEnvRollback) train_env_ = *env_backup_;
   }
 
-  void update_once() {
+  // An update's error says that the env step before it is committed (the agent's message says
+  // what of the update was).
+  void update_once(std::int64_t k, std::int64_t n) {
     buffer_.sample(agent_.config().batch_size, loop_.rng, batch_);
-    const Stats s = agent_.update(batch_);
+    const auto context = [&] {
+      return "Trainer::step: env step " + std::to_string(loop_.env_steps) +
+             " is committed; its update " + std::to_string(k + 1) + " of " + std::to_string(n) +
+             " failed: ";
+    };
+    Stats s;
+    try {
+      s = agent_.update(batch_);
+    } catch (const std::domain_error& e) {
+      throw std::domain_error(context() + e.what());
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(context() + e.what());
+    }
     ++loop_.window.count;
     loop_.window.critic_loss += s.critic_loss;
     if constexpr (kActorCount) {

@@ -25,6 +25,8 @@
 //     included. So the updates of env step t see the rewards through step t - 1, as with a call
 //     before acting at step t (SimbaV2Sac's protocol: its reward scaler); agents without it (Sac,
 //     Td3) are untouched;
+//     With ca.check_reward(reward, done) as well (has_check_reward_v), the loop calls it before
+//     the step commits, so a reward observe_reward would refuse leaves the trainer unchanged;
 //   - optionally ca.alpha(): reported as the temperature of a window without updates (else NaN);
 //   - TrainerAgentTraits<A> is specialised: Scalar, the checkpoint section prefix, and the staged
 //     checkpoint hooks write(w, ca), read(reader, ca) (validates against the agent, changes
@@ -69,6 +71,12 @@ template <typename A, typename = void>
 struct has_observe_reward : std::false_type {};
 template <typename A>
 struct has_observe_reward<A, std::void_t<decltype(std::declval<A&>().observe_reward(0.0, 0.0))>>
+    : std::true_type {};
+
+template <typename A, typename = void>
+struct has_check_reward : std::false_type {};
+template <typename A>
+struct has_check_reward<A, std::void_t<decltype(std::declval<const A&>().check_reward(0.0, 0.0))>>
     : std::true_type {};
 
 template <typename T, typename = void>
@@ -124,5 +132,10 @@ inline constexpr bool is_trainer_agent_v = detail::trainer_agent_check<A>();
 // Whether the loop feeds A's observe_reward(reward, done) (see the concept above).
 template <typename A>
 inline constexpr bool has_observe_reward_v = detail::has_observe_reward<A>::value;
+
+// Whether A has check_reward(reward, done) const: throws what observe_reward would, changing
+// nothing (SimbaV2Sac), so that the loop refuses such a reward before the step commits.
+template <typename A>
+inline constexpr bool has_check_reward_v = detail::has_check_reward<A>::value;
 
 }  // namespace simba
