@@ -1,5 +1,6 @@
-// Parameter initialisers (REFERENCE.md section 1). Each writes into a weight matrix of shape
-// out x in (our Linear layout, the transpose of flax's kernel) and draws only from the Rng given.
+// Parameter initialisers (docs/conventions.md#initialisation). Each writes into a weight matrix of
+// shape out x in (our Linear layout, the transpose of flax's kernel) and draws only from the Rng
+// given.
 #pragma once
 
 #include <Eigen/Core>

@@ -1,4 +1,4 @@
-// Layer normalisation over the feature axis (REFERENCE.md section 1).
+// Layer normalisation over the feature axis (docs/conventions.md#simba-network).
 #pragma once
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// SimBa's residual feed-forward block (REFERENCE.md section 1).
+// SimBa's residual feed-forward block (docs/conventions.md#simba-network).
 #pragma once
 
 #include <string>

@@ -1,4 +1,4 @@
-// The paper's MLP baseline encoder (REFERENCE.md section 1).
+// The paper's MLP baseline encoder (docs/conventions.md#simba-network).
 #pragma once
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// The SimBa encoder (REFERENCE.md section 1).
+// The SimBa encoder (docs/conventions.md#simba-network).
 #pragma once
 
 #include <string>

@@ -1,4 +1,5 @@
-// The actor's output layer: a tanh-squashed diagonal Gaussian policy (REFERENCE.md section 3).
+// The actor's output layer: a tanh-squashed diagonal Gaussian policy
+// (docs/conventions.md#actor-and-critic-heads).
 #pragma once
 
 #include <cmath>

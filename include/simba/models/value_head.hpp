@@ -1,4 +1,4 @@
-// The critic's output layer (REFERENCE.md section 3).
+// The critic's output layer (docs/conventions.md#actor-and-critic-heads).
 #pragma once
 
 #include <string>

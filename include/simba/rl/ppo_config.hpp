@@ -1,7 +1,7 @@
-// Every hyperparameter of PPO (Schulman et al. 2017) with SimBa or MLP networks in one struct.
-// The paper gives no PPO table for SimBa (REFERENCE.md); the defaults are the usual clipped-PPO
-// values for continuous control (SB3's defaults, with RL Zoo's Pendulum rollout shape), and the
-// networks are the SimBa actor/critic widths scaled down to PPO's usual small sizes.
+// Every hyperparameter of PPO (Schulman et al. 2017) with SimBa or MLP networks in one struct. The
+// paper gives no PPO table for SimBa (docs/conventions.md#ppo); the defaults are the usual
+// clipped-PPO values for continuous control (SB3's defaults, with RL Zoo's Pendulum rollout shape),
+// and the networks are the SimBa actor/critic widths scaled down to PPO's usual small sizes.
 #pragma once
 
 #include <cmath>

@@ -1,9 +1,9 @@
 // Every hyperparameter of SAC with SimBa in one struct; the defaults are the paper's table
-// (REFERENCE.md section 3, the authors' sac_simba.yaml). Two of the paper's choices depend on the
-// task: the discount (from the episode length) and the number of critics (two where the task can
-// terminate). They are std::optional: left unset, the agent built from its environment
-// (Sac(env, config), or resolve(config, task_spec(env))) fills them in, and Sac::config() shows
-// the values used.
+// (docs/conventions.md#sac-with-simba, the authors' sac_simba.yaml). Two of the paper's choices
+// depend on the task: the discount (from the episode length) and the number of critics (two where
+// the task can terminate). They are std::optional: left unset, the agent built from its environment
+// (Sac(env, config), or resolve(config, task_spec(env))) fills them in, and Sac::config() shows the
+// values used.
 #pragma once
 
 #include <algorithm>

@@ -1,7 +1,7 @@
 // Every hyperparameter of SAC with SimbaV2 networks in one struct; the defaults are the reference's
-// (REFERENCE_V2.md; the authors' simbaV2 agent config, whose names are given in brackets). As for
-// SacConfig, the discount and the number of critics depend on the task and are std::optional:
-// resolve(config, task) fills them in as the reference does.
+// (docs/conventions.md#simbav2-optimiser-and-schedule; the authors' simbaV2 agent config, whose
+// names are given in brackets). As for SacConfig, the discount and the number of critics depend on
+// the task and are std::optional: resolve(config, task) fills them in as the reference does.
 #pragma once
 
 #include <algorithm>

@@ -1,8 +1,8 @@
 // Every hyperparameter of TD3 (and DDPG, a configuration of the same agent) with SimBa networks in
 // one struct. Networks, optimisers, Polyak rate, batch, buffer, warm-up and replay ratio are SAC's
-// (REFERENCE.md section 3; the paper's DDPG + SimBa uses "the same networks and optimisers");
-// the TD3-specific values are Fujimoto et al.'s: clipped double Q, target policy smoothing noise
-// 0.2 clipped at 0.5, policy delay 2, Gaussian exploration noise 0.1.
+// (docs/conventions.md#sac-with-simba; the paper's DDPG + SimBa uses "the same networks and
+// optimisers"); the TD3-specific values are Fujimoto et al.'s: clipped double Q, target policy
+// smoothing noise 0.2 clipped at 0.5, policy delay 2, Gaussian exploration noise 0.1.
 #pragma once
 
 #include <cmath>
@@ -51,8 +51,8 @@ struct Td3Config {
 
 // DDPG with SimBa as the paper runs it: the same networks and optimisers, a deterministic actor,
 // Gaussian exploration noise 0.1; one critic, no target policy smoothing, the actor updated on
-// every critic update. It keeps a target actor (Lillicrap et al.'s DDPG); REFERENCE.md does not
-// say otherwise.
+// every critic update. It keeps a target actor (Lillicrap et al.'s DDPG); the references do not
+// say otherwise (docs/conventions.md#ddpg-and-td3).
 inline Td3Config ddpg_config() {
   Td3Config c;
   c.num_critics = 1;

@@ -1,5 +1,5 @@
 // SimbaV2's distributional critic output: logits over a fixed support, their log-softmax and the
-// expected value (REFERENCE_V2.md, "Heads").
+// expected value (docs/conventions.md#categorical-value-head-and-projection).
 #pragma once
 
 #include <cmath>

@@ -1,5 +1,5 @@
 // SimbaV2's HyperDense layer: y = W x, no bias, each output unit's weight vector on the unit
-// sphere (REFERENCE_V2.md).
+// sphere (docs/conventions.md#simbav2-layers).
 #pragma once
 
 #include <algorithm>

@@ -1,4 +1,5 @@
-// SimbaV2's input embedding: shift, normalise, HyperDense, Scaler, normalise (REFERENCE_V2.md).
+// SimbaV2's input embedding: shift, normalise, HyperDense, Scaler, normalise
+// (docs/conventions.md#simbav2-encoder).
 #pragma once
 
 #include <cmath>

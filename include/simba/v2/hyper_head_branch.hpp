@@ -1,4 +1,5 @@
-// The two-layer output branch of SimbaV2's heads: y = W2 (Scaler(W1 z)) + b (REFERENCE_V2.md).
+// The two-layer output branch of SimbaV2's heads: y = W2 (Scaler(W1 z)) + b
+// (docs/conventions.md#simbav2-heads).
 #pragma once
 
 #include <string>

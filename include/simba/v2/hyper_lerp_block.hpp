@@ -1,5 +1,5 @@
 // SimbaV2's residual block: an MLP on the sphere, mixed into the stream by a learnt LERP
-// (REFERENCE_V2.md).
+// (docs/conventions.md#simbav2-encoder).
 #pragma once
 
 #include <cmath>

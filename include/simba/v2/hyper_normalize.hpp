@@ -1,4 +1,5 @@
-// SimbaV2's feature normalisation n(x) = x / max(||x||_2, eps) per sample (REFERENCE_V2.md).
+// SimbaV2's feature normalisation n(x) = x / max(||x||_2, eps) per sample
+// (docs/conventions.md#simbav2).
 #pragma once
 
 #include <cmath>

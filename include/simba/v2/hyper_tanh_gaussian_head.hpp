@@ -1,5 +1,5 @@
 // SimbaV2's actor output: a tanh-squashed diagonal Gaussian whose mean and log-std come from two
-// HyperHeadBranch (REFERENCE_V2.md, "Heads").
+// HyperHeadBranch (docs/conventions.md#simbav2-heads).
 #pragma once
 
 #include <string>

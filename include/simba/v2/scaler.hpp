@@ -1,5 +1,5 @@
 // SimbaV2's Scaler: a learnable per-feature gain, stored at one scale and applied at another
-// (REFERENCE_V2.md).
+// (docs/conventions.md#simbav2-layers).
 #pragma once
 
 #include <cmath>

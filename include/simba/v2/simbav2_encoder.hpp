@@ -1,4 +1,4 @@
-// The SimbaV2 encoder (REFERENCE_V2.md, "Encoder").
+// The SimbaV2 encoder (docs/conventions.md#simbav2-encoder).
 #pragma once
 
 #include <stdexcept>

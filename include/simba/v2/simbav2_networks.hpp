@@ -1,5 +1,6 @@
-// SimbaV2's actor and critic as values: an encoder and a head on one ParameterStore each, with
-// the projection that keeps their HyperDense weights on the sphere (REFERENCE_V2.md).
+// SimbaV2's actor and critic as values: an encoder and a head on one ParameterStore each, with the
+// projection that keeps their HyperDense weights on the sphere
+// (docs/conventions.md#simbav2-layers).
 #pragma once
 
 #include <string>

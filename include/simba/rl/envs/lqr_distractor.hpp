@@ -1,5 +1,6 @@
 // LQR-D: J double integrators observed together with k autocorrelated distractor dimensions, as
-// defined in ENVIRONMENTS.md; and the finite-horizon Riccati solver that gives its exact optimum.
+// defined in docs/conventions.md#lqr-d; and the finite-horizon Riccati solver that gives its exact
+// optimum.
 #pragma once
 
 #include <Eigen/Cholesky>

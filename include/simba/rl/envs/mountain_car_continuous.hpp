@@ -1,5 +1,5 @@
 // MountainCarContinuous-v0 (Gymnasium classic_control/continuous_mountain_car.py), as defined in
-// ENVIRONMENTS.md.
+// docs/conventions.md#mountaincarcontinuous-v0.
 #pragma once
 
 #include <Eigen/Core>

@@ -1,4 +1,5 @@
-// Pendulum-xK: K independent Pendulum-v1 copies stepped together, as defined in ENVIRONMENTS.md.
+// Pendulum-xK: K independent Pendulum-v1 copies stepped together, as defined in
+// docs/conventions.md#pendulum-xk.
 #pragma once
 
 #include <Eigen/Core>

@@ -1,4 +1,5 @@
-// Pendulum-v1 (Gymnasium 1.x classic_control/pendulum.py), as defined in ENVIRONMENTS.md.
+// Pendulum-v1 (Gymnasium 1.x classic_control/pendulum.py), as defined in
+// docs/conventions.md#pendulum-v1.
 #pragma once
 
 #include <Eigen/Core>

@@ -1,4 +1,5 @@
-// ReacherN: a planar kinematic arm of J links reaching for a target, as defined in ENVIRONMENTS.md.
+// ReacherN: a planar kinematic arm of J links reaching for a target, as defined in
+// docs/conventions.md#reachern.
 #pragma once
 
 #include <Eigen/Core>
