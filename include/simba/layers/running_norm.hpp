@@ -1,4 +1,4 @@
-// RSNorm: observation normalisation by running statistics (REFERENCE.md section 2).
+// RSNorm: observation normalisation by running statistics (docs/conventions.md#rsnorm).
 #pragma once
 
 #include <algorithm>

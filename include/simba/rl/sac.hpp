@@ -1,4 +1,4 @@
-// Soft Actor-Critic with SimBa networks (REFERENCE.md section 3).
+// Soft Actor-Critic with SimBa networks (docs/conventions.md#sac-with-simba, #update-order).
 #pragma once
 
 #include <cmath>

@@ -1,8 +1,8 @@
-// Soft Actor-Critic with SimbaV2 networks, as the reference does it (REFERENCE_V2.md, "Update",
-// "Optimiser and schedule", "Normalisers"): distributional critic(s) trained by cross-entropy
-// against the C51 projection of the clipped target atoms, plain Adam with a linear learning-rate
-// decay, the hyperspherical projection after every optimiser step of the online networks,
-// observation RSNorm in double and the reward scaler.
+// Soft Actor-Critic with SimbaV2 networks, as the reference does it (docs/conventions.md:
+// #simbav2-update, #simbav2-optimiser-and-schedule, #reward-scaling): distributional critic(s)
+// trained by cross-entropy against the C51 projection of the clipped target atoms, plain Adam with
+// a linear learning-rate decay, the hyperspherical projection after every optimiser step of the
+// online networks, observation RSNorm in double and the reward scaler.
 #pragma once
 
 #include <cmath>

@@ -1,5 +1,5 @@
-// SimbaV2's C51 projection of the target atoms onto the critic's fixed support (REFERENCE_V2.md,
-// "Update", the critic).
+// SimbaV2's C51 projection of the target atoms onto the critic's fixed support
+// (docs/conventions.md#categorical-value-head-and-projection).
 #pragma once
 
 #include <algorithm>

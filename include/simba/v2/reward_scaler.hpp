@@ -1,5 +1,5 @@
 // SimbaV2's reward normalisation by the running statistics of the discounted return
-// (REFERENCE_V2.md, "Normalisers", rewards).
+// (docs/conventions.md#reward-scaling).
 #pragma once
 
 #include <algorithm>
