@@ -15,6 +15,7 @@
 #include "simba/core/gemm_bf16.hpp"
 #include "simba/core/gemm_onednn.hpp"
 #include "simba/core/init.hpp"
+#include "simba/core/loadable_image.hpp"
 #include "simba/core/network_checkpoint.hpp"
 #include "simba/core/parallel.hpp"
 #include "simba/core/parameter_store.hpp"

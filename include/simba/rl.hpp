@@ -8,6 +8,7 @@
 #include "simba/rl/critic_plasticity.hpp"
 #include "simba/rl/deterministic_actor.hpp"
 #include "simba/rl/env_registry.hpp"
+#include "simba/rl/evaluate.hpp"
 #include "simba/rl/gae.hpp"
 #include "simba/rl/networks.hpp"
 #include "simba/rl/ppo.hpp"
