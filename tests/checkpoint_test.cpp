@@ -295,6 +295,81 @@ TEST_F(CheckpointTest, MalformedSectionTableWithValidChecksumsIsCorrupt) {
   expect_error(Kind::kCorrupt, [&] { CheckpointReader r(file); });
 }
 
+// ---- Section tables of many sections (issue 23) ------------------------------------------
+// Loading used to compare each section's name with every earlier one (and has_section() scanned
+// the table), so the 300,000 sections below took minutes; these tests take milliseconds.
+
+// A sealed image made by hand, not by CheckpointWriter (which refuses what some of these hold): one
+// empty section per name, in order.
+Bytes image_of_empty_sections(const std::vector<std::string>& names) {
+  Bytes b(24, 0);
+  const auto put = [&](std::uint64_t v, int bytes) {
+    for (int i = 0; i < bytes; ++i) b.push_back(static_cast<unsigned char>(v >> (8 * i)));
+  };
+  for (const std::string& name : names) {
+    put(name.size(), 4);
+    b.insert(b.end(), name.begin(), name.end());
+    put(0, 8);  // payload length
+  }
+  put(0, 4);  // trailer, filled in by reseal()
+  std::memcpy(b.data(), kCheckpointMagic, 8);
+  for (int i = 0; i < 4; ++i)
+    b[8 + i] = static_cast<unsigned char>(kCheckpointFormatVersion >> (8 * i));
+  for (int i = 0; i < 8; ++i) b[12 + i] = static_cast<unsigned char>(b.size() >> (8 * i));
+  reseal(b);
+  return b;
+}
+
+// "s0", "s1", ... "s<n-1>".
+std::vector<std::string> numbered_names(std::size_t n) {
+  std::vector<std::string> names;
+  names.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) names.push_back("s" + std::to_string(i));
+  return names;
+}
+
+TEST(CheckpointSectionTableTest, AsManySectionsAsTheLimitLoadAndAreFoundByName) {
+  const std::vector<std::string> names = numbered_names(kMaxCheckpointSections);
+  const CheckpointReader r = CheckpointReader::from_memory(image_of_empty_sections(names));
+  EXPECT_EQ(r.section_names(), names);  // file order, not name order
+  std::size_t found = 0;
+  for (const std::string& name : names) found += r.has_section(name) ? 1 : 0;
+  EXPECT_EQ(found, names.size());
+  EXPECT_FALSE(r.has_section("s" + std::to_string(names.size())));
+  EXPECT_FALSE(r.has_section("s"));
+  EXPECT_FALSE(r.has_section("t"));
+  EXPECT_EQ(r.section("s12345").name(), "s12345");
+  EXPECT_TRUE(r.section("s65535").at_end());
+  expect_error(Kind::kLayout, [&] { r.section("s65536"); });
+}
+
+TEST(CheckpointSectionTableTest, MoreSectionsThanTheLimitAreRefusedWithTheCountAndTheLimit) {
+  for (const std::size_t n : {kMaxCheckpointSections + 1, std::size_t{300000}}) {
+    const std::string msg = expect_error(Kind::kCorrupt, [&] {
+      CheckpointReader::from_memory(image_of_empty_sections(numbered_names(n)), "many.ckpt");
+    });
+    EXPECT_NE(msg.find("checkpoint 'many.ckpt': corrupt: the file has " + std::to_string(n) +
+                       " sections, more than the limit of 65536"),
+              std::string::npos)
+        << msg;
+  }
+}
+
+TEST(CheckpointSectionTableTest, ADuplicateAmongManySectionsIsRefusedNamingIt) {
+  std::vector<std::string> names = numbered_names(kMaxCheckpointSections - 1);
+  names.push_back("s0");
+  std::string msg = expect_error(
+      Kind::kCorrupt, [&] { CheckpointReader::from_memory(image_of_empty_sections(names)); });
+  EXPECT_NE(msg.find("corrupt: section 's0' appears twice"), std::string::npos) << msg;
+
+  // The section named is the first, in file order, whose name an earlier section has; it is not
+  // the first in name order ('a'), nor the first name that repeats ('y').
+  msg = expect_error(Kind::kCorrupt, [&] {
+    CheckpointReader::from_memory(image_of_empty_sections({"y", "a", "z", "z", "a", "y", "y"}));
+  });
+  EXPECT_NE(msg.find("section 'z' appears twice"), std::string::npos) << msg;
+}
+
 TEST_F(CheckpointTest, MissingFileAndDirectoryGiveIoErrors) {
   const std::string missing = path("does_not_exist.ckpt");
   const std::string msg = expect_error(Kind::kIo, [&] { CheckpointReader r(missing); });

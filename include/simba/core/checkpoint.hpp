@@ -42,6 +42,13 @@ namespace simba {
 inline constexpr std::uint32_t kCheckpointFormatVersion = 1;
 inline constexpr unsigned char kCheckpointMagic[8] = {0x89, 'S', 'I', 'M', 'B', 'A', '\r', '\n'};
 
+// Upper bound on the number of sections in a checkpoint (65536). The library's own checkpoints have
+// at most 17 (a trainer of SimbaV2 SAC with two critics); the rest is room for a user's own
+// sections, which name parts of a state, not records (a table of records is an array in one
+// section). A file with more is refused as corrupt, which also bounds the memory the section table
+// takes, whatever the file's size.
+inline constexpr std::size_t kMaxCheckpointSections = std::size_t{1} << 16;
+
 // Upper bound on the size a header may declare (1 TiB). A larger one is refused as corrupt before
 // anything is allocated.
 inline constexpr std::uint64_t kMaxCheckpointBytes = std::uint64_t{1} << 40;
@@ -495,9 +502,10 @@ class SectionReader {
 // Reads a whole checkpoint into memory and verifies it before anything is used. The header comes
 // first: the magic, the header checksum, the version and the declared size (which must not exceed
 // kMaxCheckpointBytes and must match the file's size), and only then is the body read and
-// allocated; then the checksum and the section table are checked. Only then are sections handed
-// out. Sources: a file path (the constructor), a stream or a memory buffer (from_stream,
-// from_memory); errors name the path, or the `name` given for a stream or buffer.
+// allocated; then the checksum and the section table are checked (at most kMaxCheckpointSections
+// sections with distinct names, else kCorrupt). Only then are sections handed out, looked up by
+// name in O(log n). Sources: a file path (the constructor), a stream or a memory buffer
+// (from_stream, from_memory); errors name the path, or the `name` given for a stream or buffer.
 //
 // A path must name a regular file: a FIFO, a device or a directory is refused (kIo) without
 // blocking (POSIX: opened with O_NONBLOCK and checked with fstat before any read).
@@ -566,10 +574,13 @@ class CheckpointReader {
     throw CheckpointError(kind, path_, detail);
   }
 
+  // Binary search in by_name_: O(log n) name comparisons.
   const Section* lookup(const std::string& name) const {
-    for (const auto& s : sections_)
-      if (s.name == name) return &s;
-    return nullptr;
+    const auto it = std::lower_bound(
+        by_name_.begin(), by_name_.end(), name,
+        [this](std::size_t i, const std::string& key) { return sections_[i].name < key; });
+    if (it == by_name_.end() || sections_[*it].name != name) return nullptr;
+    return &sections_[*it];
   }
 
   // Checks the first min(n, kHeaderSize) bytes and returns the declared size. `available` is the
@@ -695,7 +706,10 @@ class CheckpointReader {
 #endif
   }
 
-  // The body checksum and the section table of bytes_ (whose header check_header accepted).
+  // The body checksum and the section table of bytes_ (whose header check_header accepted), in
+  // O(n log n) for n sections: the table is walked once (its structure first: a malformed entry or
+  // an overrun is reported before the names are looked at), at most kMaxCheckpointSections entries
+  // are kept, then the names are sorted to find duplicates and for lookup().
   void verify_body() {
     using Kind = CheckpointError::Kind;
     const std::size_t n = bytes_.size();
@@ -705,26 +719,53 @@ class CheckpointReader {
     if (stored != crc32(b, body_end)) fail(Kind::kCorrupt, "checksum mismatch");
 
     std::size_t pos = detail::kHeaderSize;
+    std::size_t count = 0;  // sections in the table, kept or not
     while (pos < body_end) {
       if (body_end - pos < 4) fail(Kind::kCorrupt, "malformed section table");
       const std::uint64_t name_size = detail::load_le(b + pos, 4);
       pos += 4;
       if (name_size == 0 || body_end - pos < name_size + 8)
         fail(Kind::kCorrupt, "malformed section table");
-      std::string name(reinterpret_cast<const char*>(b + pos), static_cast<std::size_t>(name_size));
-      pos += static_cast<std::size_t>(name_size);
+      const auto* name = reinterpret_cast<const char*>(b + pos);
+      const auto name_length = static_cast<std::size_t>(name_size);
+      pos += name_length;
       const std::uint64_t size = detail::load_le(b + pos, 8);
       pos += 8;
-      if (size > body_end - pos) fail(Kind::kCorrupt, "section '" + name + "' overruns the file");
-      if (lookup(name) != nullptr) fail(Kind::kCorrupt, "section '" + name + "' appears twice");
-      sections_.push_back({std::move(name), pos, static_cast<std::size_t>(size)});
+      if (size > body_end - pos)
+        fail(Kind::kCorrupt, "section '" + std::string(name, name_length) + "' overruns the file");
+      if (count < kMaxCheckpointSections)
+        sections_.push_back({std::string(name, name_length), pos, static_cast<std::size_t>(size)});
+      ++count;
       pos += static_cast<std::size_t>(size);
     }
+    if (count > kMaxCheckpointSections)
+      fail(Kind::kCorrupt, "the file has " + std::to_string(count) + " sections, more than the " +
+                               "limit of " + std::to_string(kMaxCheckpointSections));
+    index_sections();
+  }
+
+  // Sorts by_name_ by (name, file position) and refuses a name that appears twice, naming the
+  // first section (in file order) whose name an earlier section has.
+  void index_sections() {
+    by_name_.resize(sections_.size());
+    for (std::size_t i = 0; i < by_name_.size(); ++i) by_name_[i] = i;
+    std::sort(by_name_.begin(), by_name_.end(), [this](std::size_t i, std::size_t j) {
+      const int c = sections_[i].name.compare(sections_[j].name);
+      return c < 0 || (c == 0 && i < j);
+    });
+    std::size_t repeat = sections_.size();
+    for (std::size_t k = 1; k < by_name_.size(); ++k)
+      if (sections_[by_name_[k]].name == sections_[by_name_[k - 1]].name)
+        repeat = std::min(repeat, by_name_[k]);
+    if (repeat < sections_.size())
+      fail(CheckpointError::Kind::kCorrupt,
+           "section '" + sections_[repeat].name + "' appears twice");
   }
 
   std::string path_;
   std::vector<unsigned char> bytes_;
-  std::vector<Section> sections_;
+  std::vector<Section> sections_;     // in file order
+  std::vector<std::size_t> by_name_;  // indices into sections_, sorted by name
   std::uint32_t version_ = 0;
 };
 
