@@ -370,6 +370,23 @@ TEST(CheckpointSectionTableTest, ADuplicateAmongManySectionsIsRefusedNamingIt) {
   EXPECT_NE(msg.find("section 'z' appears twice"), std::string::npos) << msg;
 }
 
+TEST(CheckpointSectionTableTest, TheWriterStopsAtTheLimit) {
+  CheckpointWriter w;
+  const std::vector<std::string> names = numbered_names(kMaxCheckpointSections);
+  for (const std::string& name : names) w.begin_section(name);
+  try {
+    w.begin_section("one_more");
+    ADD_FAILURE() << "section 65537 was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'one_more' would be section 65537, more than the limit "
+                                         "of 65536"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(w.begin_section("s0"), std::invalid_argument);  // duplicates are still refused
+  EXPECT_EQ(CheckpointReader::from_memory(w.bytes()).section_names(), names);
+}
+
 TEST_F(CheckpointTest, MissingFileAndDirectoryGiveIoErrors) {
   const std::string missing = path("does_not_exist.ckpt");
   const std::string msg = expect_error(Kind::kIo, [&] { CheckpointReader r(missing); });

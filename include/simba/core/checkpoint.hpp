@@ -26,6 +26,7 @@
 #include <limits>
 #include <new>
 #include <ostream>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -46,7 +47,7 @@ inline constexpr unsigned char kCheckpointMagic[8] = {0x89, 'S', 'I', 'M', 'B', 
 // at most 17 (a trainer of SimbaV2 SAC with two critics); the rest is room for a user's own
 // sections, which name parts of a state, not records (a table of records is an array in one
 // section). A file with more is refused as corrupt, which also bounds the memory the section table
-// takes, whatever the file's size.
+// takes, whatever the file's size; the writer refuses to write more.
 inline constexpr std::size_t kMaxCheckpointSections = std::size_t{1} << 16;
 
 // Upper bound on the size a header may declare (1 TiB). A larger one is refused as corrupt before
@@ -169,8 +170,9 @@ inline std::string errno_text(int error) { return std::strerror(error); }
 }  // namespace detail
 
 // Builds a checkpoint in memory, then save() writes it atomically. Values are appended to the
-// section opened last by begin_section(); section names are unique and non-empty. The writer stays
-// usable after save(): more sections can be added and the file saved again.
+// section opened last by begin_section(); section names are unique and non-empty, and there are at
+// most kMaxCheckpointSections sections (begin_section throws std::invalid_argument otherwise). The
+// writer stays usable after save(): more sections can be added and the file saved again.
 class CheckpointWriter {
  public:
   CheckpointWriter() : buffer_(detail::kHeaderSize, 0) {}
@@ -180,11 +182,14 @@ class CheckpointWriter {
     if (name.empty()) throw std::invalid_argument("CheckpointWriter: empty section name");
     if (name.size() > std::numeric_limits<std::uint32_t>::max())
       throw std::invalid_argument("CheckpointWriter: section name too long");
-    for (const auto& existing : names_)
-      if (existing == name)
-        throw std::invalid_argument("CheckpointWriter: section '" + name + "' written twice");
+    if (names_.count(name) != 0)
+      throw std::invalid_argument("CheckpointWriter: section '" + name + "' written twice");
+    if (names_.size() == kMaxCheckpointSections)
+      throw std::invalid_argument("CheckpointWriter: section '" + name + "' would be section " +
+                                  std::to_string(names_.size() + 1) + ", more than the limit of " +
+                                  std::to_string(kMaxCheckpointSections));
     close_section();
-    names_.push_back(name);
+    names_.insert(name);
     put_le(name.size(), 4);
     put_bytes(name.data(), name.size());
     length_at_ = buffer_.size();
@@ -328,7 +333,7 @@ class CheckpointWriter {
   }
 
   std::vector<unsigned char> buffer_;  // header placeholder, then the sections; no trailer
-  std::vector<std::string> names_;
+  std::set<std::string> names_;        // for the duplicate check, O(log n) per section
   std::size_t length_at_ = 0;
   bool open_ = false;
 };
