@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds the checkpoint fuzzer (clang, libFuzzer, ASan, UBSan) and runs it for SECONDS (default 60)
-# on a corpus seeded with real network, agent and trainer checkpoints. Exits non-zero on a finding
+# on a corpus seeded with real network, agent and trainer checkpoints and two with hundreds of
+# sections (make_seeds.cpp; no seed is larger than -max_len). Exits non-zero on a finding
 # (a crash, a sanitizer report, an exception other than CheckpointError, or a refused load that
 # changed its target); the input that found it is left in the build directory (crash-*).
 #   tests/fuzz/run.sh [SECONDS]      environment: CXX_FUZZ (default clang++-14),
