@@ -451,7 +451,7 @@ TEST(Ppo, BadInputsThrowPreciseMessages) {
   EXPECT_FALSE(three.started());  // refused before anything stepped
   EXPECT_THROW(agent.act(Eigen::VectorXd::Zero(2), true), std::invalid_argument);
   const Rng before = agent.rng();
-  EXPECT_THROW(agent.act(Eigen::VectorXd::Constant(kObs, NAN), false), std::invalid_argument);
+  EXPECT_THROW(agent.act(Eigen::VectorXd::Constant(kObs, NAN), false), std::domain_error);
   EXPECT_EQ(agent.rng(), before);
   const Eigen::VectorXd a = agent.act(Eigen::VectorXd::Constant(kObs, 100.0), false);
   EXPECT_TRUE((a.array().abs() <= 1.0).all());
@@ -511,16 +511,16 @@ TEST(Ppo, CollectRefusesANonFiniteRewardAndKeepsItsCounters) {
 // Issue 23 item 4: with a bad network state (here NaN parameters, as a NaN update would leave
 // them) act() returned NaN actions and collect() sent them to the environments. Both refuse, saying
 // that the actor produced them; nothing changes (the engine included), and collect() steps no
-// environment. A non-finite observation was already refused by act() (std::invalid_argument).
+// environment. A non-finite observation was already refused by act() (std::domain_error).
 TEST(Ppo, ActAndCollectRefuseANonFiniteActionFromTheActor) {
   Ppo<double> agent(kObs, kAct, tiny());
   try {
     agent.act(Eigen::VectorXd::Constant(kObs, std::numeric_limits<double>::infinity()), true);
     ADD_FAILURE() << "an infinite observation was taken";
-  } catch (const std::invalid_argument& e) {
+  } catch (const std::domain_error& e) {
     EXPECT_EQ(std::string(e.what()),
               "Ppo::act: observation contains NaN or infinite values (or values beyond the range "
-              "of the agent's scalar)");
+              "of the agent's scalar); nothing changed");
   }
   agent.actor().params().values()(0) = std::numeric_limits<double>::quiet_NaN();
   const Rng rng = agent.rng();

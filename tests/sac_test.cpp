@@ -614,7 +614,13 @@ TEST(SacErrors, WrongShapesThrowWithUsefulText) {
                           {"Sac::act", "observation", "2x1", "3x1"});
   Eigen::VectorXd nan_obs = Eigen::VectorXd::Zero(kObs);
   nan_obs(1) = std::numeric_limits<double>::quiet_NaN();
-  expect_invalid_argument([&] { agent.act(nan_obs, false); }, {"Sac::act", "NaN"});
+  try {
+    (void)agent.act(nan_obs, false);
+    ADD_FAILURE() << "a NaN observation accepted";
+  } catch (const std::domain_error& e) {  // a value, not a shape: std::domain_error
+    EXPECT_NE(std::string(e.what()).find("Sac::act: observation contains NaN"), std::string::npos)
+        << e.what();
+  }
   expect_invalid_argument([&] { agent.observe(Eigen::VectorXd::Zero(4)); },
                           {"Sac::observe", "observation", "4x1", "3x1"});
   // A rejected call changes nothing.
@@ -802,9 +808,15 @@ TEST(SacErrors, ActRefusesObservationsBeyondTheScalarsRange) {
   const Rng rng_before = agent.rng();
   Eigen::VectorXd obs = Eigen::VectorXd::Ones(kObs);
   obs(0) = 1e39;
-  for (const bool deterministic : {true, false})
-    testing::expect_invalid_argument([&] { agent.act(obs, deterministic); },
-                                     {"Sac::act", "scalar"});
+  for (const bool deterministic : {true, false}) {
+    try {
+      (void)agent.act(obs, deterministic);
+      ADD_FAILURE() << "1e39 accepted in float";
+    } catch (const std::domain_error& e) {
+      EXPECT_NE(std::string(e.what()).find("Sac::act"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("scalar"), std::string::npos) << e.what();
+    }
+  }
   EXPECT_TRUE(agent.rng() == rng_before);
   // Finite in float, but the first Linear layer overflows: refused too, and the engine is as
   // before.
@@ -897,12 +909,11 @@ TEST(SacActBatch, RefusesBadBatchesChangingNothing) {
   Sac<float> agent(kObs, kAct, tiny_config(1));
   const Rng before = agent.rng();
   Mat obs = Mat::Ones(kObs, 4);
-  obs(2, 3) = 1e39;  // beyond float
+  obs(2, 3) = 1e39;  // beyond float: a value, std::domain_error
   for (const bool deterministic : {true, false})
-    testing::expect_invalid_argument([&] { agent.act_batch(obs, deterministic); },
-                                     {"Sac::act", "scalar"});
+    EXPECT_THROW(agent.act_batch(obs, deterministic), std::domain_error);
   obs(2, 3) = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_THROW(agent.act_batch(obs, false), std::invalid_argument);
+  EXPECT_THROW(agent.act_batch(obs, false), std::domain_error);
   obs(2, 3) = 1;
   obs(0, 3) = 3e38;  // finite in float, overflows the actor (as in ActRefuses... above)
   for (const bool deterministic : {true, false})

@@ -417,9 +417,9 @@ TEST(Td3, ActBatchRefusesBadBatchesChangingNothing) {
   Eigen::MatrixXd obs = Eigen::MatrixXd::Ones(kObs, 4);
   obs(2, 3) = 1e39;  // beyond float
   for (const bool deterministic : {true, false})
-    expect_throw([&] { agent.act_batch(obs, deterministic); }, false, "Td3::act");
+    expect_throw([&] { agent.act_batch(obs, deterministic); }, true, "Td3::act");
   obs(2, 3) = std::numeric_limits<double>::quiet_NaN();
-  expect_throw([&] { agent.act_batch(obs, false); }, false, "NaN");
+  expect_throw([&] { agent.act_batch(obs, false); }, true, "NaN");
   obs(2, 3) = 1;
   obs(0, 3) = 3e38;  // finite in float, overflows the actor
   for (const bool deterministic : {true, false})
@@ -477,7 +477,7 @@ TEST(Td3, BadInputsThrowClearlyAndChangeNothing) {
       "domain_error", "terminated(0, 1) = 2.000000 is outside [0, 1]");
   Eigen::VectorXd bad_obs = Eigen::VectorXd::Zero(kObs);
   bad_obs(0) = std::nan("");
-  expect_message([&] { agent.act(bad_obs, false); }, "invalid_argument",
+  expect_message([&] { agent.act(bad_obs, false); }, "domain_error",
                  "Td3::act: observation contains NaN");
   expect_message([&] { agent.act(Eigen::VectorXd::Zero(kObs + 1), true); }, "invalid_argument",
                  "Td3::act: observation has shape 4x1, expected 3x1");

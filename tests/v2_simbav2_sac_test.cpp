@@ -435,8 +435,9 @@ TEST(SimbaV2Sac, RejectsBadInputAndStaysUnchanged) {
   EXPECT_EQ(all_parameters(agent), params);
   EXPECT_EQ(agent.rng(), rng);
   EXPECT_EQ(agent.updates(), 0);
-  EXPECT_THROW(agent.act(Eigen::VectorXd::Constant(kObs, std::nan("")), false),
-               std::invalid_argument);
+  // One exception policy across the agents: shapes std::invalid_argument, values
+  // std::domain_error (as Sac, Td3 and Ppo).
+  EXPECT_THROW(agent.act(Eigen::VectorXd::Constant(kObs, std::nan("")), false), std::domain_error);
   EXPECT_THROW(agent.act(Eigen::VectorXd::Zero(kObs + 1), true), std::invalid_argument);
   EXPECT_THROW(agent.observe_reward(std::nan(""), 0.0), std::invalid_argument);
   const double count = agent.rsnorm().count();
@@ -445,8 +446,10 @@ TEST(SimbaV2Sac, RejectsBadInputAndStaysUnchanged) {
   try {
     agent.observe(bad_obs);
     ADD_FAILURE() << "observe took an infinite value";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("observation(2) is not finite"), std::string::npos)
+  } catch (const std::domain_error& e) {
+    EXPECT_NE(
+        std::string(e.what()).find("SimbaV2Sac::observe: the observation is not finite: entry 2"),
+        std::string::npos)
         << e.what();
   }
   EXPECT_EQ(agent.rsnorm().count(), count);
@@ -629,8 +632,47 @@ TEST(SimbaV2Sac, ActIntoTheCallersVectorIsTheReturningCallBitForBit) {
 }
 
 // The overload's checks: shapes std::invalid_argument (the action left as it was), a NaN
-// observation std::invalid_argument, an observation so large that the actor overflows float
+// observation std::domain_error, an observation so large that the actor overflows float
 // std::domain_error; the engine unchanged by every refusal.
+// act_batch (as Sac's): the draws of N single calls in order, the engine left where they leave
+// it, the single call's bits for one column and its values to rounding for more; the RSNorm
+// statistics unchanged; the same checks as act().
+TEST(SimbaV2Sac, ActBatchIsNSingleCallsAtOnce) {
+  for (const bool deterministic : {true, false}) {
+    SimbaV2Sac<double> agent(kObs, kAct, tiny_config(1));
+    feed(agent, 4);
+    const double count = agent.rsnorm().count();
+    Rng rng(5);
+    for (const Index n : {1, 3, 8}) {
+      Eigen::MatrixXd obs(kObs, n);
+      for (Index j = 0; j < n; ++j)
+        for (Index i = 0; i < kObs; ++i) obs(i, j) = uniform(rng, -1.0, 1.0);
+      const Rng start = agent.rng();
+      const Eigen::MatrixXd batch = agent.act_batch(obs, deterministic);
+      ASSERT_EQ(batch.rows(), kAct);
+      ASSERT_EQ(batch.cols(), n);
+      const Rng after = agent.rng();
+      agent.rng() = start;
+      Eigen::MatrixXd single(kAct, n);
+      for (Index j = 0; j < n; ++j) single.col(j) = agent.act(obs.col(j), deterministic);
+      EXPECT_EQ(agent.rng(), after) << n;
+      if (n == 1) {
+        EXPECT_EQ(batch, single);
+      } else {
+        EXPECT_LE((batch - single).cwiseAbs().maxCoeff(), 1e-12) << n;
+      }
+    }
+    EXPECT_EQ(agent.rsnorm().count(), count);
+    EXPECT_THROW(agent.act_batch(Eigen::MatrixXd::Zero(kObs + 1, 2), true), std::invalid_argument);
+    EXPECT_THROW(agent.act_batch(Eigen::MatrixXd::Zero(kObs, 0), true), std::invalid_argument);
+    Eigen::MatrixXd bad = Eigen::MatrixXd::Zero(kObs, 2);
+    bad(0, 1) = std::nan("");
+    const Rng before = agent.rng();
+    EXPECT_THROW(agent.act_batch(bad, deterministic), std::domain_error);
+    EXPECT_EQ(agent.rng(), before);
+  }
+}
+
 TEST(SimbaV2Sac, ActIntoRefusesBadArgumentsAndChangesNothing) {
   SimbaV2Sac<float> agent(kObs, kAct, tiny_config(1));
   feed(agent, 4);
@@ -643,7 +685,7 @@ TEST(SimbaV2Sac, ActIntoRefusesBadArgumentsAndChangesNothing) {
   EXPECT_THROW(agent.act(Eigen::VectorXd::Zero(kObs + 1), false, out), std::invalid_argument);
   Eigen::VectorXd nan_obs = obs;
   nan_obs(1) = std::nan("");
-  EXPECT_THROW(agent.act(nan_obs, false, out), std::invalid_argument);
+  EXPECT_THROW(agent.act(nan_obs, false, out), std::domain_error);
   Eigen::VectorXd huge = obs;
   huge(0) = 1e300;
   for (const bool deterministic : {true, false}) {

@@ -119,7 +119,7 @@ class Ppo {
 
   // An action in [-1, 1]^A for one raw observation: clip(mean, -1, 1) when deterministic, else
   // clip(mean + std * N(0, 1), -1, 1) with act_dim draws from the agent's engine. Does not change
-  // the RSNorm statistics. A non-finite observation throws std::invalid_argument, nothing changed.
+  // the RSNorm statistics. A non-finite observation throws std::domain_error, nothing changed.
   // A non-finite action from a finite observation (the networks' state is bad: non-finite
   // parameters or log-std) throws std::domain_error, nothing changed (the engine is restored).
   Eigen::VectorXd act(const Eigen::Ref<const Eigen::VectorXd>& obs, bool deterministic) {
@@ -133,9 +133,10 @@ class Ppo {
     require_shape("Ppo::act", "action", action.rows(), action.cols(), act_dim_, 1);
     act_obs_.resize(obs_dim_, 1);
     act_obs_ = obs.template cast<Scalar>();
-    require(act_obs_.allFinite(), "Ppo::act",
-            "observation contains NaN or infinite values (or values beyond the range of the "
-            "agent's scalar)");
+    if (!act_obs_.allFinite())
+      throw std::domain_error(
+          "Ppo::act: observation contains NaN or infinite values (or values beyond the range of "
+          "the agent's scalar); nothing changed");
     act_out_.resize(act_dim_, 1);
     act_out_ = actor_.infer_mean(rsnorm_.infer(act_obs_));
     if (!deterministic) {

@@ -98,9 +98,11 @@ class Sac {
 
   // An action in [-1, 1]^A for one raw observation: tanh(mean) when deterministic, else a sample
   // drawn with the agent's random engine (act_dim standard normal draws). Does not change the
-  // RSNorm statistics. The observation must be finite after conversion to Scalar (for float,
-  // |x| <= FLT_MAX), else std::invalid_argument; an observation so large that the networks
-  // overflow (a non-finite action) throws std::domain_error. Nothing changes when it throws.
+  // RSNorm statistics. A wrong size throws std::invalid_argument; an observation that is not
+  // finite after conversion to Scalar (for float, |x| <= FLT_MAX), or so large that the networks
+  // overflow (a non-finite action), std::domain_error. Nothing changes when it throws. The same
+  // policy holds for observe(), for Td3, SimbaV2Sac and Ppo: shapes invalid_argument, values
+  // domain_error.
   // Allocates the returned vector; the overload below writes into the caller's.
   Eigen::VectorXd act(const Eigen::Ref<const Eigen::VectorXd>& obs, bool deterministic) {
     Eigen::VectorXd action(act_dim_);
@@ -341,9 +343,10 @@ class Sac {
   const Matrix<Scalar>& act_checked(const Eigen::MatrixBase<Obs>& obs, bool deterministic) {
     act_obs_.resize(obs_dim_, obs.cols());
     act_obs_ = obs.template cast<Scalar>();
-    require(act_obs_.allFinite(), "Sac::act",
-            "observation contains NaN or infinite values (or values beyond the range of the "
-            "agent's scalar)");
+    if (!act_obs_.allFinite())
+      throw std::domain_error(
+          "Sac::act: observation contains NaN or infinite values (or values beyond the range of "
+          "the agent's scalar); nothing changed");
     const Matrix<Scalar>& normalized = rsnorm_.infer(act_obs_);
     if (deterministic) {
       const Matrix<Scalar>& action = actor_.infer_deterministic(normalized);

@@ -91,17 +91,17 @@ class SimbaV2Sac {
   // The schedule's rate at optimiser step count `count` (learning_rate(config(), count)).
   double learning_rate_at(std::int64_t count) const { return learning_rate(config_, count); }
 
-  // One raw observation into the RSNorm statistics (double). A wrong size or a NaN or infinite
-  // value throws std::invalid_argument (naming the entry) and changes nothing; so does, with
-  // std::domain_error ("SimbaV2Sac::observe: RunningNorm ..."), a value whose square would
-  // overflow the statistics.
+  // One raw observation into the RSNorm statistics (double). A wrong size throws
+  // std::invalid_argument; a NaN or infinite value std::domain_error naming the entry, and so
+  // does ("SimbaV2Sac::observe: RunningNorm ...") a value whose square would overflow the
+  // statistics; nothing changes when it throws (as Sac::observe).
   void observe(const Eigen::Ref<const Eigen::VectorXd>& obs) {
     require_shape("SimbaV2Sac::observe", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
     for (Index i = 0; i < obs_dim_; ++i)
       if (!std::isfinite(obs(i)))  // the message is built only on failure (no allocation per call)
-        require(false, "SimbaV2Sac::observe",
-                "observation(" + std::to_string(i) + ") is not finite (" + std::to_string(obs(i)) +
-                    "); the statistics are unchanged");
+        throw std::domain_error("SimbaV2Sac::observe: the observation is not finite: entry " +
+                                std::to_string(i) + " is " + number_string(obs(i)) +
+                                "; the RSNorm statistics are unchanged");
     try {
       rsnorm_.update(obs);
     } catch (const std::domain_error& e) {
@@ -118,9 +118,9 @@ class SimbaV2Sac {
 
   // An action in [-1, 1]^A for one raw observation: tanh(mean) when deterministic, else a sample
   // with act_dim standard normal draws from the agent's engine. Does not change the RSNorm
-  // statistics. A wrong size or a NaN or infinite observation throws std::invalid_argument; an
-  // observation so large that the networks overflow (a non-finite action) throws
-  // std::domain_error. Nothing changes when it throws (the engine is restored).
+  // statistics. A wrong size throws std::invalid_argument; a NaN or infinite observation, or one so
+  // large that the networks overflow (a non-finite action), std::domain_error (as Sac::act).
+  // Nothing changes when it throws (the engine is restored).
   // Allocates the returned vector; the overload below writes into the caller's.
   Eigen::VectorXd act(const Eigen::Ref<const Eigen::VectorXd>& obs, bool deterministic) {
     Eigen::VectorXd action(act_dim_);
@@ -136,27 +136,18 @@ class SimbaV2Sac {
            Eigen::Ref<Eigen::VectorXd> action) {
     require_shape("SimbaV2Sac::act", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
     require_shape("SimbaV2Sac::act", "action", action.rows(), action.cols(), act_dim_, 1);
-    require(obs.allFinite(), "SimbaV2Sac::act", "observation contains NaN or infinite values");
-    act_raw_.resize(obs_dim_, 1);
-    act_raw_ = obs;
-    const Eigen::MatrixXd& normalized_d = rsnorm_.infer(act_raw_);
-    act_obs_.resize(obs_dim_, 1);
-    act_obs_ = normalized_d.template cast<Scalar>();
-    if (deterministic) {
-      const Matrix<Scalar>& a = actor_.infer_deterministic(act_obs_);
-      if (!a.allFinite()) throw_non_finite_action();
-      action = a.col(0).template cast<double>();
-      return;
-    }
-    act_noise_.resize(act_dim_, 1);
-    const Rng before = rng_;
-    fill_standard_normal(act_noise_, rng_);
-    const Matrix<Scalar>& a = actor_.infer_sample(act_obs_, act_noise_);
-    if (!a.allFinite()) {
-      rng_ = before;
-      throw_non_finite_action();
-    }
-    action = a.col(0).template cast<double>();
+    action = act_checked(obs, deterministic).col(0).template cast<double>();
+  }
+
+  // Actions for N raw observations at once (obs_dim x N -> act_dim x N), with act()'s checks and
+  // guarantees; the stochastic path draws the act_dim x N normals column by column, exactly the
+  // draws of N calls act(obs.col(j)) in order. With N = 1 the result is act()'s bit for bit; for
+  // N > 1 each column agrees with the single call to rounding (matrix-matrix against
+  // matrix-vector products, as Sac::act_batch).
+  Eigen::MatrixXd act_batch(const Eigen::Ref<const Eigen::MatrixXd>& obs, bool deterministic) {
+    require_shape("SimbaV2Sac::act_batch", "observations", obs, obs_dim_, kAnyDim);
+    require(obs.cols() > 0, "SimbaV2Sac::act_batch", "no observations (0 columns)");
+    return act_checked(obs, deterministic).template cast<double>();
   }
 
   // One update on a batch of raw transitions (columns are samples; reward and terminated 1 x B;
@@ -437,6 +428,33 @@ class SimbaV2Sac {
     opt.step();
   }
 
+  // The shared part of act and act_batch: checks, normalises in double, converts, draws one noise
+  // column per observation and checks the actions; returns the actor's inference buffer.
+  template <typename Obs>
+  const Matrix<Scalar>& act_checked(const Eigen::MatrixBase<Obs>& obs, bool deterministic) {
+    if (!obs.allFinite())
+      throw std::domain_error(
+          "SimbaV2Sac::act: the observation contains NaN or infinite values; nothing changed");
+    act_raw_.resize(obs_dim_, obs.cols());
+    act_raw_ = obs;
+    const Eigen::MatrixXd& normalized_d = rsnorm_.infer(act_raw_);
+    act_obs_.resize(obs_dim_, obs.cols());
+    act_obs_ = normalized_d.template cast<Scalar>();
+    if (deterministic) {
+      const Matrix<Scalar>& a = actor_.infer_deterministic(act_obs_);
+      if (!a.allFinite()) throw_non_finite_action();
+      return a;
+    }
+    act_noise_.resize(act_dim_, obs.cols());
+    const Rng before = rng_;
+    fill_standard_normal(act_noise_, rng_);
+    const Matrix<Scalar>& a = actor_.infer_sample(act_obs_, act_noise_);
+    if (!a.allFinite()) {
+      rng_ = before;
+      throw_non_finite_action();
+    }
+    return a;
+  }
   [[noreturn]] static void throw_non_finite_action() {
     throw std::domain_error(
         "SimbaV2Sac::act: the action is not finite (the observation is so large that the "

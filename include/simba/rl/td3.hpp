@@ -91,7 +91,7 @@ class Td3 {
   // An action in [-1, 1]^A for one raw observation: pi(s) when deterministic, else
   // clip(pi(s) + exploration_noise * N(0, 1), -1, 1) with act_dim draws from the agent's engine.
   // Does not change the RSNorm statistics. A non-finite observation (after conversion to Scalar)
-  // throws std::invalid_argument and changes nothing.
+  // throws std::domain_error and changes nothing (a wrong size std::invalid_argument).
   Eigen::VectorXd act(const Eigen::Ref<const Eigen::VectorXd>& obs, bool deterministic) {
     Eigen::VectorXd action(act_dim_);
     act(obs, deterministic, action);
@@ -297,9 +297,10 @@ class Td3 {
   const Matrix<Scalar>& act_checked(const Eigen::MatrixBase<Obs>& obs, bool deterministic) {
     act_obs_.resize(obs_dim_, obs.cols());
     act_obs_ = obs.template cast<Scalar>();
-    require(act_obs_.allFinite(), "Td3::act",
-            "observation contains NaN or infinite values (or values beyond the range of the "
-            "agent's scalar)");
+    if (!act_obs_.allFinite())
+      throw std::domain_error(
+          "Td3::act: observation contains NaN or infinite values (or values beyond the range of "
+          "the agent's scalar); nothing changed");
     const Matrix<Scalar>& a = actor_.infer(rsnorm_.infer(act_obs_));
     if (!a.allFinite())
       throw std::domain_error(
