@@ -262,8 +262,8 @@ scaling) on the preset's steps, warm-up, replay ratio, discount, batch, buffer a
 --paper-sizes the reference's: actor h=128 1 block, critic h=512 2 blocks) and the reference's
 own settings otherwise (Adam 1e-4 decaying linearly to 5e-5 over steps x replay ratio updates,
 2 critics exactly where the task can terminate unless --critics); the --*-arch, --*lr and
---log-plasticity flags do not apply to it. Its schedule's length is part of its configuration:
-a simbav2 run resumes with the --steps it started with, or with the same --lr-decay-updates.
+--log-plasticity flags do not apply to it. A simbav2 run extended with --resume keeps its first
+schedule only with the first run's --lr-decay-updates (the resume reports a different one).
 --algo ppo trains PPO (clipped surrogate, GAE, 4 environments in lockstep) on its own preset
 (presets.hpp, ppo_preset): --steps, --seed, --gamma, --*lr, --*-arch, --*-hidden, --*-blocks,
 --eval-every, --eval-episodes, --threads, --out and --overwrite apply; the replay, warm-up,
@@ -349,8 +349,9 @@ void add_flags(CLI::App& app, Options& o) {
       ->type_name("DIR")
       ->check(directory());
   app.add_option("--resume", o.resume,
-                 "continue the run saved in DIR/checkpoint.simba; give the same\nconfiguration "
-                 "flags as the first run (a different one is refused)")
+                 "continue the run saved in DIR/checkpoint.simba; network flags\nmust be the "
+                 "first run's (others are refused), other training settings\nmay differ "
+                 "(each difference is reported)")
       ->type_name("DIR")
       ->check(directory());
   app.add_flag("--overwrite", o.overwrite,
@@ -819,6 +820,19 @@ template <typename Trainer>
 void load_resumed(Trainer& trainer, const fs::path& file, const std::string& algo) {
   try {
     trainer.load_checkpoint(file.string());
+    // Training settings may differ from the checkpoint's (the networks may not): say which.
+    using Traits = simba::TrainerAgentTraits<typename Trainer::Agent>;
+    const simba::CheckpointReader reader(file.string());
+    std::string changed;
+    for (const simba::ConfigDifference& d :
+         simba::config_differences(reader, std::string(Traits::kPrefix) + "config",
+                                   config_fields(trainer.agent().config())))
+      changed += (changed.empty() ? "" : ", ") + d.key + " " + d.in_file + " -> " + d.in_agent;
+    if (!changed.empty())
+      std::fprintf(stderr,
+                   "simba_sac: note: resumed with training settings other than the "
+                   "checkpoint's: %s\n",
+                   changed.c_str());
   } catch (const simba::CheckpointError& e) {
     if (e.kind() != simba::CheckpointError::Kind::kLayout) throw;
     const simba::CheckpointReader reader(file.string());

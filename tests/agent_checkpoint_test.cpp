@@ -269,7 +269,8 @@ TEST(AgentCheckpoint, DamagedFilesAreRefusedAndTheRunningTrainerIsUntouched) {
   std::remove(bad.c_str());
 }
 
-TEST(AgentCheckpoint, AnotherConfigurationIsRefusedNamingTheField) {
+// Architecture fields (the networks, the critic count) must match; training fields may differ.
+TEST(AgentCheckpoint, AnotherArchitectureIsRefusedNamingTheField) {
   const std::string path = temp_path("config");
   {
     Sac<float> agent(3, 1, small_config());
@@ -293,12 +294,6 @@ TEST(AgentCheckpoint, AnotherConfigurationIsRefusedNamingTheField) {
   c = small_config();
   c.critic.arch = "simba";
   refused(c, "critic.arch");
-  c = small_config();
-  c.gamma = 0.9;
-  refused(c, "gamma");
-  c = small_config();
-  c.replay_ratio = 1.0;
-  refused(c, "replay_ratio");
   refused(small_config(2), "num_critics");
 
   // Other observation dimensions: refused by load_agent as well.
@@ -310,6 +305,45 @@ TEST(AgentCheckpoint, AnotherConfigurationIsRefusedNamingTheField) {
     EXPECT_EQ(e.kind(), CheckpointError::Kind::kLayout);
     EXPECT_NE(std::string(e.what()).find("dimensions"), std::string::npos) << e.what();
   }
+  std::remove(path.c_str());
+}
+
+// A checkpoint was refused when only a training setting differed (batch size, seed, discount,
+// replay ratio): it now loads, with the agent's own settings, and config_differences() lists what
+// differed; the loaded state is the file's.
+TEST(AgentCheckpoint, AnotherTrainingSettingLoadsAndIsReported) {
+  const std::string path = temp_path("training_setting");
+  std::uint32_t saved_checksum = 0;
+  {
+    Sac<float> agent(3, 1, small_config());
+    Trainer<Pendulum> t(agent, Pendulum(60), Pendulum(60), loop_config());
+    t.train(60);
+    t.save_checkpoint(path);
+    saved_checksum = parameter_checksum(agent);
+  }
+  SacConfig c = small_config();
+  c.batch_size *= 2;
+  c.seed += 1;
+  c.gamma = 0.9;
+  c.replay_ratio = 1.0;
+  c.critic_lr *= 3;
+  Sac<float> agent(3, 1, c);
+  Trainer<Pendulum> t(agent, Pendulum(60), Pendulum(60), loop_config());
+  ASSERT_NO_THROW(t.load_checkpoint(path));
+  EXPECT_EQ(parameter_checksum(agent), saved_checksum);
+  EXPECT_EQ(t.env_steps(), 60);
+  EXPECT_EQ(agent.config().batch_size, c.batch_size) << "the agent keeps its own settings";
+  const CheckpointReader reader(path);
+  std::vector<std::string> keys;
+  for (const ConfigDifference& d : config_differences(reader, "sac.config", sac_config_fields(c))) {
+    keys.push_back(d.key);
+    EXPECT_NE(d.in_file, d.in_agent) << d.key;
+  }
+  EXPECT_EQ(keys,
+            (std::vector<std::string>{"critic_lr", "gamma", "batch_size", "replay_ratio", "seed"}));
+  EXPECT_TRUE(config_differences(reader, "sac.config", sac_config_fields(small_config())).empty());
+  EXPECT_TRUE(is_training_field("batch_size") && !is_training_field("critic.hidden") &&
+              !is_training_field("num_critics") && !is_training_field("a_field_nobody_knows"));
   std::remove(path.c_str());
 }
 

@@ -551,11 +551,14 @@ TEST_F(SimbaSacCli, SimbaV2RunsOnThePresetResumesBitIdenticallyAndRefusesForeign
   EXPECT_TRUE(checkpoint.has_section("simbav2_sac.config"));
   EXPECT_FALSE(checkpoint.has_section("sac.config"));
 
-  // Longer with the schedule of the first run: refused without --lr-decay-updates (another
-  // configuration), bit-identical to an uninterrupted run with it.
-  const Result longer = run(v2 + " --steps 300 --resume " + dir("v2"));
-  EXPECT_NE(longer.status, 0);
-  EXPECT_TRUE(contains(longer.err, "lr_decay_updates")) << longer.err;
+  // Longer: without --lr-decay-updates the schedule is the longer run's (a training setting: the
+  // resume says so); with the first run's, bit-identical to an uninterrupted run.
+  const Result longer = run(v2 + " --steps 300 --resume " + dir("v2") + " --out " + dir("v2b"));
+  EXPECT_EQ(longer.status, 0) << longer.err;
+  EXPECT_TRUE(contains(longer.err,
+                       "note: resumed with training settings other than the "
+                       "checkpoint's: lr_decay_updates 200 -> 300"))
+      << longer.err;
   const Result resumed = run(v2 + " --steps 300 --lr-decay-updates 200 --resume " + dir("v2"));
   ASSERT_EQ(resumed.status, 0) << resumed.err;
   ASSERT_EQ(run(v2 + " --steps 300 --lr-decay-updates 200 --out " + dir("straight")).status, 0);
@@ -671,6 +674,13 @@ TEST_F(SimbaSacCli, ResumeRefusesAnotherConfigurationAndADamagedCheckpoint) {
   Result r = run(kTiny + " --critic-hidden 16 --steps 300 --resume " + dir("run"));
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("critic.hidden"), std::string::npos) << r.err;
+  // A training setting may differ, and the resume names it.
+  r = run(kTiny + " --batch 32 --steps 200 --resume " + dir("run") + " --out " + dir("other"));
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(contains(r.err,
+                       "resumed with training settings other than the checkpoint's: "
+                       "batch_size 16 -> 32"))
+      << r.err;
 
   const fs::path file = dir_ / "run" / "checkpoint.simba";
   std::string bytes = slurp(file);

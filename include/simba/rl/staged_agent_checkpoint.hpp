@@ -12,8 +12,9 @@
 // The configuration section `prefix` + "config":
 //   string scalar type, i64 obs_dim, i64 act_dim, u64 n, n x (string key, string value)
 // with the agent's configuration fields (sac_config_fields(), td3_config_fields(),
-// simbav2_sac_config_fields(), ppo_config_fields()); on load every key and value must equal this
-// agent's.
+// simbav2_sac_config_fields(), ppo_config_fields()); on load every key must equal this agent's,
+// and so must the value of every architecture field; a training field (is_training_field) may
+// differ, and config_differences() lists where it does.
 //
 // save_agent, load_agent and parameter_checksum, written once here for every agent type with an
 // AgentCheckpointTraits specialisation (Sac, Td3, SimbaV2Sac, Ppo).
@@ -41,6 +42,65 @@ namespace simba {
 // An agent configuration as (name, text) pairs, in declaration order.
 using ConfigFields = std::vector<std::pair<std::string, std::string>>;
 
+// Whether a configuration field only steers training (learning rates and their schedules,
+// optimiser constants, discount, temperature and noise settings, batch, replay capacity, warm-up,
+// replay ratio, rollout and PPO loss settings, seed): a checkpoint whose value differs still
+// loads, and config_differences() reports it. Every other field (the networks: actor.*, critic.*,
+// num_critics, SimbaV2's support.*; and any field not listed here) defines the networks or the
+// layout of the saved state and must match. A replay buffer of another capacity is still refused
+// by its own section's check.
+inline bool is_training_field(const std::string& key) {
+  static const char* const kTraining[] = {"actor_lr",
+                                          "critic_lr",
+                                          "temperature_lr",
+                                          "actor_weight_decay",
+                                          "critic_weight_decay",
+                                          "weight_decay",
+                                          "adam_beta1",
+                                          "adam_beta2",
+                                          "adam_eps",
+                                          "initial_temperature",
+                                          "target_entropy_scale",
+                                          "tau",
+                                          "gamma",
+                                          "batch_size",
+                                          "buffer_capacity",
+                                          "warmup_steps",
+                                          "warmup_action_repeat",
+                                          "replay_ratio",
+                                          "seed",
+                                          "exploration_noise",
+                                          "target_noise",
+                                          "target_noise_clip",
+                                          "policy_delay",
+                                          "lr_init",
+                                          "lr_end",
+                                          "lr_decay_updates",
+                                          "reward_g_max",
+                                          "gae_lambda",
+                                          "num_envs",
+                                          "rollout_steps",
+                                          "epochs",
+                                          "minibatch_size",
+                                          "clip_range",
+                                          "value_clip",
+                                          "entropy_coef",
+                                          "normalize_advantage",
+                                          "max_grad_norm",
+                                          "init_log_std",
+                                          "mean_bound_coef",
+                                          "reward_scale",
+                                          "lr_anneal_steps"};
+  for (const char* k : kTraining)
+    if (key == k) return true;
+  return false;
+}
+
+// A training field whose value in a checkpoint differs from the loading agent's.
+struct ConfigDifference {
+  std::string key, in_file, in_agent;
+};
+
 namespace detail {
 
 template <typename Scalar>
@@ -58,7 +118,8 @@ void write_agent_config(CheckpointWriter& w, const std::string& section, Index o
 }
 
 // Throws kLayout naming the first difference between the file's configuration and the expected
-// one (scalar type, dimensions, then the fields in order).
+// one (scalar type, dimensions, the field names in order, then the values of the architecture
+// fields: is_training_field() false). Training fields may differ (config_differences lists them).
 template <typename Scalar>
 void check_agent_config(const CheckpointReader& reader, const std::string& section, Index obs_dim,
                         Index act_dim, const ConfigFields& expected) {
@@ -79,14 +140,32 @@ void check_agent_config(const CheckpointReader& reader, const std::string& secti
     if (key != want_key)
       r.fail("configuration field " + std::to_string(k) + " is '" + key + "' in the file, '" +
              want_key + "' expected");
-    if (value != want_value)
+    if (value != want_value && !is_training_field(key))
       r.fail("configuration differs: " + key + " is " + value + " in the file, " + want_value +
-             " in this agent");
+             " in this agent (it defines the networks or the state's layout, so it must match)");
   }
   if (n < expected.size())
     r.fail("configuration field '" + expected[static_cast<std::size_t>(n)].first +
            "' is missing from the file");
   r.expect_end();
+}
+
+// The configuration section's (key, value) pairs as the file holds them (after the scalar type
+// and the dimensions). Throws CheckpointError for a malformed section.
+inline ConfigFields read_config_fields(const CheckpointReader& reader, const std::string& section) {
+  SectionReader r = reader.section(section);
+  (void)r.read_string();
+  (void)r.read_i64();
+  (void)r.read_i64();
+  const std::uint64_t n = r.read_u64();
+  ConfigFields fields;
+  for (std::uint64_t k = 0; k < n; ++k) {
+    std::string key = r.read_string();
+    std::string value = r.read_string();
+    fields.emplace_back(std::move(key), std::move(value));
+  }
+  r.expect_end();
+  return fields;
 }
 
 // Adds v's bytes to a running CRC-32 (parameter_checksum of each agent).
@@ -190,9 +269,25 @@ void write_staged_agent(CheckpointWriter& w, const Agent& agent, const std::stri
   describe(out, s, agent);
 }
 
+// The training fields (is_training_field) whose value in the configuration section `section` of
+// `reader` differs from `expected` (an agent's *_config_fields()), in the file's order: what a
+// load that succeeded took over with other training settings. Throws CheckpointError for a
+// malformed section.
+inline std::vector<ConfigDifference> config_differences(const CheckpointReader& reader,
+                                                        const std::string& section,
+                                                        const ConfigFields& expected) {
+  std::vector<ConfigDifference> out;
+  for (const auto& [key, value] : detail::read_config_fields(reader, section))
+    for (const auto& [want_key, want_value] : expected)
+      if (key == want_key && value != want_value && is_training_field(key))
+        out.push_back({key, value, want_value});
+  return out;
+}
+
 // Reads and validates the sections write_staged_agent() wrote against `agent` (not modified):
-// the configuration must equal `fields` and the agent's dimensions and scalar type, the state fit
-// the agent's layouts and bounds. Throws CheckpointError (kLayout) naming the first problem.
+// the configuration must match `fields` (names, and the values of the architecture fields; see
+// is_training_field) and the agent's dimensions and scalar type, the state fit the agent's
+// layouts and bounds. Throws CheckpointError (kLayout) naming the first problem.
 template <typename Scalar, class State, class Agent>
 State read_staged_agent(const CheckpointReader& reader, const Agent& agent,
                         const std::string& prefix, const ConfigFields& fields) {
