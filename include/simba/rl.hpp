@@ -1,13 +1,13 @@
 // Umbrella header for reinforcement learning: the networks of the agents, SAC, TD3/DDPG, SAC with
 // SimbaV2 networks, their configs and checkpoints, the replay buffer and the training loop. The toy
-// tasks are simba/envs.hpp. A test (simba_umbrella_includes_all_headers) fails when a header of
-// these folders is missing.
+// tasks are simba/envs.hpp; the task registry (simba/rl/env_registry.hpp, every toy task) and the
+// critic's plasticity probe (simba/rl/critic_plasticity.hpp, the analyses' SVD) are included by
+// name or through simba/simba.hpp, so this header costs neither. A test
+// (simba_umbrella_includes_all_headers) fails when a header of these folders is missing.
 #pragma once
 
 #include "simba/rl/agent_checkpoint.hpp"
-#include "simba/rl/critic_plasticity.hpp"
 #include "simba/rl/deterministic_actor.hpp"
-#include "simba/rl/env_registry.hpp"
 #include "simba/rl/evaluate.hpp"
 #include "simba/rl/gae.hpp"
 #include "simba/rl/networks.hpp"

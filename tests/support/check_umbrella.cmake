@@ -1,12 +1,16 @@
 # cmake -DINCLUDE_DIR=<include root> -P check_umbrella.cmake
+cmake_policy(SET CMP0057 NEW)  # if(IN_LIST) in script mode
 # The umbrella headers, one per purpose, must each include exactly the headers of their folders:
 #   simba/nn.hpp        core/, layers/, models/, optim/, nn/
 #   simba/analysis.hpp  analysis/
 #   simba/envs.hpp      rl/envs/ (the toy tasks)
-#   simba/rl.hpp        rl/ but rl/envs/
+#   simba/rl.hpp        rl/ but rl/envs/ and the two bridges below
 #   simba/simbav2.hpp   v2/ (SimbaV2's layers, kept out of simba/nn.hpp for its compile cost)
-#   simba/simba.hpp     the five above, and nothing else
+#   simba/simba.hpp     the five above and the bridges, and nothing else
+# The bridges join the RL stack with a costlier part, so simba/rl.hpp leaves them out:
+# rl/env_registry.hpp (every toy task) and rl/critic_plasticity.hpp (the SVD of the analyses).
 set(umbrellas nn analysis envs rl simbav2)
+set(bridges simba/rl/env_registry.hpp simba/rl/critic_plasticity.hpp)
 set(folders_nn "core|layers|models|optim|nn")
 set(folders_analysis "analysis")
 set(folders_envs "rl/envs")
@@ -32,7 +36,7 @@ foreach(umbrella ${umbrellas})
   endif()
   set(expected "")
   foreach(header ${headers})
-    if(umbrella STREQUAL "rl" AND header MATCHES "^simba/rl/envs/")
+    if(umbrella STREQUAL "rl" AND (header MATCHES "^simba/rl/envs/" OR header IN_LIST bridges))
       continue()
     endif()
     if(header MATCHES "^simba/(${folders_${umbrella}})/")
@@ -61,6 +65,7 @@ set(expected_everything "")
 foreach(umbrella ${umbrellas})
   list(APPEND expected_everything simba/${umbrella}.hpp)
 endforeach()
+list(APPEND expected_everything ${bridges})
 list(SORT everything)
 list(SORT expected_everything)
 if(NOT everything STREQUAL expected_everything)

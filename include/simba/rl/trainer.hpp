@@ -238,8 +238,10 @@ struct has_alpha_getter<T, std::void_t<decltype(std::declval<const T&>().alpha()
 }  // namespace detail
 
 // Trains an agent (the concept of trainer_agent.hpp: Sac, Td3) on one environment.
-// Trainer<Env> and Trainer<Env, float> train a Sac<float>, Trainer<Env, double> a Sac<double>,
-// Trainer<Env, Td3<float>> a Td3<float>. Each env step:
+// Trainer<Env, Agent> trains an Agent: Trainer<Env> a Sac<float>, Trainer<Env, Td3<float>> a
+// Td3<float>, Trainer<Env, SimbaV2Sac<double>> a SimbaV2Sac<double>. A floating-point type names
+// Sac of it (Trainer<Env, double> is Trainer<Env, Sac<double>>), as before the loop was generic.
+// Each env step:
 //   1. the agent's RSNorm statistics take the observation it acts from (observe), during
 //      warm-up too;
 //   2. the action is uniform on [-1, 1]^A for the first warmup_steps steps (trainer engine; a draw
@@ -259,7 +261,7 @@ struct has_alpha_getter<T, std::void_t<decltype(std::declval<const T&>().alpha()
 // reward and terminated || truncated after step 4, before step 5 (trainer_agent.hpp).
 // Steps 1-3 are all-or-nothing (see step()). The agent must outlive the trainer; it is not owned.
 // Neither copyable nor movable.
-template <typename Env, typename AgentOrScalar = float>
+template <typename Env, typename AgentOrScalar = Sac<float>>
 class Trainer {
   static_assert(envs::check_environment<Env>(),
                 "Trainer needs a type of the environment concept (rl/envs/environment.hpp)");
