@@ -35,7 +35,7 @@ set(SIMBA_TEST_GROUP_nn_tests
 # instantiate SAC, the trainer, the environments and the checkpoint archive, which one translation
 # unit compiles once.
 set(SIMBA_TEST_GROUP_rl_tests
-    sac_test trainer_test trainer_state_test trainer_user_env_test sac_smoke_test
+    sac_test sac_losses_test trainer_test trainer_state_test trainer_user_env_test sac_smoke_test
     critic_plasticity_test
     checkpoint_test atomic_file_test agent_checkpoint_test
     env_registry_test examples_presets_test envs_environment_test envs_lqr_policy_report_test

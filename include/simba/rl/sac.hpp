@@ -17,6 +17,7 @@
 #include "simba/optim/adamw.hpp"
 #include "simba/rl/networks.hpp"
 #include "simba/rl/sac_config.hpp"
+#include "simba/rl/sac_losses.hpp"
 #include "simba/rl/transition_batch_checks.hpp"
 
 namespace simba {
@@ -204,17 +205,17 @@ class Sac {
     critic_in_.bottomRows(act_dim_) = a;
     min_q_from(critics_, critic_in_);
     const auto alpha_s = static_cast<Scalar>(alpha());
-    const Scalar loss = (alpha_s * actor_.log_prob() - min_q_).mean();
+    Scalar d_min_q = 0;
+    const Scalar loss = sac_actor_loss<Scalar>(actor_.log_prob(), min_q_, alpha_s,
+                                               accumulate ? &d_log_prob_ : nullptr, &d_min_q);
     if (accumulate) {
-      const Scalar inv_b = Scalar(1) / static_cast<Scalar>(batch);
       d_action_.setZero(act_dim_, batch);
       for (std::size_t i = 0; i < critics_.size(); ++i) {
         d_q_.resize(1, batch);
         for (Index j = 0; j < batch; ++j)
-          d_q_(0, j) = argmin_(0, j) == static_cast<int>(i) ? -inv_b : Scalar(0);
+          d_q_(0, j) = argmin_(0, j) == static_cast<int>(i) ? d_min_q : Scalar(0);
         d_action_ += critics_[i]->backward(d_q_, GradMode::kInputOnly).bottomRows(act_dim_);
       }
-      d_log_prob_.setConstant(1, batch, alpha_s * inv_b);
       actor_.backward(d_action_, d_log_prob_);
     }
     return static_cast<double>(loss);
@@ -222,10 +223,10 @@ class Sac {
 
   // log_alpha's loss alpha * (H - H_target), H the (constant) entropy estimate of the actor step.
   double temperature_loss(double entropy, bool accumulate) {
-    const double a = alpha();
-    const double diff = entropy - target_entropy();
-    if (accumulate) temperature_.grads()(0) += static_cast<Scalar>(a * diff);  // d/dlog_alpha
-    return a * diff;
+    double d_log_alpha = 0;
+    const double loss = sac_temperature_loss(alpha(), entropy, target_entropy(), &d_log_alpha);
+    if (accumulate) temperature_.grads()(0) += static_cast<Scalar>(d_log_alpha);
+    return loss;
   }
 
   // sum_i mean((Q_i(s, a) - y)^2), y = r + gamma (1 - terminated) (min_i Q_targ_i(s', a') -
@@ -240,25 +241,20 @@ class Sac {
     critic_in_.topRows(obs_dim_) = next_n;
     critic_in_.bottomRows(act_dim_) = next_a;
     min_q_from(targets_, critic_in_, /*train=*/false);
-    const auto alpha_s = static_cast<Scalar>(alpha());
-    const auto gamma = static_cast<Scalar>(*config_.gamma);
-    target_.resize(1, batch);
-    target_.array() = reward.array() + gamma * (Scalar(1) - terminated.array()) *
-                                           (min_q_.array() - alpha_s * actor_.log_prob().array());
+    soft_td_target<Scalar>(reward, terminated, min_q_, actor_.log_prob(),
+                           static_cast<Scalar>(alpha()), static_cast<Scalar>(*config_.gamma),
+                           target_);
 
     critic_in_.topRows(obs_dim_) = obs_n;
     critic_in_.bottomRows(act_dim_) = action;
     q_.resize(static_cast<Index>(critics_.size()), batch);
     double loss = 0;
-    const Scalar two_over_b = Scalar(2) / static_cast<Scalar>(batch);
     for (std::size_t i = 0; i < critics_.size(); ++i) {
-      q_.row(static_cast<Index>(i)) = critics_[i]->forward(critic_in_);
-      loss += static_cast<double>((q_.row(static_cast<Index>(i)) - target_).squaredNorm()) /
-              static_cast<double>(batch);
-      if (accumulate) {
-        d_q_ = two_over_b * (q_.row(static_cast<Index>(i)) - target_);
-        critics_[i]->backward(d_q_);
-      }
+      // The critic's own (contiguous) output: a row of q_ would bind to a copy.
+      const Matrix<Scalar>& q = critics_[i]->forward(critic_in_);
+      q_.row(static_cast<Index>(i)) = q;
+      loss += mse_critic_loss<Scalar>(q, target_, accumulate ? &d_q_ : nullptr);
+      if (accumulate) critics_[i]->backward(d_q_);
     }
     return loss;
   }
@@ -374,20 +370,11 @@ class Sac {
   // forward() without its training caches (no Linear input copies, no LayerNorm caches).
   void min_q_from(std::vector<std::unique_ptr<Critic<Scalar>>>& nets, const Matrix<Scalar>& x,
                   bool train = true) {
-    const Index batch = x.cols();
     const auto run = [&](Critic<Scalar>& net) -> const Matrix<Scalar>& {
       return train ? net.forward(x) : net.infer(x);
     };
-    min_q_ = run(*nets[0]);
-    argmin_.setZero(1, batch);
-    for (std::size_t i = 1; i < nets.size(); ++i) {
-      const Matrix<Scalar>& q = run(*nets[i]);
-      for (Index j = 0; j < batch; ++j)
-        if (q(0, j) < min_q_(0, j)) {
-          min_q_(0, j) = q(0, j);
-          argmin_(0, j) = static_cast<int>(i);
-        }
-    }
+    for (std::size_t i = 0; i < nets.size(); ++i)
+      fold_lower<Scalar>(run(*nets[i]), static_cast<int>(i), min_q_, argmin_);
   }
 
   SacConfig config_;
