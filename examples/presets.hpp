@@ -147,6 +147,12 @@ inline PpoPreset ppo_preset(const std::string& name) {
     c.gamma = 0.9;
     c.actor_lr = c.critic_lr = 1e-3;
     c.init_log_std = -0.5;
+    // The bound loss on the policy mean (ppo_config.hpp): without it 4 of seeds 0-29 (13, 18 and
+    // two more at other settings) end in a spinning limit cycle (final return -550 to -770), every
+    // one with half of the rollout's action means beyond the clip at +-1 from mid-run on (against
+    // 0.05-0.15 in the runs that learn to balance); with coefficient 1 all 30 end between -124
+    // and -162 (benchmarks/results/learning/ppo_pendulum/).
+    c.mean_bound_coef = 1.0;
     p.steps = 100'000;
   } else if (name == "mountaincar") {
     // Sparse goal reward: keep exploration up and add a small entropy bonus. An initial log-std of

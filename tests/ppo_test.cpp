@@ -300,6 +300,74 @@ TEST(Ppo, GradientNormClippingRescalesToTheBound) {
   EXPECT_TRUE((unclipped.critic().params().grads().array() == 10.0).all());
 }
 
+// The mean's bound loss (mean_bound_coef): coef * mean_j sum_i max(|mean_ij| - 1, 0)^2 added to the
+// policy loss, with its gradient; nothing changes while every mean is inside [-1, 1].
+TEST(Ppo, MeanBoundLossPenalisesOnlyMeansBeyondTheActionRange) {
+  PpoConfig c = tiny();
+  c.mean_bound_coef = 0.7;
+  Ppo<double> bounded(kObs, kAct, c);
+  PpoConfig off = c;
+  off.mean_bound_coef = 0;
+  Ppo<double> free(kObs, kAct, off);
+  Rng rng(9);
+  const Index b = 16;
+  const Eigen::MatrixXd obs = random_matrix(kObs, b, rng), action = random_matrix(kAct, b, rng);
+  const Eigen::MatrixXd adv = random_matrix(1, b, rng), ret = random_matrix(1, b, rng);
+  const Eigen::MatrixXd old_lp = Eigen::MatrixXd::Constant(1, b, -1.0);
+  const auto loss = [&](Ppo<double>& a, bool accumulate) {
+    a.actor().params().zero_grad();
+    a.critic().params().zero_grad();
+    return a.minibatch_loss(obs, action, old_lp, adv, ret, ret, accumulate).policy_loss;
+  };
+  // The initial means (orthogonal gain 0.01) are inside the range: identical losses and gradients.
+  free.actor().params().values() = bounded.actor().params().values();
+  ASSERT_LT(bounded.actor().forward(obs).cwiseAbs().maxCoeff(), 1.0);
+  EXPECT_EQ(loss(bounded, true), loss(free, true));
+  EXPECT_TRUE(bounded.actor().params().grads() == free.actor().params().grads());
+
+  // Larger weights spread the means beyond +-1: the smallest scale of a random perturbation that
+  // puts some means outside the range and keeps some inside.
+  const Eigen::VectorXd initial = bounded.actor().params().values();
+  const Eigen::VectorXd direction = random_matrix(initial.size(), 1, rng);
+  Eigen::MatrixXd mean;
+  for (double scale = 0.25; scale < 100; scale *= 1.25) {
+    bounded.actor().params().values() = initial + scale * direction;
+    mean = bounded.actor().forward(obs);
+    const auto outside = (mean.array().abs() > 1.0).count();
+    if (outside > 0 && outside < b) break;
+  }
+  free.actor().params().values() = bounded.actor().params().values();
+  const Eigen::ArrayXXd excess = (mean.array().abs() - 1.0).max(0.0);
+  ASSERT_GT((excess > 0).count(), 0);
+  ASSERT_GT((excess == 0).count(), 0);
+  EXPECT_NEAR(loss(bounded, false) - loss(free, false),
+              c.mean_bound_coef * excess.square().sum() / static_cast<double>(b), 1e-12);
+
+  // Its gradient: central differences of the policy loss over the actor's parameters.
+  loss(bounded, true);
+  const Eigen::VectorXd analytic = bounded.actor().params().grads();
+  auto& values = bounded.actor().params().values();
+  const double h = 1e-6;
+  double worst = 0;
+  for (Index k = 0; k < values.size(); ++k) {
+    const double original = values(k);
+    values(k) = original + h;
+    const double up = loss(bounded, false);
+    values(k) = original - h;
+    const double down = loss(bounded, false);
+    values(k) = original;
+    worst = std::max(worst, testing::relative_error(analytic(k), (up - down) / (2 * h)));
+  }
+  EXPECT_LE(worst, 1e-6);
+  // It pulls the means back towards the range: a gradient step lowers the total excess.
+  const double before = excess.square().sum();
+  values -= 1e-3 * (analytic - [&] {
+              loss(free, true);
+              return Eigen::VectorXd(free.actor().params().grads());
+            }());
+  EXPECT_LT((bounded.actor().forward(obs).array().abs() - 1.0).max(0.0).square().sum(), before);
+}
+
 VectorEnv<envs::Pendulum> pendulums(Index n, std::uint64_t seed) {
   return VectorEnv<envs::Pendulum>(std::vector<envs::Pendulum>(static_cast<std::size_t>(n)), seed);
 }

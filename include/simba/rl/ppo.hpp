@@ -62,7 +62,8 @@ struct PpoUpdateStats {
 //   L = -mean_j min(r_j A_j, clip(r_j, 1 - e, 1 + e) A_j) - entropy_coef * H + L_V,
 //   r_j = exp(log pi(a_j | s_j) - old_log_prob_j), A normalised over the minibatch when
 //   normalize_advantage (and M > 1) with the unbiased std, L_V = 0.5 mean((V - R)^2), or with
-//   value_clip c: 0.5 mean(max((V - R)^2, (V_old + clip(V - V_old, -c, c) - R)^2)).
+//   value_clip c: 0.5 mean(max((V - R)^2, (V_old + clip(V - V_old, -c, c) - R)^2)); with
+//   mean_bound_coef k the policy loss also has k mean_j sum_i max(|mean_ij| - 1, 0)^2.
 //   Where the two surrogate terms tie the unclipped one's gradient is taken.
 // act() and collect() allocate nothing once a batch size has been seen; update() allocates
 // nothing in steady state (buffers are sized at construction).
@@ -332,6 +333,13 @@ class Ppo {
         static_cast<double>(log_std_sum) +
         static_cast<double>(act_dim_) * (0.5 + static_cast<double>(half_log_2pi));
     out.policy_loss = -surrogate / static_cast<double>(b);
+    // The mean's bound loss (ppo_config.hpp), kept with the policy loss.
+    const auto bound_coef = static_cast<Scalar>(config_.mean_bound_coef);
+    if (config_.mean_bound_coef > 0) {
+      const auto excess = (mean.array().abs() - Scalar(1)).max(Scalar(0));
+      out.policy_loss +=
+          static_cast<double>(bound_coef * excess.square().sum()) / static_cast<double>(b);
+    }
     out.entropy = entropy;
     out.clip_fraction = static_cast<double>(clipped) / static_cast<double>(b);
     out.approx_kl = kl / static_cast<double>(b);
@@ -339,6 +347,9 @@ class Ppo {
       // dlogp/dmean = u / std, dlogp/dlog_std = u^2 - 1, dH/dlog_std = 1.
       d_mean_.array() =
           (u_.array().rowwise() * d_logp_.row(0).array()).colwise() * inv_std_.array();
+      if (config_.mean_bound_coef > 0)
+        d_mean_.array() += Scalar(2) * bound_coef * inv_b *
+                           (mean.array().abs() - Scalar(1)).max(Scalar(0)) * mean.array().sign();
       d_log_std_ = ((u_.array().square() - Scalar(1)).rowwise() * d_logp_.row(0).array())
                        .matrix()
                        .rowwise()

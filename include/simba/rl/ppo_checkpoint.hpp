@@ -58,6 +58,7 @@ inline ConfigFields ppo_config_fields(const PpoConfig& c) {
   f.emplace_back("normalize_advantage", c.normalize_advantage ? "true" : "false");
   f.emplace_back("max_grad_norm", exact_text(c.max_grad_norm));
   f.emplace_back("init_log_std", exact_text(c.init_log_std));
+  f.emplace_back("mean_bound_coef", exact_text(c.mean_bound_coef));
   f.emplace_back("reward_scale", exact_text(c.reward_scale));
   f.emplace_back("lr_anneal_steps", std::to_string(c.lr_anneal_steps));
   f.emplace_back("seed", std::to_string(c.seed));

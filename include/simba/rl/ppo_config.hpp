@@ -43,6 +43,11 @@ struct PpoConfig {
   // Each network's gradient is rescaled to at most this global L2 norm; 0 disables clipping.
   double max_grad_norm = 0.5;
   double init_log_std = 0.0;  // the state-independent log-std parameter's initial value
+  // Bound loss on the policy mean: mean_bound_coef * mean_j sum_i max(|mean_ij| - 1, 0)^2 is added
+  // to the policy loss, so the means stay near the action range [-1, 1] that the environments'
+  // clip enforces (beyond it every sample clips to the bound and the state stops exploring);
+  // 0 disables it.
+  double mean_bound_coef = 0.0;
   double reward_scale = 1.0;  // rewards are multiplied by this before GAE
   // Linear learning-rate annealing: each update() runs at lr * max(0, 1 - steps / lr_anneal_steps)
   // with `steps` the environment steps collected before its rollout; 0 keeps the rates constant.
@@ -77,6 +82,7 @@ inline void validate(const PpoConfig& c) {
   finite_nonneg(c.value_clip, "value_clip");
   finite_nonneg(c.entropy_coef, "entropy_coef");
   finite_nonneg(c.max_grad_norm, "max_grad_norm");
+  finite_nonneg(c.mean_bound_coef, "mean_bound_coef");
   require(c.adam_beta1 >= 0 && c.adam_beta1 < 1, where, "adam_beta1 must be in [0, 1)");
   require(c.adam_beta2 >= 0 && c.adam_beta2 < 1, where, "adam_beta2 must be in [0, 1)");
   require(std::isfinite(c.adam_eps) && c.adam_eps > 0, where, "adam_eps must be finite and > 0");
