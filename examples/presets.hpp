@@ -147,11 +147,12 @@ inline PpoPreset ppo_preset(const std::string& name) {
     c.gamma = 0.9;
     c.actor_lr = c.critic_lr = 1e-3;
     c.init_log_std = -0.5;
-    // The bound loss on the policy mean (ppo_config.hpp): without it 4 of seeds 0-29 (13, 18 and
-    // two more at other settings) end in a spinning limit cycle (final return -550 to -770), every
-    // one with half of the rollout's action means beyond the clip at +-1 from mid-run on (against
-    // 0.05-0.15 in the runs that learn to balance); with coefficient 1 all 30 end between -124
-    // and -162 (benchmarks/results/learning/ppo_pendulum/).
+    // The bound loss on the policy mean (ppo_config.hpp): without it 4 of seeds 0-29 end below
+    // -250 (13 and 18 in a spinning limit cycle, -590 and -720), the failing runs with 0.3-0.6 of
+    // the rollout's action means beyond the clip at +-1 from mid-run on (against 0.05-0.15 in the
+    // runs that learn to balance). With coefficient 1: 1 of 30 below -250 (seed 4, -465: two
+    // episodes stuck near the bottom), mean -173.9 against -211.0
+    // (benchmarks/results/learning/ppo_pendulum/).
     c.mean_bound_coef = 1.0;
     p.steps = 100'000;
   } else if (name == "mountaincar") {
