@@ -56,12 +56,13 @@ value() { sed -n "s/^  \"$2\": \"\{0,1\}\([^\",]*\)\"\{0,1\},\{0,1\}$/\1/p" "$1"
   for seed in $seeds; do
     summary=$out/seed$seed/summary.json
     [[ -f $summary ]] || continue
-    printf '| %s | %s | %s | %s |\n' "$seed" "$(value "$summary" final_eval_return_mean)" \
+    printf '| %s | %.1f | %s | %s |\n' "$seed" "$(value "$summary" final_eval_return_mean)" \
       "$(cat "$out/seed$seed/time.txt" 2>/dev/null || echo ?)" \
       "$(value "$summary" parameter_checksum)"
   done
 } >"$out/table.md"
 awk -F'|' 'NR > 2 { v = $3 + 0; s += v; n++; if (n == 1 || v < w) { w = v; ws = $2 } }
-  END { if (n) printf "%d seeds: mean %.1f, worst %.1f (seed%s)\n", n, s / n, w, ws }' \
-  "$out/table.md" | tee -a "$out/table.md"
+  END { gsub(/ /, "", ws); if (n) printf "\n%d seeds: mean %.1f, worst %.1f (seed %s)\n", n, s / n, w, ws }' \
+  "$out/table.md" >"$out/summary.txt"
+cat "$out/summary.txt" >>"$out/table.md"
 cat "$out/table.md"
