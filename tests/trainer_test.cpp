@@ -577,6 +577,29 @@ TEST(TrainerBounds, ARefusedStepLeavesTheTrainerItsAgentAndTheEnvironmentUnchang
   expect_same(snapshot(t), snapshot(reference));
 }
 
+// Rollback of the environment is an option: off, a refused step leaves the environment advanced
+// (no copy is taken) and everything else of the trainer as it was.
+TEST(TrainerBounds, WithoutEnvironmentRollbackARefusedStepLeavesOnlyTheEnvironmentAdvanced) {
+  SacConfig c = tiny_sac_config();
+  c.warmup_steps = 10;
+  const auto fault = std::make_shared<FaultyEnv::Fault>(FaultyEnv::kNone);
+  Sac<float> agent(2, 1, c);
+  TrainerConfig tc = quiet_loop();
+  tc.rollback_environment = false;
+  Trainer<FaultyEnv> t(agent, FaultyEnv(fault), FaultyEnv(fault), tc);
+  t.train(5);
+  TrainerSnapshot before = snapshot(t);
+  *fault = FaultyEnv::kNanReward;
+  EXPECT_THROW(t.step(), std::domain_error);
+  *fault = FaultyEnv::kNone;
+  TrainerSnapshot after = snapshot(t);
+  EXPECT_EQ(after.env_total, before.env_total + 1) << "the environment stepped and stays so";
+  after.env_total = before.env_total;
+  after.env_elapsed = before.env_elapsed;
+  after.env_x = before.env_x;
+  expect_same(after, before);
+}
+
 // An environment whose reset() returned NaN was reported by the agent's RSNorm at the next step,
 // with the episode's last transition already stored. The reset is now checked before the step
 // commits, and the message names it.

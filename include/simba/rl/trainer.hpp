@@ -44,6 +44,11 @@ struct TrainerConfig {
   bool eval_at_start = true;          // also evaluate the untrained agent before the first step
   std::int64_t checkpoint_every = 0;  // save after every multiple of this many env steps; 0: never
   std::string checkpoint_path;        // where periodic checkpoints go
+  // Whether a refused step also restores the training environment, from a copy taken before every
+  // step (Trainer::kEnvRollback: copyable environment types only). The copy costs what copying the
+  // environment costs, every step; turn it off for an environment that is expensive to copy,
+  // and a refused step then leaves it advanced (the rest of the trainer is still unchanged).
+  bool rollback_environment = true;
 
   static constexpr std::int64_t kMaxEvalEpisodes = 1'000'000;
 };
@@ -301,7 +306,9 @@ class Trainer {
             "checkpoints need an EnvCheckpoint specialisation for the environment type");
     loop_.obs = train_env_.reset(loop_.env_rng);
     check_reset(loop_.obs, "first");
-    if constexpr (kEnvRollback) env_backup_.emplace(train_env_);
+    if constexpr (kEnvRollback) {
+      if (config_.rollback_environment) env_backup_.emplace(train_env_);
+    }
     session_start_ = Clock::now();
     start_rate_window();
   }
@@ -345,10 +352,11 @@ class Trainer {
     }
   }
 
-  // Whether a refused step also restores the training environment: true for copy-constructible and
-  // copy-assignable environment types (the trainer assigns a copy before each step; for the toy
-  // tasks and AnyEnv that copies a few vectors and allocates nothing). For other types a refused
-  // step leaves the environment advanced while the rest of the trainer is unchanged.
+  // Whether a refused step can also restore the training environment: true for copy-constructible
+  // and copy-assignable environment types (the trainer assigns a copy before each step; for the
+  // toy tasks and AnyEnv that copies a few vectors and allocates nothing), and done unless
+  // TrainerConfig::rollback_environment is false. Otherwise a refused step leaves the environment
+  // advanced while the rest of the trainer is unchanged.
   static constexpr bool kEnvRollback =
       std::is_copy_constructible_v<Env> && std::is_copy_assignable_v<Env>;
 
@@ -736,7 +744,9 @@ class Trainer {
     backup_rng_ = loop_.rng;
     backup_env_rng_ = loop_.env_rng;
     backup_action_ = loop_.action;
-    if constexpr (kEnvRollback) *env_backup_ = train_env_;
+    if constexpr (kEnvRollback) {
+      if (env_backup_) *env_backup_ = train_env_;
+    }
   }
 
   void rollback() {
@@ -745,7 +755,9 @@ class Trainer {
     loop_.rng = backup_rng_;
     loop_.env_rng = backup_env_rng_;
     loop_.action = backup_action_;
-    if constexpr (kEnvRollback) train_env_ = *env_backup_;
+    if constexpr (kEnvRollback) {
+      if (env_backup_) train_env_ = *env_backup_;
+    }
   }
 
   // An update's error says that the env step before it is committed (the agent's message says
@@ -782,7 +794,7 @@ class Trainer {
 
   Agent& agent_;
   Env train_env_, eval_env_;
-  std::optional<Env> env_backup_;  // set when kEnvRollback
+  std::optional<Env> env_backup_;  // set when kEnvRollback and config().rollback_environment
   Eigen::VectorXd backup_mean_, backup_var_, backup_action_;
   double backup_count_ = 0;
   // The committed transition's reward and done, for observe_reward (has_observe_reward_v).
