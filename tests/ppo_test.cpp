@@ -476,12 +476,19 @@ TEST(Ppo, CheckpointRoundTripAndBitExactResume) {
   testing::expect_load_refused(resumed, bytes.substr(0, bytes.size() / 2));
   expect_same_state(resumed, straight);
 
-  // Another configuration is refused, naming the field, and leaves the agent unchanged.
+  // Another architecture is refused, naming the field, and leaves the agent unchanged; another
+  // training setting loads (staged_agent_checkpoint.hpp, is_training_field).
   PpoConfig other = tiny(11);
-  other.clip_range = 0.3;
+  other.critic.hidden += 8;
   Ppo<double> different(kObs, kAct, other);
-  testing::expect_load_refused(different, bytes, "clip_range");
+  testing::expect_load_refused(different, bytes, "critic.hidden");
   EXPECT_EQ(different.rng(), Ppo<double>(kObs, kAct, other).rng());
+  PpoConfig clipped = tiny(11);
+  clipped.clip_range = 0.3;
+  Ppo<double> retrained(kObs, kAct, clipped);
+  std::stringstream again(bytes);
+  EXPECT_NO_THROW(load_agent(again, retrained));
+  EXPECT_EQ(parameter_checksum(retrained), parameter_checksum(first));
 }
 
 TEST(Ppo, BadInputsThrowPreciseMessages) {

@@ -528,11 +528,18 @@ TEST(Td3, CheckpointRoundTripAndBitExactResume) {
   testing::expect_load_refused(resumed, bytes.substr(0, bytes.size() / 2));
   expect_same_state(resumed, straight);
 
-  // Another configuration is refused, naming the field, and leaves the agent unchanged.
+  // Another architecture is refused, naming the field, and leaves the agent unchanged; another
+  // training setting loads (staged_agent_checkpoint.hpp, is_training_field).
   Td3Config other = tiny(11);
-  other.policy_delay = 3;
+  other.critic.hidden += 8;
   Td3<float> different(kObs, kAct, other);
-  testing::expect_load_refused(different, bytes, "policy_delay");
+  testing::expect_load_refused(different, bytes, "critic.hidden");
+  Td3Config delayed = tiny(11);
+  delayed.policy_delay = 3;
+  Td3<float> retrained(kObs, kAct, delayed);
+  std::stringstream again(bytes);
+  EXPECT_NO_THROW(load_agent(again, retrained));
+  EXPECT_EQ(parameter_checksum(retrained), parameter_checksum(first));
 }
 
 // The environment concept's sizes and task facts (no dynamics needed here).

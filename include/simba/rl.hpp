@@ -19,6 +19,7 @@
 #include "simba/rl/replay_checkpoint.hpp"
 #include "simba/rl/sac.hpp"
 #include "simba/rl/sac_config.hpp"
+#include "simba/rl/sac_losses.hpp"
 #include "simba/rl/simbav2_checkpoint.hpp"
 #include "simba/rl/simbav2_sac.hpp"
 #include "simba/rl/simbav2_sac_config.hpp"
