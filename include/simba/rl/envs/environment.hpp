@@ -50,8 +50,18 @@
 namespace simba::envs {
 
 // What one step returns. `observation` refers to the environment's own buffer (see above); the
-// reference member makes the struct non-assignable, so bind each result to a new variable.
+// reference member makes the struct non-assignable, so bind each result to a new variable. Built
+// from a temporary (a vector or an Eigen expression made in the return statement), the reference
+// would dangle as soon as step() returned: that does not compile. A named local vector would
+// dangle too, and no compiler can tell; keep the observation in a member.
 struct StepResult {
+  StepResult(const Eigen::VectorXd& observation_, double reward_, bool terminated_, bool truncated_)
+      : observation(observation_),
+        reward(reward_),
+        terminated(terminated_),
+        truncated(truncated_) {}
+  StepResult(Eigen::VectorXd&&, double, bool, bool) = delete;
+
   const Eigen::VectorXd& observation;
   double reward;
   bool terminated;
