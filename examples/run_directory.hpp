@@ -10,11 +10,13 @@
 #pragma once
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
@@ -64,7 +66,7 @@ class RunDirectoryClaim {
       if (fd_ < 0) fail_errno("cannot create the lock file " + lock);
       if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
         const int error = errno;
-        const std::string owner = read_owner();
+        const std::string owner = error == EWOULDBLOCK ? wait_for_owner() : std::string();
         ::close(fd_);
         fd_ = -1;
         if (error != EWOULDBLOCK) {
@@ -128,6 +130,22 @@ class RunDirectoryClaim {
     std::error_code ec;
     std::filesystem::remove(dir_, ec);  // only if empty
     created_ = false;
+  }
+
+  // The holder's description. It writes it right after taking the lock, so a process refused in
+  // between reads nothing yet, or the text of a dead earlier holder: wait up to half a second for
+  // a description whose process is alive.
+  std::string wait_for_owner() const {
+    std::string owner;
+    for (int attempt = 0; attempt < 50; ++attempt) {
+      owner = read_owner();
+      long pid = 0;
+      if (std::sscanf(owner.c_str(), "process %ld", &pid) == 1 && pid > 0 &&
+          (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM))
+        return owner;
+      ::usleep(10'000);
+    }
+    return owner;
   }
 
   std::string read_owner() const {
