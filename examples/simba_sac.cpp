@@ -785,29 +785,13 @@ std::string algo_of_checkpoint(const simba::CheckpointReader& reader) {
   if (reader.has_section("simbav2_sac.config")) return "simbav2";
   if (!reader.has_section("td3.config")) return "";
   try {
-    simba::SectionReader r = reader.section("td3.config");
-    (void)r.read_string();  // scalar type
-    (void)r.read_i64();     // observation and action dimensions
-    (void)r.read_i64();
-    const std::uint64_t n = r.read_u64();
-    std::string critics, delay, noise;
-    for (std::uint64_t k = 0; k < n && k < 1000; ++k) {
-      const std::string key = r.read_string(), value = r.read_string();
-      if (key == "num_critics") critics = value;
-      if (key == "policy_delay") delay = value;
-      if (key == "target_noise") noise = value;
-    }
-    const simba::Td3Config ddpg = simba::ddpg_config();
-    const simba::ConfigFields fields = simba::td3_config_fields(ddpg);
-    const auto field = [&](const char* key) {
-      for (const auto& [k, v] : fields)
-        if (k == key) return v;
-      return std::string();
-    };
-    if (critics == field("num_critics") && delay == field("policy_delay") &&
-        noise == field("target_noise"))
-      return "ddpg";
-    return "td3";
+    // DDPG is TD3 with ddpg_config()'s critic count, policy delay and target noise.
+    const simba::ConfigFields ddpg = simba::td3_config_fields(simba::ddpg_config());
+    for (const auto& [key, value] : simba::read_config_fields(reader, "td3.config"))
+      if (key == "num_critics" || key == "policy_delay" || key == "target_noise")
+        for (const auto& [ddpg_key, ddpg_value] : ddpg)
+          if (key == ddpg_key && value != ddpg_value) return "td3";
+    return "ddpg";
   } catch (const simba::CheckpointError&) {
     return "td3 or ddpg";
   }

@@ -150,24 +150,6 @@ void check_agent_config(const CheckpointReader& reader, const std::string& secti
   r.expect_end();
 }
 
-// The configuration section's (key, value) pairs as the file holds them (after the scalar type
-// and the dimensions). Throws CheckpointError for a malformed section.
-inline ConfigFields read_config_fields(const CheckpointReader& reader, const std::string& section) {
-  SectionReader r = reader.section(section);
-  (void)r.read_string();
-  (void)r.read_i64();
-  (void)r.read_i64();
-  const std::uint64_t n = r.read_u64();
-  ConfigFields fields;
-  for (std::uint64_t k = 0; k < n; ++k) {
-    std::string key = r.read_string();
-    std::string value = r.read_string();
-    fields.emplace_back(std::move(key), std::move(value));
-  }
-  r.expect_end();
-  return fields;
-}
-
 // Adds v's bytes to a running CRC-32 (parameter_checksum of each agent).
 template <typename Scalar>
 void crc32_add(std::uint32_t& crc, const Vector<Scalar>& v) {
@@ -269,6 +251,24 @@ void write_staged_agent(CheckpointWriter& w, const Agent& agent, const std::stri
   describe(out, s, agent);
 }
 
+// The configuration section's (key, value) pairs as the file holds them (after the scalar type
+// and the dimensions). Throws CheckpointError for a malformed section.
+inline ConfigFields read_config_fields(const CheckpointReader& reader, const std::string& section) {
+  SectionReader r = reader.section(section);
+  (void)r.read_string();
+  (void)r.read_i64();
+  (void)r.read_i64();
+  const std::uint64_t n = r.read_u64();
+  ConfigFields fields;
+  for (std::uint64_t k = 0; k < n; ++k) {
+    std::string key = r.read_string();
+    std::string value = r.read_string();
+    fields.emplace_back(std::move(key), std::move(value));
+  }
+  r.expect_end();
+  return fields;
+}
+
 // The training fields (is_training_field) whose value in the configuration section `section` of
 // `reader` differs from `expected` (an agent's *_config_fields()), in the file's order: what a
 // load that succeeded took over with other training settings. Throws CheckpointError for a
@@ -277,7 +277,7 @@ inline std::vector<ConfigDifference> config_differences(const CheckpointReader& 
                                                         const std::string& section,
                                                         const ConfigFields& expected) {
   std::vector<ConfigDifference> out;
-  for (const auto& [key, value] : detail::read_config_fields(reader, section))
+  for (const auto& [key, value] : read_config_fields(reader, section))
     for (const auto& [want_key, want_value] : expected)
       if (key == want_key && value != want_value && is_training_field(key))
         out.push_back({key, value, want_value});
