@@ -1,6 +1,6 @@
 // A user-defined layer: y = scale .* tanh(x), with a learnable per-feature scale (starts at 1).
 // It meets simba's layer shape (include/simba/layers/layer.hpp), so a Sequential takes it by name
-// like the library's own layers. Used by examples/custom_layer.cpp and tests/layer_test.cpp.
+// like the library's own layers. Used by examples/custom_layer.cpp and tests/nn/layer_test.cpp.
 #pragma once
 
 #include <string>

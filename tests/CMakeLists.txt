@@ -1,15 +1,23 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Test files are tests/<name>_test.cpp. Files that test related code are compiled together, as one
-# translation unit (CMake's unity build), into one program per group below: they share the
-# instantiations of Eigen, the layers and SAC that separate files would each compile again, which
-# is most of a test file's compile time (five SAC test files: 125 s of CPU apart, 62 s together at
-# -O3). A file in no group is a program of its own, named after it. Test names (Suite.Case) are the
-# same either way, so `ctest -R` and `--gtest_filter` pick tests as before; -DSIMBA_TEST_UNITY=OFF
-# compiles each file separately (faster to rebuild one file while working on it).
+# Test files are tests/<area>/<name>_test.cpp, and each folder is one program, <area>_tests: the
+# files of a folder test related code and are compiled together, as one translation unit (CMake's
+# unity build). They share the instantiations of Eigen, the layers and SAC that separate files would
+# each compile again, which is most of a test file's compile time (five SAC test files: 125 s of CPU
+# apart, 62 s together at -O3). The folders:
+#   nn/             layers, networks, GEMM, AdamW, parameter store (links simba::compiled)
+#   rl/             SAC, its losses, the trainer, checkpoints, the task registry, the analyses
+#   agents/         SimbaV2's layers and agent, the off-policy heads, TD3/DDPG, PPO
+#   envs/           the toy tasks and the replay buffer (header-only: counts Eigen's allocations)
+#   no_allocation/  allocation counts of every network and agent (header-only, slow label)
+#   cli/            the simba_sac program, run as a user runs it (slow label)
+# A folder with its own CMakeLists.txt (an optional dependency's tests) is added as a subdirectory
+# instead. Test names (Suite.Case) do not depend on the grouping, so `ctest -R` and
+# `--gtest_filter` pick tests as always; -DSIMBA_TEST_UNITY=OFF compiles each file separately
+# (faster to rebuild one file while working on it).
 set(SIMBA_TEST_PROGRAMS "" CACHE STRING
-    "Test files to build, e.g. linear_test;sac_test (empty: every tests/*_test.cpp)")
+    "Test files or programs to build, e.g. linear_test;sac_test or rl_tests (empty: every test)")
 option(SIMBA_TEST_UNITY "Compile each test group as one translation unit" ON)
 # Tests are compiled at -O1 in optimised builds: a third less compile time than -O3, and they spend
 # little time running. The code they test is the library's: simba::compiled (the layers'
@@ -26,47 +34,9 @@ function(simba_test_optimization target)
   endif()
 endfunction()
 
-# Compiled-mode groups: they link simba::compiled where it is built.
-set(SIMBA_TEST_GROUP_nn_tests
-    init_test parameter_store_test layer_test layer_norm_test relu_test residual_block_test
-    running_norm_test sequential_test heads_test mlp_encoder_test network_test denormals_test
-    linear_test simba_encoder_test gemm_test gemm_bf16_test parallel_test)
-# The RL stack, its checkpoints, the task registry and the analyses in one program: they all
-# instantiate SAC, the trainer, the environments and the checkpoint archive, which one translation
-# unit compiles once.
-set(SIMBA_TEST_GROUP_rl_tests
-    sac_test sac_losses_test trainer_test trainer_state_test trainer_user_env_test sac_smoke_test
-    critic_plasticity_test
-    checkpoint_test atomic_file_test agent_checkpoint_test
-    env_registry_test examples_presets_test envs_environment_test envs_lqr_policy_report_test
-    analysis_plasticity_test analysis_simplicity_test)
-# The agents beyond SAC and their parts: SimbaV2's layers (include/simba/v2/) and agent
-# (rl/simbav2_*.hpp), the off-policy heads, TD3/DDPG and PPO (issue 13), and the training loop with
-# each. One program: they share the trainer, the replay buffer, the environments and the checkpoint
-# archive. simba::compiled holds their GEMM kernels.
-set(SIMBA_TEST_GROUP_agents_tests
-    v2_hyper_normalize_test v2_hyper_dense_test v2_scaler_test v2_hyper_embedder_test
-    v2_hyper_lerp_block_test v2_simbav2_encoder_test v2_hyper_head_branch_test
-    v2_hyper_tanh_gaussian_head_test v2_hyper_categorical_value_head_test
-    v2_simbav2_networks_test v2_categorical_projection_test v2_reward_scaler_test
-    v2_simbav2_sac_test v2_torch_agreement_test trainer_simbav2_test
-    tanh_test deterministic_tanh_head_test gaussian_policy_head_test td3_test trainer_td3_test
-    ppo_test)
-# Header-only group: these files count Eigen's allocations (support/eigen_allocation_check.hpp
-# redefines eigen_assert), so Eigen's inline functions in their program must all be compiled with
-# that definition, not the library's.
-set(SIMBA_TEST_GROUP_envs_tests
-    envs_pendulum_test envs_mountain_car_continuous_test envs_multi_pendulum_test
-    envs_reacher_n_test envs_lqr_distractor_test replay_buffer_test)
-# The allocation counts of the SimBa networks and SAC, SimbaV2's and the off-policy heads' and
-# TD3's: header-only for the same reason (support/allocation_counter.hpp), and at -O1 (an -O0
-# build's Eigen expressions are not what users run).
-set(SIMBA_TEST_GROUP_no_allocation_tests
-    no_allocation_test v2_no_allocation_test offpolicy_no_allocation_test)
-# Largest first: programs are defined in this order, before the single-file ones, so that
-# `make -j` starts the longest compiles first and ends on short ones.
-set(SIMBA_TEST_GROUPS agents_tests rl_tests nn_tests envs_tests
-    no_allocation_tests)
+# Largest first: programs are defined in this order, before any others, so that `make -j` starts
+# the longest compiles first and ends on short ones.
+set(SIMBA_TEST_GROUPS agents_tests rl_tests nn_tests envs_tests no_allocation_tests cli_tests)
 # Programs with a file that redefines eigen_assert or counts allocations
 # (support/allocation_counter.hpp, support/eigen_allocation_check.hpp), envs_tests and
 # no_allocation_tests, are header-only, for the reason given above (found below by reading the
@@ -76,25 +46,28 @@ set(SIMBA_TEST_GROUPS agents_tests rl_tests nn_tests envs_tests
 # linear_test and simba_encoder_test cost 49 s of compile CPU and tested nothing more.
 set(SIMBA_HEADER_ONLY_TESTS)
 
-set(SIMBA_SLOW_TEST_PROGRAMS simba_sac_cli_test no_allocation_tests)
+set(SIMBA_SLOW_TEST_PROGRAMS cli_tests no_allocation_tests)
 
-file(GLOB SIMBA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+file(GLOB SIMBA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*_test.cpp)
 set(simba_test_targets)
+set(simba_test_subdirectories)
 foreach(source ${SIMBA_TEST_SOURCES})
   get_filename_component(name ${source} NAME_WE)
-  if(SIMBA_TEST_PROGRAMS AND NOT name IN_LIST SIMBA_TEST_PROGRAMS)
+  get_filename_component(folder ${source} DIRECTORY)
+  get_filename_component(area ${folder} NAME)
+  if(EXISTS ${folder}/CMakeLists.txt)
+    list(APPEND simba_test_subdirectories ${area})
+    continue()
+  endif()
+  set(target ${area}_tests)
+  if(SIMBA_TEST_PROGRAMS AND NOT name IN_LIST SIMBA_TEST_PROGRAMS
+     AND NOT target IN_LIST SIMBA_TEST_PROGRAMS)
     continue()
   endif()
   # It runs the simba_sac example, so it exists only where that example is built.
-  if(name STREQUAL "simba_sac_cli_test" AND NOT TARGET simba_sac)
+  if(area STREQUAL "cli" AND NOT TARGET simba_sac)
     continue()
   endif()
-  set(target ${name})
-  foreach(group ${SIMBA_TEST_GROUPS})
-    if(name IN_LIST SIMBA_TEST_GROUP_${group})
-      set(target ${group})
-    endif()
-  endforeach()
   if(NOT target IN_LIST simba_test_targets)
     list(APPEND simba_test_targets ${target})
     set(simba_test_sources_${target})
@@ -133,7 +106,7 @@ foreach(target ${simba_ordered_targets})
   set_target_properties(${target} PROPERTIES UNITY_BUILD ${SIMBA_TEST_UNITY}
                                              UNITY_BUILD_BATCH_SIZE 0)
   # Slow checks, registered as one test each with a build fixture instead (outside the default
-  # build): simba_sac_cli_test (tests/simba_sac_cli.cmake), no_allocation_tests
+  # build): cli_tests (tests/simba_sac_cli.cmake), no_allocation_tests
   # (tests/no_allocation.cmake).
   if(NOT target IN_LIST SIMBA_SLOW_TEST_PROGRAMS)
     gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
@@ -148,6 +121,11 @@ endforeach()
 if(TARGET agents_tests)
   target_compile_options(agents_tests PRIVATE -O0)
 endif()
+
+list(REMOVE_DUPLICATES simba_test_subdirectories)
+foreach(area ${simba_test_subdirectories})
+  add_subdirectory(${area})
+endforeach()
 
 # Extra test registrations (packaging, slow checks) live in their own files.
 file(GLOB SIMBA_TEST_CMAKE CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)

@@ -39,7 +39,7 @@ elseif(NOT SIMBA_SANITIZE)
   # L2 core the largest buffer of a critic step (hidden 512) is 2 MiB. Measurement only: this is
   # not a setting to recommend, as one product then puts up to twice the limit on the stack.
   set(SIMBA_TEST_STACK_LIMIT 3145728)
-  add_executable(no_allocation_stack_limit_test no_allocation_test.cpp)
+  add_executable(no_allocation_stack_limit_test no_allocation/no_allocation_test.cpp)
   simba_test_optimization(no_allocation_stack_limit_test)
   target_include_directories(no_allocation_stack_limit_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(no_allocation_stack_limit_test PRIVATE simba_project_options
@@ -54,7 +54,7 @@ elseif(NOT SIMBA_SANITIZE)
     message(STATUS "simba: OpenBLAS not found: no_allocation_blas_test not built")
   endif()
   if(BLAS_FOUND)
-    add_executable(no_allocation_blas_test no_allocation_test.cpp)
+    add_executable(no_allocation_blas_test no_allocation/no_allocation_test.cpp)
     simba_test_optimization(no_allocation_blas_test)
     target_include_directories(no_allocation_blas_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_link_libraries(no_allocation_blas_test PRIVATE simba_project_options BLAS::BLAS

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Writes gaussian_head_fixture.txt: PyTorch's log-density of given actions under a tanh-squashed
 diagonal Gaussian (torch.distributions: Normal + TanhTransform) and its gradients, for the
-GaussianPolicyHead test (tests/gaussian_policy_head_test.cpp).
+GaussianPolicyHead test (tests/agents/gaussian_policy_head_test.cpp).
 
 Regenerate (Debian's python3-torch, float64 throughout):
     /usr/bin/python3 tests/data/make_gaussian_head_fixture.py > tests/data/gaussian_head_fixture.txt

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Writes simbav2_fixture.txt: an independent PyTorch (float64, autograd) implementation of
 SimbaV2's actor, critic and critic loss, written from /work/shared/REFERENCE_V2.md's formulas, with
-fixed weights and inputs, for tests/v2_torch_agreement_test.cpp.
+fixed weights and inputs, for tests/agents/v2_torch_agreement_test.cpp.
 
 Regenerate (Debian's python3-torch, float64 throughout):
     /usr/bin/python3 tests/data/make_simbav2_fixture.py > tests/data/simbav2_fixture.txt

@@ -8,7 +8,7 @@
 // rounds its two inputs to bfloat16 (8 significant bits, round to nearest even) and multiplies
 // them with oneDNN's matmul primitive, accumulating and writing in float: outputs, gradients and
 // the master weights stay float, only the products' inputs lose precision (relative error about
-// sqrt(k) 2^-8 of |A||B| per entry, see tests/gemm_bf16_test.cpp). Double products never use it.
+// sqrt(k) 2^-8 of |A||B| per entry, see tests/nn/gemm_bf16_test.cpp). Double products never use it.
 // Off by default; the switch is process-wide and meant to be set once at start-up, before products
 // run on other threads.
 //

@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "../examples/presets.hpp"
+#include "../../examples/presets.hpp"
 
 namespace simba_examples {
 namespace examples_presets_test {

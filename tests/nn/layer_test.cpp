@@ -5,7 +5,7 @@
 #include <type_traits>
 #include <utility>
 
-#include "../examples/scaled_tanh.hpp"
+#include "../../examples/scaled_tanh.hpp"
 #include "simba/layers/layer_norm.hpp"
 #include "simba/layers/linear.hpp"
 #include "simba/layers/relu.hpp"

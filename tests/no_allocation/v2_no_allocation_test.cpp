@@ -1,4 +1,4 @@
-// The no-allocation rule for SimbaV2 (as tests/no_allocation_test.cpp for SimBa): a steady-state
+// The no-allocation rule for SimbaV2 (as tests/no_allocation/no_allocation_test.cpp for SimBa): a steady-state
 // training step of the SimbaV2 actor and critic (forward, backward, Adam step, projection, with an
 // unchanged batch size) allocates nothing. Single-threaded, at sizes where Eigen's GEMM packing
 // buffers fit on the stack.

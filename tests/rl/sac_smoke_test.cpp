@@ -9,7 +9,7 @@
 #include <Eigen/Core>
 #include <cstdio>
 
-#include "../examples/presets.hpp"
+#include "../../examples/presets.hpp"
 #include "simba/rl/envs/pendulum.hpp"
 #include "simba/rl/sac.hpp"
 #include "simba/rl/trainer.hpp"
