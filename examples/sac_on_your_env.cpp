@@ -1,7 +1,8 @@
 // SAC with SimBa on your own environment: a copy-and-edit starting point.
 //
 // 1. Write a type with the environment concept's members (include/simba/rl/envs/environment.hpp):
-//    sizes, the two task facts (episode length, whether it can terminate), reset and step.
+//    sizes, the two task facts (episode length, whether it can terminate), reset and step, which
+//    write the observation into the caller's vector.
 // 2. Build the agent from it: the discount and the number of critics follow from the task as in
 //    the SimBa paper (agent.config() shows the values used); every other default is the paper's.
 // 3. Train with simba::Trainer (warm-up, RSNorm, replay, evaluation), or call observe/act/update
@@ -24,30 +25,31 @@ class PointMass {
   int max_episode_steps() const { return clock_.max_steps(); }
   bool can_terminate() const { return true; }
 
-  const Eigen::VectorXd& reset(simba::Rng& rng) {
+  void reset(simba::Rng& rng, Eigen::VectorXd& observation) {
     clock_.start();
     x_ = simba::uniform(rng, -1.5, 1.5);
     v_ = 0;
-    obs_ << x_, v_;
-    return obs_;
+    observation.resize(2);  // the caller's vector already has this size: no allocation
+    observation << x_, v_;
   }
 
-  simba::envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action) {
+  simba::envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action,
+                               Eigen::VectorXd& observation) {
     clock_.require_running();
     simba::envs::check_action("PointMass", action, 1);
     const double force = simba::envs::clip(action[0], -1.0, 1.0);
     v_ += 0.1 * force;
     x_ += 0.1 * v_;
-    obs_ << x_, v_;
+    observation.resize(2);
+    observation << x_, v_;
     const bool terminated = std::abs(x_) > 2.0;
     const bool truncated = clock_.advance(terminated);
-    return {obs_, -x_ * x_ - 0.1 * force * force, terminated, truncated};
+    return {-x_ * x_ - 0.1 * force * force, terminated, truncated};
   }
 
  private:
   simba::envs::EpisodeClock clock_{"PointMass", 100};
   double x_ = 0, v_ = 0;
-  Eigen::VectorXd obs_ = Eigen::VectorXd::Zero(2);
 };
 
 int main() {

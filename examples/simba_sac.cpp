@@ -1125,13 +1125,12 @@ std::pair<double, double> evaluate_ppo(simba::Ppo<float>& agent, simba::AnyEnv& 
   std::vector<double> returns;
   Eigen::VectorXd obs, action(agent.action_dim());
   for (int e = 0; e < episodes; ++e) {
-    obs = env.reset(rng);
+    env.reset(rng, obs);
     double total = 0;
     for (;;) {
       agent.act(obs, true, action);
-      const simba::envs::StepResult r = env.step(action);
+      const simba::envs::StepResult r = env.step(action, obs);
       total += r.reward;
-      obs = r.observation;
       if (r.terminated || r.truncated) break;
     }
     returns.push_back(total);

@@ -52,18 +52,19 @@ struct CountingEnv {
   int action_dim() const { return 1; }
   int max_episode_steps() const { return max_steps; }
   bool can_terminate() const { return terminate_at > 0; }
-  const Eigen::VectorXd& reset(Rng& rng) {
+  void reset(Rng& rng, Eigen::VectorXd& observation) {
     rng();
     count = 0;
     obs(0) = 0;
-    return obs;
+    observation = obs;
   }
-  envs::StepResult step(const Eigen::VectorXd& action) {
+  envs::StepResult step(const Eigen::VectorXd& action, Eigen::VectorXd& observation) {
     ++count;
     obs(0) = count + action(0);
     const bool term = terminate_at > 0 && count == terminate_at;
     const double reward = count == nan_reward_at ? std::nan("") : static_cast<double>(count);
-    return {obs, reward, term, !term && count >= max_steps};
+    observation = obs;
+    return {reward, term, !term && count >= max_steps};
   }
 };
 

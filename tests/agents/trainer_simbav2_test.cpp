@@ -39,14 +39,15 @@ class RewardEnv {
   Index action_dim() const { return 1; }
   int max_episode_steps() const { return 200; }
   bool can_terminate() const { return false; }
-  const Eigen::VectorXd& reset(Rng&) {
+  void reset(Rng&, Eigen::VectorXd& observation) {
     t_ = 0;
-    return obs_;
+    observation = obs_;
   }
-  envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>&) {
+  envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>&, Eigen::VectorXd& observation) {
     ++t_;
     obs_[2] = t_ * 0.01;
-    return {obs_, *reward_, false, t_ == 200};
+    observation = obs_;
+    return {*reward_, false, t_ == 200};
   }
 
  private:

@@ -1,5 +1,5 @@
 // Must not compile: an environment without step(). The trainer names the missing member.
-// expect: environment: needs `StepResult step\(const Eigen::Ref<const Eigen::VectorXd>&\)`
+// expect: environment: needs `StepResult step\(.*action, Eigen::VectorXd& observation\)`
 #include "simba/rl/trainer.hpp"
 
 struct NoStep {
@@ -7,8 +7,7 @@ struct NoStep {
   simba::Index action_dim() const { return 1; }
   int max_episode_steps() const { return 10; }
   bool can_terminate() const { return false; }
-  const Eigen::VectorXd& reset(simba::Rng&) { return obs_; }
-  Eigen::VectorXd obs_ = Eigen::VectorXd::Zero(1);
+  void reset(simba::Rng&, Eigen::VectorXd& observation) { observation.setZero(1); }
 };
 
 int main() {

@@ -49,8 +49,8 @@ inline int check_pendulum_against_gymnasium() {
     env.set_state(simba::envs::PendulumState{at("theta"), at("thetadot")},
                   static_cast<int>(at("step")));
     const auto r = env.step_raw(at("action"));
-    const double got[] = {r.reward,         env.state().theta, env.state().thetadot,
-                          r.observation[0], r.observation[1],  r.observation[2]};
+    const Eigen::VectorXd& o = env.observation();
+    const double got[] = {r.reward, env.state().theta, env.state().thetadot, o[0], o[1], o[2]};
     const double want[] = {at("reward"),       at("next_theta"),   at("next_thetadot"),
                            at("next_obs_cos"), at("next_obs_sin"), at("next_obs_thetadot")};
     bool ok = true, exact = true;

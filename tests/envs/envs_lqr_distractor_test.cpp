@@ -200,9 +200,9 @@ TEST(LqrDistractor, StepFollowsTheDynamics) {
   EXPECT_DOUBLE_EQ(env.state().position[1], -0.25 + 0.05 * 2.0);
   EXPECT_DOUBLE_EQ(env.state().velocity[0], 1.0 + 0.1 * 0.5);
   EXPECT_DOUBLE_EQ(env.state().velocity[1], 2.0 + 0.1 * 1.0);
-  EXPECT_EQ(r.observation.head(2), env.state().position);
-  EXPECT_EQ(r.observation.segment(2, 2), env.state().velocity);
-  EXPECT_EQ(r.observation.tail(3), env.state().distractors);
+  EXPECT_EQ(env.observation().head(2), env.state().position);
+  EXPECT_EQ(env.observation().segment(2, 2), env.state().velocity);
+  EXPECT_EQ(env.observation().tail(3), env.state().distractors);
 }
 
 TEST(LqrDistractor, DistractorsAreStationaryAr1AndIgnoreActions) {

@@ -57,8 +57,8 @@ void expect_bit_exact(const MountainCarContinuous& env, const StepResult& r, std
   EXPECT_EQ(r.reward, g.at(row, "reward"));
   EXPECT_EQ(env.state().position, g.at(row, "next_position"));
   EXPECT_EQ(env.state().velocity, g.at(row, "next_velocity"));
-  EXPECT_EQ(r.observation[0], g.at(row, "next_obs_position"));
-  EXPECT_EQ(r.observation[1], g.at(row, "next_obs_velocity"));
+  EXPECT_EQ(env.observation()[0], g.at(row, "next_obs_position"));
+  EXPECT_EQ(env.observation()[1], g.at(row, "next_obs_velocity"));
   EXPECT_EQ(r.terminated, g.at(row, "terminated") != 0.0);
   EXPECT_EQ(r.truncated, g.at(row, "truncated") != 0.0);
 }

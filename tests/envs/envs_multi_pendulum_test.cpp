@@ -46,9 +46,9 @@ TEST(MultiPendulum, RewardIsTheMeanOfHandComputedPendulumRewards) {
   EXPECT_DOUBLE_EQ(env.state()[1].theta, 0.0 + w2 * 0.05);
   // Layout: the triples in order.
   for (int i = 0; i < 2; ++i) {
-    EXPECT_EQ(r.observation[3 * i + 0], std::cos(env.state()[i].theta));
-    EXPECT_EQ(r.observation[3 * i + 1], std::sin(env.state()[i].theta));
-    EXPECT_EQ(r.observation[3 * i + 2], env.state()[i].thetadot);
+    EXPECT_EQ(env.observation()[3 * i + 0], std::cos(env.state()[i].theta));
+    EXPECT_EQ(env.observation()[3 * i + 1], std::sin(env.state()[i].theta));
+    EXPECT_EQ(env.observation()[3 * i + 2], env.state()[i].thetadot);
   }
 }
 
@@ -69,7 +69,7 @@ TEST(MultiPendulum, EachCopyMatchesASinglePendulumBitForBit) {
     for (Index i = 0; i < k; ++i) {
       const StepResult s = singles[i].step_raw(torque[i]);
       sum += s.reward;
-      ASSERT_EQ(r.observation.segment(3 * i, 3), s.observation);
+      ASSERT_EQ(multi.observation().segment(3 * i, 3), singles[i].observation());
       ASSERT_EQ(r.truncated, s.truncated);
     }
     ASSERT_EQ(r.reward, sum / static_cast<double>(k));

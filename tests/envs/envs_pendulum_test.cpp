@@ -51,9 +51,9 @@ void expect_bit_exact(const Pendulum& env, const StepResult& r, std::size_t row)
   EXPECT_EQ(r.reward, g.at(row, "reward"));
   EXPECT_EQ(env.state().theta, g.at(row, "next_theta"));
   EXPECT_EQ(env.state().thetadot, g.at(row, "next_thetadot"));
-  EXPECT_EQ(r.observation[0], g.at(row, "next_obs_cos"));
-  EXPECT_EQ(r.observation[1], g.at(row, "next_obs_sin"));
-  EXPECT_EQ(r.observation[2], g.at(row, "next_obs_thetadot"));
+  EXPECT_EQ(env.observation()[0], g.at(row, "next_obs_cos"));
+  EXPECT_EQ(env.observation()[1], g.at(row, "next_obs_sin"));
+  EXPECT_EQ(env.observation()[2], g.at(row, "next_obs_thetadot"));
   EXPECT_EQ(r.terminated, g.at(row, "terminated") != 0.0);
   EXPECT_EQ(r.truncated, g.at(row, "truncated") != 0.0);
 }
@@ -82,7 +82,8 @@ TEST(PendulumGolden, SpecRowsBitExactOneStepAtATime) {
 TEST(PendulumGolden, SpecRolloutsBitExactIncludingTruncation) {
   const GoldenTable& g = golden();
   const std::vector<std::size_t> rows = rows_of("spec");
-  Pendulum env;
+  Pendulum env, concept_env;
+  Eigen::VectorXd caller_obs(3);
   int episodes = 0;
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const std::size_t row = rows[i];
@@ -97,6 +98,14 @@ TEST(PendulumGolden, SpecRolloutsBitExactIncludingTruncation) {
     ASSERT_EQ(env.elapsed_steps(), static_cast<int>(g.at(row, "step")));
     const StepResult r = env.step_raw(g.at(row, "action"));
     expect_bit_exact(env, r, row);
+    // The concept's form, with the torque as an agent action (halving and doubling are exact):
+    // the same transition, written into the caller's vector.
+    if (g.at(row, "step") == 0.0) concept_env.set_state(state_of(row));
+    const StepResult c =
+        concept_env.step(Eigen::VectorXd::Constant(1, g.at(row, "action") / 2), caller_obs);
+    ASSERT_EQ(c.reward, r.reward);
+    ASSERT_EQ(c.truncated, r.truncated);
+    ASSERT_EQ(caller_obs, env.observation());
     if (::testing::Test::HasFailure()) return;
     const bool last = i + 1 == rows.size() || g.at(rows[i + 1], "step") == 0.0;
     EXPECT_EQ(r.truncated, last);
@@ -129,9 +138,9 @@ TEST(PendulumGolden, GymRowsOneStepWithinTolerance) {
     EXPECT_TRUE(near(r.reward, g.at(row, "reward"))) << r.reward << " vs " << g.at(row, "reward");
     EXPECT_TRUE(near(env.state().theta, g.at(row, "next_theta")));
     EXPECT_TRUE(near(env.state().thetadot, g.at(row, "next_thetadot")));
-    EXPECT_TRUE(same_float(r.observation[0], g.at(row, "next_obs_cos")));
-    EXPECT_TRUE(same_float(r.observation[1], g.at(row, "next_obs_sin")));
-    EXPECT_TRUE(same_float(r.observation[2], g.at(row, "next_obs_thetadot")));
+    EXPECT_TRUE(same_float(env.observation()[0], g.at(row, "next_obs_cos")));
+    EXPECT_TRUE(same_float(env.observation()[1], g.at(row, "next_obs_sin")));
+    EXPECT_TRUE(same_float(env.observation()[2], g.at(row, "next_obs_thetadot")));
     EXPECT_EQ(r.terminated, g.at(row, "terminated") != 0.0);
     EXPECT_EQ(r.truncated, g.at(row, "truncated") != 0.0);
     if (::testing::Test::HasFailure()) return;

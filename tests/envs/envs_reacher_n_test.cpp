@@ -61,7 +61,7 @@ TEST(ReacherN, HandComputedStepRewardAndObservation) {
   const Eigen::VectorXd expected = (Eigen::VectorXd(10) << std::cos(q0), std::cos(q1), std::sin(q0),
                                     std::sin(q1), w0 / 5, w1 / 5, 0.2, 0.6, px - 0.2, py - 0.6)
                                        .finished();
-  EXPECT_TRUE(r.observation.isApprox(expected, 1e-15)) << r.observation.transpose();
+  EXPECT_TRUE(env.observation().isApprox(expected, 1e-15)) << env.observation().transpose();
   EXPECT_FALSE(r.terminated);
   EXPECT_FALSE(r.truncated);
 }

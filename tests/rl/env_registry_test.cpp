@@ -54,19 +54,22 @@ TEST(EnvRegistry, AnyEnvStepsExactlyLikeTheWrappedTask) {
   AnyEnv any = make_env("pendulum");
   envs::Pendulum direct;
   Rng a(5), b(5);
-  EXPECT_EQ(any.reset(a), direct.reset(b));
+  Eigen::VectorXd ox(3), oy(3);
+  any.reset(a, ox);
+  direct.reset(b, oy);
+  EXPECT_EQ(ox, oy);
   ASSERT_NE(any.get<envs::Pendulum>(), nullptr);
   EXPECT_EQ(any.get<envs::MultiPendulum>(), nullptr);
   Eigen::VectorXd action(1);
   for (int t = 0; t < 200; ++t) {
     action[0] = std::sin(0.1 * t);
-    const envs::StepResult x = any.step(action);
-    const envs::StepResult y = direct.step(action);
-    ASSERT_EQ(x.observation, y.observation) << t;
+    const envs::StepResult x = any.step(action, ox);
+    const envs::StepResult y = direct.step(action, oy);
+    ASSERT_EQ(ox, oy) << t;
     ASSERT_EQ(x.reward, y.reward) << t;
     ASSERT_EQ(x.truncated, y.truncated) << t;
   }
-  EXPECT_THROW(any.step(action), std::logic_error) << "the episode has ended";
+  EXPECT_THROW(any.step(action, ox), std::logic_error) << "the episode has ended";
 }
 
 // Runs `name` into an episode, checkpoints it, restores into a fresh instance and checks that
@@ -74,12 +77,13 @@ TEST(EnvRegistry, AnyEnvStepsExactlyLikeTheWrappedTask) {
 void check_round_trip(const std::string& name, int steps_before) {
   AnyEnv env = make_env(name);
   Rng rng(17);
-  env.reset(rng);
+  Eigen::VectorXd ox(env.observation_dim()), oy(env.observation_dim());
+  env.reset(rng, ox);
   Rng actions(3);
   Eigen::VectorXd a(env.action_dim());
   for (int t = 0; t < steps_before; ++t) {
     fill_uniform(a, actions, -1.0, 1.0);
-    env.step(a);
+    env.step(a, ox);
   }
   CheckpointWriter w;
   w.begin_section("env");
@@ -89,7 +93,7 @@ void check_round_trip(const std::string& name, int steps_before) {
 
   AnyEnv restored = make_env(name);
   Rng other(99);
-  restored.reset(other);  // a different episode, replaced by the load
+  restored.reset(other, oy);  // a different episode, replaced by the load
   const CheckpointReader reader(path);
   SectionReader r = reader.section("env");
   const auto state = EnvCheckpoint<AnyEnv>::read(r, restored);
@@ -97,9 +101,9 @@ void check_round_trip(const std::string& name, int steps_before) {
   EnvCheckpoint<AnyEnv>::apply(restored, state);
   for (int t = steps_before; t < env.max_episode_steps(); ++t) {
     fill_uniform(a, actions, -1.0, 1.0);
-    const envs::StepResult x = env.step(a);
-    const envs::StepResult y = restored.step(a);
-    ASSERT_EQ(x.observation, y.observation) << name << " step " << t;
+    const envs::StepResult x = env.step(a, ox);
+    const envs::StepResult y = restored.step(a, oy);
+    ASSERT_EQ(ox, oy) << name << " step " << t;
     ASSERT_EQ(x.reward, y.reward) << name << " step " << t;
     ASSERT_EQ(x.terminated, y.terminated) << name << " step " << t;
     ASSERT_EQ(x.truncated, y.truncated) << name << " step " << t;
@@ -117,7 +121,8 @@ TEST(EnvCheckpoint, RefusesAnotherTaskOrShape) {
   const auto saved = [](const std::string& name) {
     AnyEnv env = make_env(name);
     Rng rng(1);
-    env.reset(rng);
+    Eigen::VectorXd obs;
+    env.reset(rng, obs);
     CheckpointWriter w;
     w.begin_section("env");
     EnvCheckpoint<AnyEnv>::write(w, env);
@@ -154,21 +159,22 @@ TEST(EnvRegistry, AnyEnvTellsWhetherTheWrappedTaskCanTerminate) {
 TEST(EnvRegistry, AnyEnvCopiesAreDeepAndAssignmentRestoresTheState) {
   AnyEnv env = make_env("lqr64");
   Rng rng(3);
-  env.reset(rng);
+  Eigen::VectorXd obs(env.observation_dim());
+  env.reset(rng, obs);
   Eigen::VectorXd action = Eigen::VectorXd::Constant(env.action_dim(), 0.5);
-  for (int t = 0; t < 5; ++t) env.step(action);
+  for (int t = 0; t < 5; ++t) env.step(action, obs);
   const AnyEnv saved = env;
-  const envs::StepResult first = env.step(action);
-  const Eigen::VectorXd obs_after = first.observation;
+  const envs::StepResult first = env.step(action, obs);
+  const Eigen::VectorXd obs_after = obs;
   const double reward_after = first.reward;
-  env.step(action);
+  env.step(action, obs);
   ASSERT_NE(env.get<envs::LqrDistractor>()->elapsed_steps(),
             saved.get<envs::LqrDistractor>()->elapsed_steps());
   const envs::LqrDistractor* before_assign = env.get<envs::LqrDistractor>();
   env = saved;
   EXPECT_EQ(env.get<envs::LqrDistractor>(), before_assign) << "same type: assigned in place";
-  const envs::StepResult again = env.step(action);
-  EXPECT_EQ(again.observation, obs_after);
+  const envs::StepResult again = env.step(action, obs);
+  EXPECT_EQ(obs, obs_after);
   EXPECT_EQ(again.reward, reward_after);
   env = make_env("pendulum");  // another type: replaced
   EXPECT_NE(env.get<envs::Pendulum>(), nullptr);

@@ -17,28 +17,43 @@ struct Minimal {
   Index action_dim() const { return 1; }
   int max_episode_steps() const { return 1; }
   bool can_terminate() const { return false; }
-  const Eigen::VectorXd& reset(Rng&) { return obs; }
-  StepResult step(const Eigen::Ref<const Eigen::VectorXd>&) { return {obs, 0.0, false, true}; }
+  void reset(Rng&, Eigen::VectorXd& observation) { observation = obs; }
+  StepResult step(const Eigen::Ref<const Eigen::VectorXd>&, Eigen::VectorXd& observation) {
+    observation = obs;
+    return {0.0, false, true};
+  }
 };
 struct NoStep {
   Index observation_dim() const { return 1; }
   Index action_dim() const { return 1; }
   int max_episode_steps() const { return 1; }
   bool can_terminate() const { return false; }
-  const Eigen::VectorXd& reset(Rng&);
+  void reset(Rng&, Eigen::VectorXd& observation);
 };
-struct ResetByValue {
+// The contract before the caller's vector (reset and step handing out the environment's memory,
+// which could dangle) is not an environment any more.
+struct ReturnsItsObservation {
   Index observation_dim() const { return 1; }
   Index action_dim() const { return 1; }
   int max_episode_steps() const { return 1; }
   bool can_terminate() const { return false; }
-  Eigen::VectorXd reset(Rng&);
+  const Eigen::VectorXd& reset(Rng&);
   StepResult step(const Eigen::Ref<const Eigen::VectorXd>&);
+};
+// Nor one whose reset returns a value besides writing the caller's vector.
+struct ResetReturnsAValue {
+  Index observation_dim() const { return 1; }
+  Index action_dim() const { return 1; }
+  int max_episode_steps() const { return 1; }
+  bool can_terminate() const { return false; }
+  bool reset(Rng&, Eigen::VectorXd& observation);
+  StepResult step(const Eigen::Ref<const Eigen::VectorXd>&, Eigen::VectorXd& observation);
 };
 
 static_assert(is_environment_v<Minimal>);
 static_assert(!is_environment_v<NoStep>);
-static_assert(!is_environment_v<ResetByValue>);
+static_assert(!is_environment_v<ReturnsItsObservation>);
+static_assert(!is_environment_v<ResetReturnsAValue>);
 static_assert(!is_environment_v<int>);
 // A type that does not say whether it can terminate is not an environment.
 struct NoTerminationFact {
@@ -46,8 +61,11 @@ struct NoTerminationFact {
   Index observation_dim() const { return 1; }
   Index action_dim() const { return 1; }
   int max_episode_steps() const { return 1; }
-  const Eigen::VectorXd& reset(Rng&) { return obs; }
-  StepResult step(const Eigen::Ref<const Eigen::VectorXd>&) { return {obs, 0.0, false, true}; }
+  void reset(Rng&, Eigen::VectorXd& observation) { observation = obs; }
+  StepResult step(const Eigen::Ref<const Eigen::VectorXd>&, Eigen::VectorXd& observation) {
+    observation = obs;
+    return {0.0, false, true};
+  }
 };
 static_assert(!is_environment_v<NoTerminationFact>);
 

@@ -35,19 +35,21 @@ class ScriptedEnv {
   Index action_dim() const { return 1; }
   int max_episode_steps() const { return 5; }
   bool can_terminate() const { return true; }
-  const Eigen::VectorXd& reset(Rng&) {
+  void reset(Rng&, Eigen::VectorXd& observation) {
     ++episode_;
     step_ = 0;
     write();
-    return obs_;
+    observation = obs_;
   }
-  envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action) {
+  envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action,
+                        Eigen::VectorXd& observation) {
     if (action.size() != 1 || std::abs(action[0]) > 1) throw std::invalid_argument("action");
     ++step_;
     write();
     const bool terminated = episode_ % 2 == 1 && step_ == 3;
     const bool truncated = step_ == 5;
-    return envs::StepResult{obs_, static_cast<double>(step_), terminated, truncated};
+    observation = obs_;
+    return envs::StepResult{static_cast<double>(step_), terminated, truncated};
   }
 
  private:
@@ -269,13 +271,13 @@ TEST(Trainer, EvaluationIsDeterministicOnTheSeparateEnvAndChangesNothingOfTraini
   Pendulum env(30);
   double sum = 0;
   for (int e = 0; e < 3; ++e) {
-    Eigen::VectorXd o = env.reset(rng);
+    Eigen::VectorXd o(3);
+    env.reset(rng, o);
     double total = 0;
     for (;;) {
-      const auto r = env.step(agent.act(o, true));
+      const auto r = env.step(agent.act(o, true), o);
       total += r.reward;
       if (r.truncated) break;
-      o = r.observation;
     }
     EXPECT_EQ(first.returns[static_cast<std::size_t>(e)], total) << e;
     sum += total;
@@ -445,14 +447,15 @@ class FaultyEnv {
   Index action_dim() const { return 1; }
   int max_episode_steps() const { return 7; }
   bool can_terminate() const { return false; }
-  const Eigen::VectorXd& reset(Rng& rng) {
+  void reset(Rng& rng, Eigen::VectorXd& observation) {
     t_ = 0;
     x_ = uniform(rng, -1.0, 1.0);
     write();
     if (*fault_ == kNanReset) obs_[0] = std::numeric_limits<double>::quiet_NaN();
-    return obs_;
+    observation = obs_;
   }
-  envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action) {
+  envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action,
+                        Eigen::VectorXd& observation) {
     ++t_;
     ++total_steps_;
     x_ = 0.9 * x_ + 0.1 * action[0];
@@ -460,7 +463,8 @@ class FaultyEnv {
     double reward = -x_ * x_;
     if (*fault_ == kNanReward) reward = std::numeric_limits<double>::quiet_NaN();
     if (*fault_ == kHugeObservation) obs_[0] = 1e39;  // finite in double, not in float
-    return envs::StepResult{obs_, reward, false, t_ == 7};
+    observation = obs_;
+    return envs::StepResult{reward, false, t_ == 7};
   }
   int total_steps() const { return total_steps_; }
   int elapsed() const { return t_; }

@@ -20,15 +20,17 @@ class Drift {
   simba::Index action_dim() const { return 1; }
   int max_episode_steps() const { return 25; }
   bool can_terminate() const { return false; }
-  const Eigen::VectorXd& reset(simba::Rng& rng) {
+  void reset(simba::Rng& rng, Eigen::VectorXd& observation) {
     x_ = simba::uniform(rng, -1.0, 1.0);
     t_ = 0;
-    return observe();
+    observation = observe();
   }
-  simba::envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action) {
+  simba::envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action,
+                               Eigen::VectorXd& observation) {
     x_ += 0.1 * action[0] + 0.01 * simba::standard_normal(noise_);
     ++t_;
-    return {observe(), -x_ * x_, false, t_ == max_episode_steps()};
+    observation = observe();
+    return {-x_ * x_, false, t_ == max_episode_steps()};
   }
 
   // State access for the checkpoint hook.
@@ -56,6 +58,39 @@ class Drift {
 
 // Same dynamics, no checkpoint hook.
 class Unsaveable : public Drift {};
+
+// Builds every observation in a vector local to reset()/step(): [t, t^2] after t steps of a
+// 10-step episode (with `extra` more entries when asked to write a wrong size). Handing out a
+// reference to such a vector is what dangled under the contract before the caller's vector.
+class LocalObservation {
+ public:
+  explicit LocalObservation(int extra = 0) : extra_(extra) {}
+  simba::Index observation_dim() const { return 2; }
+  simba::Index action_dim() const { return 1; }
+  int max_episode_steps() const { return 10; }
+  bool can_terminate() const { return false; }
+  void reset(simba::Rng&, Eigen::VectorXd& observation) {
+    t_ = 0;
+    observation = make();
+  }
+  simba::envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>&,
+                               Eigen::VectorXd& observation) {
+    ++t_;
+    const Eigen::VectorXd fresh = make();
+    observation = fresh;
+    return {static_cast<double>(t_), false, t_ == 10};
+  }
+
+ private:
+  Eigen::VectorXd make() const {
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(2 + extra_);
+    v[0] = t_;
+    v[1] = static_cast<double>(t_) * t_;
+    return v;
+  }
+  int extra_;
+  int t_ = 0;
+};
 
 }  // namespace user
 
@@ -145,6 +180,50 @@ TEST(TrainerUserEnv, AnEnvironmentWithoutAHookTrainsButRefusesCheckpoints) {
     ADD_FAILURE() << "accepted periodic checkpoints without an EnvCheckpoint hook";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("EnvCheckpoint"), std::string::npos) << e.what();
+  }
+}
+
+Eigen::VectorXd after(int t) {
+  Eigen::VectorXd v(2);
+  v << t, static_cast<double>(t) * t;
+  return v;
+}
+
+// The environment contract cannot dangle: the observations an environment builds in local
+// vectors are copied into the trainer's and the evaluation's own vectors (the sanitizer build runs
+// this too), and a vector of the wrong size is refused before anything is committed.
+TEST(TrainerUserEnv, ObservationsBuiltInLocalVectorsReachTheTrainerIntact) {
+  Sac<float> agent(2, 1, tiny_config());
+  Trainer<user::LocalObservation> t(agent, user::LocalObservation(), user::LocalObservation(),
+                                    no_eval());
+  EXPECT_EQ(t.observation(), after(0));
+  for (int step = 1; step <= 25; ++step) {
+    t.step();
+    EXPECT_EQ(t.observation(), after(step % 10)) << step;  // a new episode starts at 0
+  }
+  Rng rng(4);
+  user::LocalObservation env;
+  int calls = 0;
+  const EvalResult r = evaluate_policy(
+      env,
+      [&](const Eigen::VectorXd& obs) {
+        EXPECT_EQ(obs, after(calls % 10)) << calls;
+        ++calls;
+        return Eigen::VectorXd::Zero(1).eval();
+      },
+      2, rng);
+  EXPECT_EQ(calls, 20);
+  EXPECT_EQ(r.mean, 55.0);  // 1 + 2 + ... + 10
+
+  Sac<float> other(2, 1, tiny_config());
+  try {
+    Trainer<user::LocalObservation> wrong(other, user::LocalObservation(1),
+                                          user::LocalObservation(1), no_eval());
+    ADD_FAILURE() << "accepted an observation of 3 values for an agent of 2";
+  } catch (const std::domain_error& e) {
+    EXPECT_NE(std::string(e.what()).find("an observation of 3 values, expected 2"),
+              std::string::npos)
+        << e.what();
   }
 }
 

@@ -61,9 +61,10 @@ class AnyEnv {
   Index action_dim() const { return model_->action_dim(); }
   int max_episode_steps() const { return model_->max_episode_steps(); }
   bool can_terminate() const { return model_->can_terminate(); }
-  const Eigen::VectorXd& reset(Rng& rng) { return model_->reset(rng); }
-  envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action) {
-    return model_->step(action);
+  void reset(Rng& rng, Eigen::VectorXd& observation) { model_->reset(rng, observation); }
+  envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action,
+                        Eigen::VectorXd& observation) {
+    return model_->step(action, observation);
   }
 
   // The wrapped environment if it is an Env, else nullptr.
@@ -95,8 +96,9 @@ class AnyEnv {
     virtual std::unique_ptr<Concept> clone() const = 0;
     // Copy-assigns the other's environment if it wraps the same type; false otherwise.
     virtual bool assign_from(const Concept& other) = 0;
-    virtual const Eigen::VectorXd& reset(Rng& rng) = 0;
-    virtual envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action) = 0;
+    virtual void reset(Rng& rng, Eigen::VectorXd& observation) = 0;
+    virtual envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action,
+                                  Eigen::VectorXd& observation) = 0;
     virtual bool checkpointable() const = 0;
     virtual void write_state(CheckpointWriter& w) const = 0;
     virtual std::function<void()> read_state(SectionReader& r) = 0;
@@ -121,9 +123,10 @@ class AnyEnv {
         return false;
       }
     }
-    const Eigen::VectorXd& reset(Rng& rng) override { return env.reset(rng); }
-    envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action) override {
-      return env.step(action);
+    void reset(Rng& rng, Eigen::VectorXd& observation) override { env.reset(rng, observation); }
+    envs::StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action,
+                          Eigen::VectorXd& observation) override {
+      return env.step(action, observation);
     }
     bool checkpointable() const override { return has_env_checkpoint_v<Env>; }
     void write_state(CheckpointWriter& w) const override {

@@ -68,20 +68,20 @@ EvalResult evaluate_policy(Env& env, Policy&& policy, std::int64_t episodes, Rng
   };
   EvalResult result;
   result.returns.reserve(static_cast<std::size_t>(episodes));
-  Eigen::VectorXd obs;
+  Eigen::VectorXd obs(env.observation_dim()), next(env.observation_dim());
   for (std::int64_t e = 0; e < episodes; ++e) {
-    obs = env.reset(rng);
+    env.reset(rng, obs);
     check(obs, 0.0, "reset()", e, 0);
     double total = 0;
     for (int t = 1;; ++t) {
       if (stop_requested())
         throw TrainingInterrupted("evaluate_policy: stopped in evaluation episode " +
                                   std::to_string(e + 1) + " of " + std::to_string(episodes));
-      const envs::StepResult r = env.step(policy(obs));
-      check(r.observation, r.reward, "step()", e, t);
+      const envs::StepResult r = env.step(policy(obs), next);
+      check(next, r.reward, "step()", e, t);
       total += r.reward;
       if (r.terminated || r.truncated) break;
-      obs = r.observation;
+      obs.swap(next);
     }
     result.returns.push_back(total);
   }

@@ -304,8 +304,10 @@ class Trainer {
             "checkpoint_every needs a checkpoint_path");
     require(config_.checkpoint_every == 0 || has_env_checkpoint_v<Env>, "Trainer",
             "checkpoints need an EnvCheckpoint specialisation for the environment type");
-    loop_.obs = train_env_.reset(loop_.env_rng);
+    train_env_.reset(loop_.env_rng, loop_.obs);
     check_reset(loop_.obs, "first");
+    next_obs_.resize(loop_.obs.size());
+    reset_obs_.resize(loop_.obs.size());
     if constexpr (kEnvRollback) {
       if (config_.rollback_environment) env_backup_.emplace(train_env_);
     }
@@ -651,24 +653,19 @@ class Trainer {
       } else {
         loop_.action = agent_.act(loop_.obs, false);
       }
-      const envs::StepResult r = train_env_.step(loop_.action);
-      check_transition(r);
+      const envs::StepResult r = train_env_.step(loop_.action, next_obs_);
+      check_transition(r, next_obs_);
       const bool ends = r.terminated || r.truncated;
       if constexpr (has_check_reward_v<Agent>) agent_.check_reward(r.reward, ends ? 1.0 : 0.0);
       const double reward = r.reward;
       const bool terminated = r.terminated, truncated = r.truncated;
-      // The next episode's first observation is checked before the commit too. r.observation may
-      // be the environment's own buffer, which reset() overwrites: keep the step's first.
-      const Eigen::VectorXd* next = &r.observation;
+      // The next episode's first observation is checked before the commit too.
       if (ends) {
-        final_obs_ = r.observation;  // no allocation once sized
-        next = &final_obs_;
-        const Eigen::VectorXd& first = train_env_.reset(loop_.env_rng);
-        check_reset(first, "next");
-        reset_obs_ = first;
+        train_env_.reset(loop_.env_rng, reset_obs_);
+        check_reset(reset_obs_, "next");
       }
       // Commit: nothing below can fail on the checked values.
-      buffer_.add(loop_.obs, loop_.action, reward, *next, terminated, truncated);
+      buffer_.add(loop_.obs, loop_.action, reward, next_obs_, terminated, truncated);
       committed = true;
       last_reward_ = reward;
       last_done_ = ends ? 1.0 : 0.0;
@@ -684,7 +681,7 @@ class Trainer {
         loop_.obs = reset_obs_;
         if (callbacks_.on_episode) callbacks_.on_episode(done);
       } else {
-        loop_.obs = *next;
+        loop_.obs = next_obs_;
       }
     } catch (...) {
       if (!committed) rollback();
@@ -693,7 +690,7 @@ class Trainer {
   }
 
   // The reward and next observation must be finite in Scalar (what the buffer stores).
-  void check_transition(const envs::StepResult& r) const {
+  void check_transition(const envs::StepResult& r, const Eigen::VectorXd& observation) const {
     const auto refuse = [&](const std::string& what) {
       throw std::domain_error("Trainer::step: the training environment returned " + what +
                               " at env step " + std::to_string(loop_.env_steps + 1) +
@@ -703,13 +700,13 @@ class Trainer {
     if (!std::isfinite(static_cast<Scalar>(r.reward)))
       refuse("a reward that is not finite in the agent's scalar (" + std::to_string(r.reward) +
              ")");
-    if (r.observation.size() != agent_.observation_dim())
-      refuse("an observation of " + std::to_string(r.observation.size()) + " values, expected " +
+    if (observation.size() != agent_.observation_dim())
+      refuse("an observation of " + std::to_string(observation.size()) + " values, expected " +
              std::to_string(agent_.observation_dim()));
-    for (Index i = 0; i < r.observation.size(); ++i)
-      if (!std::isfinite(static_cast<Scalar>(r.observation[i])))
+    for (Index i = 0; i < observation.size(); ++i)
+      if (!std::isfinite(static_cast<Scalar>(observation[i])))
         refuse("an observation whose entry " + std::to_string(i) +
-               " is not finite in the agent's scalar (" + std::to_string(r.observation[i]) + ")");
+               " is not finite in the agent's scalar (" + std::to_string(observation[i]) + ")");
   }
 
   // The first observation of the training environment's next episode must be finite in Scalar:
@@ -800,8 +797,9 @@ class Trainer {
   // The committed transition's reward and done, for observe_reward (has_observe_reward_v).
   double last_reward_ = 0, last_done_ = 0;
   Rng backup_agent_rng_, backup_rng_, backup_env_rng_;
-  // The final observation of an episode and the next one's first (transition()).
-  Eigen::VectorXd final_obs_, reset_obs_;
+  // The environment writes the step's observation and the next episode's first into these; they
+  // become loop_.obs only at the commit. Sized once, at the first reset.
+  Eigen::VectorXd next_obs_, reset_obs_;
   TrainerConfig config_;
   TrainerCallbacks callbacks_;
   // The loop's state, held as checkpoints hold it, so that saving and loading copy it whole

@@ -58,6 +58,7 @@ class VectorEnv {
     terminated_.setZero(1, n);
     truncated_.setZero(1, n);
     action_.resize(act_dim_);
+    scratch_.resize(obs_dim_);
     episode_return_.assign(envs_.size(), 0.0);
     episode_length_.assign(envs_.size(), 0);
     finished_returns_.reserve(kReservedEpisodes);
@@ -75,7 +76,8 @@ class VectorEnv {
 
   const Eigen::MatrixXd& reset() {
     for (std::size_t i = 0; i < envs_.size(); ++i) {
-      obs_.col(static_cast<Index>(i)) = envs_[i].reset(rng_);
+      envs_[i].reset(rng_, scratch_);
+      store_observation(obs_, static_cast<Index>(i), "reset()");
       episode_return_[i] = 0;
       episode_length_[i] = 0;
     }
@@ -90,11 +92,11 @@ class VectorEnv {
     for (std::size_t k = 0; k < envs_.size(); ++k) {
       const auto i = static_cast<Index>(k);
       action_ = actions.col(i);
-      const envs::StepResult r = envs_[k].step(action_);
+      const envs::StepResult r = envs_[k].step(action_, scratch_);
+      store_observation(final_obs_, i, "step()");
       rewards_(0, i) = r.reward;
       terminated_(0, i) = r.terminated ? 1.0 : 0.0;
       truncated_(0, i) = r.truncated ? 1.0 : 0.0;
-      final_obs_.col(i) = r.observation;
       episode_return_[k] += r.reward;
       ++episode_length_[k];
       if (r.terminated || r.truncated) {
@@ -102,7 +104,8 @@ class VectorEnv {
         finished_lengths_.push_back(episode_length_[k]);
         episode_return_[k] = 0;
         episode_length_[k] = 0;
-        obs_.col(i) = envs_[k].reset(rng_);
+        envs_[k].reset(rng_, scratch_);
+        store_observation(obs_, i, "reset()");
       } else {
         obs_.col(i) = final_obs_.col(i);
       }
@@ -122,12 +125,23 @@ class VectorEnv {
   }
 
  private:
+  // Copies the observation an environment just wrote into scratch_ to column i of `to`, after
+  // checking its size (std::length_error naming the call otherwise: the columns have obs_dim rows).
+  void store_observation(Eigen::MatrixXd& to, Index i, const char* call) {
+    if (scratch_.size() != obs_dim_)
+      throw std::length_error("VectorEnv: environment " + std::to_string(i) + "'s " + call +
+                              " wrote an observation of " + std::to_string(scratch_.size()) +
+                              " values, expected " + std::to_string(obs_dim_));
+    to.col(i) = scratch_;
+  }
+
   std::vector<Env> envs_;
   Rng rng_;
   Index obs_dim_ = 0, act_dim_ = 0;
   bool started_ = false;
   Eigen::MatrixXd obs_, final_obs_, rewards_, terminated_, truncated_;
   Eigen::VectorXd action_;
+  Eigen::VectorXd scratch_;  // what each environment's reset() or step() writes, obs_dim
   std::vector<double> episode_return_;
   std::vector<int> episode_length_;
   std::vector<double> finished_returns_;

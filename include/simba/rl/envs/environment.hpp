@@ -1,18 +1,23 @@
 // The environment concept shared by the toy tasks, and the small pieces every task uses: the step
-// result, the episode clock and the action checks.
+// result, the episode clock and the action and observation checks.
 //
 // An environment is any type E with
 //   Index observation_dim() const;
 //   Index action_dim() const;
 //   int max_episode_steps() const;   // the time limit T of an episode, > 0
 //   bool can_terminate() const;      // whether a step can ever return terminated == true
-//   const Eigen::VectorXd& reset(Rng& rng);  // starts an episode; returns the first observation
-//   StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action);
-// (is_environment_v<E> below checks these). The action lies in the agent's space
-// [-1, 1]^action_dim and the environment maps it to its own bounds. Observations are double
-// vectors of observation_dim owned by the environment: the reference returned by reset() and
-// StepResult::observation is overwritten by the next reset() or step(), so an agent that needs
-// the previous observation keeps its own copy. A step allocates nothing.
+//   void reset(Rng& rng, Eigen::VectorXd& observation);  // starts an episode
+//   StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action,
+//                   Eigen::VectorXd& observation);
+// (check_environment<E>() below names a missing or mistyped member). The action lies in the
+// agent's space [-1, 1]^action_dim and the environment maps it to its own bounds.
+//
+// Observations are written into a vector the caller owns: reset() writes the first observation of
+// an episode and step() the observation after the step into `observation`, which must then hold
+// observation_dim() doubles (assigning resizes it; the caller checks the size and the values).
+// Nothing the environment returns refers to its own memory, so an observation built in a local
+// vector and assigned to `observation` is safe, and since the caller passes the same vector on
+// every step, of the right size, no allocation happens in the steady state.
 //
 // Episodes: the environment counts the steps of the current episode. `terminated` means the task
 // reached an absorbing state (no bootstrapping past it); `truncated` means the time limit of
@@ -25,15 +30,18 @@
 // and an unset critic count becomes 2 (clipped double Q) exactly when can_terminate(), as in the
 // SimBa paper. Both must be constant for the lifetime of the object.
 //
-// A copyable environment (copy-constructible and copy-assignable) lets Trainer::step undo a
-// refused transition by restoring a copy taken before the step (Trainer::kEnvRollback); a copy
-// must be a full, independent value of the task's state (including its own random engines).
+// Rollback is an explicit option of the trainer (TrainerConfig::rollback_environment): with it, a
+// copyable environment (copy-constructible and copy-assignable) lets Trainer::step undo a refused
+// transition by restoring a copy taken before the step; a copy must then be a full, independent
+// value of the task's state (including its own random engines).
 // A wrong action size throws std::invalid_argument; a NaN or infinite action throws
 // std::domain_error.
 //
-// Each task also offers step_raw(native_action), the same transition with the action in the task's
-// own units (not rescaled from [-1, 1]), and state() / set_state(...) so tests and tools can start
-// from a recorded state.
+// Each task of the library also offers, for tests and tools: observation(), its current
+// observation; reset(rng) and step(action) with one argument, which return that buffer and the
+// step's result; step_raw(native_action), the same transition with the action in the task's own
+// units (not rescaled from [-1, 1]); and state() / set_state(...) to start from a recorded state.
+// They are not part of the concept.
 #pragma once
 
 #include <Eigen/Core>
@@ -49,23 +57,30 @@
 
 namespace simba::envs {
 
-// What one step returns. `observation` refers to the environment's own buffer (see above); the
-// reference member makes the struct non-assignable, so bind each result to a new variable. Built
-// from a temporary (a vector or an Eigen expression made in the return statement), the reference
-// would dangle as soon as step() returned: that does not compile. A named local vector would
-// dangle too, and no compiler can tell; keep the observation in a member.
+// What one step returns besides the observation (which step() writes into the caller's vector).
 struct StepResult {
-  StepResult(const Eigen::VectorXd& observation_, double reward_, bool terminated_, bool truncated_)
-      : observation(observation_),
-        reward(reward_),
-        terminated(terminated_),
-        truncated(truncated_) {}
-  StepResult(Eigen::VectorXd&&, double, bool, bool) = delete;
+  double reward = 0.0;
+  bool terminated = false;
+  bool truncated = false;
+};
 
-  const Eigen::VectorXd& observation;
-  double reward;
-  bool terminated;
-  bool truncated;
+// The concept's reset() and step() for a task that keeps its current observation in a buffer of its
+// own (the library's tasks): Derived has kName, observation_dim(), observation(), and reset(rng) /
+// step(action) with one argument, which update that buffer; these copy it into the caller's vector.
+// Derived brings both forms into scope with `using CopiesObservation<Derived>::reset;` and
+// `...::step;`.
+template <class Derived>
+class CopiesObservation {
+ public:
+  void reset(Rng& rng, Eigen::VectorXd& observation) {
+    observation = static_cast<Derived&>(*this).reset(rng);
+  }
+  StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action, Eigen::VectorXd& observation) {
+    Derived& self = static_cast<Derived&>(*this);
+    const StepResult r = self.step(action);
+    observation = self.observation();
+    return r;
+  }
 };
 
 // Step counter of one episode with a time limit. start() begins an episode (optionally as if
@@ -153,16 +168,19 @@ struct is_environment<
                    decltype(std::declval<const E&>().action_dim()),
                    decltype(std::declval<const E&>().max_episode_steps()),
                    decltype(std::declval<const E&>().can_terminate()),
-                   decltype(std::declval<E&>().reset(std::declval<Rng&>())),
-                   decltype(std::declval<E&>().step(std::declval<const Eigen::VectorXd&>()))>>
+                   decltype(std::declval<E&>().reset(std::declval<Rng&>(),
+                                                     std::declval<Eigen::VectorXd&>())),
+                   decltype(std::declval<E&>().step(std::declval<const Eigen::VectorXd&>(),
+                                                    std::declval<Eigen::VectorXd&>()))>>
     : std::bool_constant<
           std::is_convertible_v<decltype(std::declval<const E&>().observation_dim()), Index> &&
           std::is_convertible_v<decltype(std::declval<const E&>().action_dim()), Index> &&
           std::is_convertible_v<decltype(std::declval<const E&>().max_episode_steps()), int> &&
           std::is_same_v<decltype(std::declval<const E&>().can_terminate()), bool> &&
-          std::is_same_v<decltype(std::declval<E&>().reset(std::declval<Rng&>())),
-                         const Eigen::VectorXd&> &&
-          std::is_same_v<decltype(std::declval<E&>().step(std::declval<const Eigen::VectorXd&>())),
+          std::is_void_v<decltype(std::declval<E&>().reset(std::declval<Rng&>(),
+                                                           std::declval<Eigen::VectorXd&>()))> &&
+          std::is_same_v<decltype(std::declval<E&>().step(std::declval<const Eigen::VectorXd&>(),
+                                                          std::declval<Eigen::VectorXd&>())),
                          StepResult>> {};
 
 template <typename E>
@@ -183,7 +201,7 @@ inline constexpr bool kIntLike = std::is_convertible_v<T, int>;
 template <typename T>
 inline constexpr bool kBool = std::is_same_v<T, bool>;
 template <typename T>
-inline constexpr bool kObservationRef = std::is_same_v<T, const Eigen::VectorXd&>;
+inline constexpr bool kVoid = std::is_void_v<T>;
 template <typename T>
 inline constexpr bool kStepResult = std::is_same_v<T, StepResult>;
 SIMBA_ENV_MEMBER_TRAIT(env_has_observation_dim, std::declval<const E&>().observation_dim(),
@@ -192,10 +210,14 @@ SIMBA_ENV_MEMBER_TRAIT(env_has_action_dim, std::declval<const E&>().action_dim()
 SIMBA_ENV_MEMBER_TRAIT(env_has_max_episode_steps, std::declval<const E&>().max_episode_steps(),
                        kIntLike)
 SIMBA_ENV_MEMBER_TRAIT(env_has_can_terminate, std::declval<const E&>().can_terminate(), kBool)
-SIMBA_ENV_MEMBER_TRAIT(env_has_reset, std::declval<E&>().reset(std::declval<Rng&>()),
-                       kObservationRef)
+SIMBA_ENV_MEMBER_TRAIT(env_has_reset,
+                       std::declval<E&>().reset(std::declval<Rng&>(),
+                                                std::declval<Eigen::VectorXd&>()),
+                       kVoid)
 SIMBA_ENV_MEMBER_TRAIT(env_has_step,
-                       std::declval<E&>().step(std::declval<const Eigen::VectorXd&>()), kStepResult)
+                       std::declval<E&>().step(std::declval<const Eigen::VectorXd&>(),
+                                               std::declval<Eigen::VectorXd&>()),
+                       kStepResult)
 #undef SIMBA_ENV_MEMBER_TRAIT
 }  // namespace detail
 
@@ -213,10 +235,12 @@ constexpr bool check_environment() {
   static_assert(detail::env_has_can_terminate<E>::value,
                 "environment: needs `bool can_terminate() const`");
   static_assert(detail::env_has_reset<E>::value,
-                "environment: needs `const Eigen::VectorXd& reset(Rng&)` returning a reference to "
-                "an observation the environment owns (not a vector by value)");
+                "environment: needs `void reset(Rng&, Eigen::VectorXd& observation)` "
+                "writing the first observation into the caller's vector");
   static_assert(detail::env_has_step<E>::value,
-                "environment: needs `StepResult step(const Eigen::Ref<const Eigen::VectorXd>&)`");
+                "environment: needs `StepResult step(const Eigen::Ref<const Eigen::VectorXd>& "
+                "action, Eigen::VectorXd& observation)` writing the next observation "
+                "into the caller's vector");
   return is_environment_v<E>;
 }
 

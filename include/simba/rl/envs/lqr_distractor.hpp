@@ -89,8 +89,12 @@ struct LqrDistractorState {
 // reset engine, so a reset seed fixes the whole episode). Reward on the pre-step state:
 // -(|p|^2 + 0.1 |v|^2 + |a|^2) with the clipped a. Never terminates; truncates after 200 steps.
 // Start: p ~ U(-1, 1)^J, v = 0, d ~ N(0, I).
-class LqrDistractor {
+class LqrDistractor : public CopiesObservation<LqrDistractor> {
  public:
+  // The concept's reset(rng, observation) and step(action, observation) (environment.hpp), and
+  // the one-argument forms below that return this task's own buffer.
+  using CopiesObservation<LqrDistractor>::reset;
+  using CopiesObservation<LqrDistractor>::step;
   static constexpr const char* kName = "LqrDistractor";
 
   LqrDistractor(Index num_integrators, Index num_distractors,
@@ -218,7 +222,7 @@ class LqrDistractor {
           kDistractorDecay * state_.distractors[i] + noise_scale * standard_normal(noise_);
     write_observation();
     const bool truncated = clock_.advance(false);
-    return StepResult{observation_, reward, false, truncated};
+    return StepResult{reward, false, truncated};
   }
 
   void write_observation() {

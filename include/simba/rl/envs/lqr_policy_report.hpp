@@ -78,7 +78,7 @@ LqrPolicyReport lqr_policy_report(envs::LqrDistractor env, Policy&& policy, int 
       const envs::StepResult r = env.step(a);
       total_return += r.reward;
       done = r.terminated || r.truncated;
-      obs = r.observation;
+      obs = env.observation();
     }
   }
   report.mean_return = total_return / episodes;

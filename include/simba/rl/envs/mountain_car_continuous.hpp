@@ -68,8 +68,12 @@ struct MountainCarOptions {
 // (the agent's space is the native one), clipped for the dynamics. Reward: 100 on reaching the goal
 // (position >= 0.45, velocity >= 0, which terminates) minus 0.1 a^2 with the unclipped a. Truncates
 // after max_episode_steps (999).
-class MountainCarContinuous {
+class MountainCarContinuous : public CopiesObservation<MountainCarContinuous> {
  public:
+  // The concept's reset(rng, observation) and step(action, observation) (environment.hpp), and
+  // the one-argument forms below that return this task's own buffer.
+  using CopiesObservation<MountainCarContinuous>::reset;
+  using CopiesObservation<MountainCarContinuous>::step;
   static constexpr const char* kName = "MountainCarContinuous";
 
   explicit MountainCarContinuous(const MountainCarOptions& options = MountainCarOptions())
@@ -138,7 +142,7 @@ class MountainCarContinuous {
     }
     write_observation();
     const bool truncated = clock_.advance(t.terminated);
-    return StepResult{observation_, t.reward, t.terminated, truncated};
+    return StepResult{t.reward, t.terminated, truncated};
   }
 
   void write_observation() {

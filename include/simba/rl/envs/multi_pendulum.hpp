@@ -21,8 +21,12 @@ namespace simba::envs {
 // the agent's a in [-1, 1]^K scaled by 2 to torques, clipped to [-2, 2] per pendulum. Reward: the
 // MEAN of the K pendulum rewards. Never terminates; truncates after 200 steps. Each pendulum resets
 // independently (theta_i, thetadot_i drawn in the order i = 0 .. K-1).
-class MultiPendulum {
+class MultiPendulum : public CopiesObservation<MultiPendulum> {
  public:
+  // The concept's reset(rng, observation) and step(action, observation) (environment.hpp), and
+  // the one-argument forms below that return this task's own buffer.
+  using CopiesObservation<MultiPendulum>::reset;
+  using CopiesObservation<MultiPendulum>::step;
   static constexpr const char* kName = "MultiPendulum";
 
   explicit MultiPendulum(Index num_pendulums = 16,
@@ -83,7 +87,7 @@ class MultiPendulum {
       sum += pendulum::transition(states_[static_cast<std::size_t>(i)], scale * action[i]);
     write_observation();
     const bool truncated = clock_.advance(false);
-    return StepResult{observation_, sum / static_cast<double>(k_), false, truncated};
+    return StepResult{sum / static_cast<double>(k_), false, truncated};
   }
 
   void write_observation() {

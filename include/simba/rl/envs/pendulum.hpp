@@ -83,8 +83,12 @@ inline PendulumState sample_initial_state(Rng& rng) {
 // a in [-1, 1] is scaled by 2 to a torque, clipped to [-2, 2]. Reward: -(angle_normalize(theta)^2 +
 // 0.1 thetadot^2 + 0.001 u^2) on the pre-step state. Never terminates; truncates after
 // max_episode_steps (200).
-class Pendulum {
+class Pendulum : public CopiesObservation<Pendulum> {
  public:
+  // The concept's reset(rng, observation) and step(action, observation) (environment.hpp), and
+  // the one-argument forms below that return this task's own buffer.
+  using CopiesObservation<Pendulum>::reset;
+  using CopiesObservation<Pendulum>::step;
   static constexpr const char* kName = "Pendulum";
 
   explicit Pendulum(int max_episode_steps = pendulum::kMaxEpisodeSteps)
@@ -136,7 +140,7 @@ class Pendulum {
     const double reward = pendulum::transition(state_, torque);
     pendulum::write_observation(state_, observation_.data());
     const bool truncated = clock_.advance(false);
-    return StepResult{observation_, reward, false, truncated};
+    return StepResult{reward, false, truncated};
   }
 
   EpisodeClock clock_;

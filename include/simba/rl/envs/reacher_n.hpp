@@ -56,8 +56,12 @@ struct ReacherState {
 // -|p(q') - g| - 0.05 mean(a^2) with the clipped a. Never terminates; truncates after 200 steps.
 // Start: q_0 ~ U(-pi, pi), q_i ~ U(-pi/4, pi/4) for i >= 1, w = 0, then the goal uniform in the
 // disk of radius 0.8 (radius 0.8 sqrt(u), angle U(-pi, pi)).
-class ReacherN {
+class ReacherN : public CopiesObservation<ReacherN> {
  public:
+  // The concept's reset(rng, observation) and step(action, observation) (environment.hpp), and
+  // the one-argument forms below that return this task's own buffer.
+  using CopiesObservation<ReacherN>::reset;
+  using CopiesObservation<ReacherN>::step;
   static constexpr const char* kName = "ReacherN";
 
   explicit ReacherN(Index num_joints = 16, int max_episode_steps = reacher::kMaxEpisodeSteps)
@@ -127,7 +131,7 @@ class ReacherN {
     const double reward =
         -distance - kActionCost * clipped_.squaredNorm() / static_cast<double>(j_);
     const bool truncated = clock_.advance(false);
-    return StepResult{observation_, reward, false, truncated};
+    return StepResult{reward, false, truncated};
   }
 
   void write_observation() {
