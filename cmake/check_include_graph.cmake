@@ -3,7 +3,8 @@
 #   core      includes core only
 #   layers    core, layers               optim     core, optim
 #   models    core, layers, models       analysis  core, layers, models, optim, analysis
-#   nn        core, layers, models, optim, nn   (what needs several of those: network checkpoints)
+#   io        core, layers, io           (named tensors and safetensors: weights in and out)
+#   nn        core, layers, models, optim, io, nn   (what needs several of those: network checkpoints)
 #   v2        core, layers, models, v2   (SimbaV2's layers and networks)
 #   envs      core, envs   (rl/envs/: the toy tasks, usable without the RL stack)
 #   rl        everything but the umbrellas (rl/: agents, replay, training loop)
@@ -22,10 +23,11 @@ set(allowed_layers core layers)
 set(allowed_models core layers models)
 set(allowed_optim core optim)
 set(allowed_analysis core layers models optim analysis)
-set(allowed_nn core layers models optim nn)
+set(allowed_io core layers io)
+set(allowed_nn core layers models optim io nn)
 set(allowed_v2 core layers models v2)
 set(allowed_envs core envs)
-set(allowed_rl core layers models optim nn analysis envs rl v2)
+set(allowed_rl core layers models optim io nn analysis envs rl v2)
 
 function(folder_of header out)
   if(header MATCHES "^simba/rl/envs/")

@@ -1,7 +1,8 @@
 // Umbrella header for networks: the core (types, parameter store, initialisers, random engines,
-// errors, checkpoints), the layers, the models and the optimisers. Nothing of the RL stack, the toy
-// tasks or the analyses (their FFT and decompositions): include simba/rl.hpp, simba/envs.hpp or
-// simba/analysis.hpp for those, or simba/simba.hpp for everything.
+// errors, checkpoints), named tensors (io/), the layers, the models and the
+// optimisers. Nothing of the RL stack, the toy tasks or the analyses (their FFT and
+// decompositions): include simba/rl.hpp, simba/envs.hpp or simba/analysis.hpp for those, or
+// simba/simba.hpp for everything.
 // A test (simba_umbrella_includes_all_headers) fails when a header of these folders is missing.
 #pragma once
 
@@ -21,6 +22,8 @@
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
+#include "simba/io/named_tensors.hpp"
+#include "simba/io/tensor.hpp"
 #include "simba/layers/layer.hpp"
 #include "simba/layers/layer_norm.hpp"
 #include "simba/layers/linear.hpp"

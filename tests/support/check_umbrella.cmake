@@ -1,7 +1,7 @@
 # cmake -DINCLUDE_DIR=<include root> -P check_umbrella.cmake
 cmake_policy(SET CMP0057 NEW)  # if(IN_LIST) in script mode
 # The umbrella headers, one per purpose, must each include exactly the headers of their folders:
-#   simba/nn.hpp        core/, layers/, models/, optim/, nn/
+#   simba/nn.hpp        core/, layers/, models/, optim/, io/, nn/
 #   simba/analysis.hpp  analysis/
 #   simba/envs.hpp      rl/envs/ (the toy tasks)
 #   simba/rl.hpp        rl/ but rl/envs/ and the two bridges below
@@ -11,7 +11,7 @@ cmake_policy(SET CMP0057 NEW)  # if(IN_LIST) in script mode
 # rl/env_registry.hpp (every toy task) and rl/critic_plasticity.hpp (the SVD of the analyses).
 set(umbrellas nn analysis envs rl simbav2)
 set(bridges simba/rl/env_registry.hpp simba/rl/critic_plasticity.hpp)
-set(folders_nn "core|layers|models|optim|nn")
+set(folders_nn "core|layers|models|optim|io|nn")
 set(folders_analysis "analysis")
 set(folders_envs "rl/envs")
 set(folders_rl "rl")
