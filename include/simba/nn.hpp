@@ -1,5 +1,5 @@
 // Umbrella header for networks: the core (types, parameter store, initialisers, random engines,
-// errors, checkpoints), named tensors (io/), the layers, the models and the
+// errors, checkpoints), named tensors and safetensors (io/), the layers, the models and the
 // optimisers. Nothing of the RL stack, the toy tasks or the analyses (their FFT and
 // decompositions): include simba/rl.hpp, simba/envs.hpp or simba/analysis.hpp for those, or
 // simba/simba.hpp for everything.
@@ -23,6 +23,7 @@
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
 #include "simba/io/named_tensors.hpp"
+#include "simba/io/safetensors.hpp"
 #include "simba/io/tensor.hpp"
 #include "simba/layers/layer.hpp"
 #include "simba/layers/layer_norm.hpp"
