@@ -1,4 +1,5 @@
-# The libFuzzer target over the checkpoint readers and its seed generator (SIMBA_BUILD_FUZZERS).
+# The libFuzzer targets (SIMBA_BUILD_FUZZERS): the checkpoint readers, and the safetensors reader
+# with the named-tensor loader; each with its seed generator.
 # Run both with tests/fuzz/run.sh SECONDS.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "SIMBA_BUILD_FUZZERS needs clang for libFuzzer "
@@ -14,3 +15,12 @@ target_link_options(checkpoint_fuzz PRIVATE ${simba_fuzz_flags})
 
 add_executable(checkpoint_fuzz_seeds make_seeds.cpp)
 target_link_libraries(checkpoint_fuzz_seeds PRIVATE simba_project_options)
+
+# The safetensors reader and the named-tensor loader, and their seeds.
+add_executable(safetensors_fuzz safetensors_fuzz.cpp)
+target_link_libraries(safetensors_fuzz PRIVATE simba_project_options)
+target_compile_options(safetensors_fuzz PRIVATE ${simba_fuzz_flags})
+target_link_options(safetensors_fuzz PRIVATE ${simba_fuzz_flags})
+
+add_executable(safetensors_fuzz_seeds make_safetensors_seeds.cpp)
+target_link_libraries(safetensors_fuzz_seeds PRIVATE simba_project_options)

@@ -19,8 +19,8 @@
 //     size"); offsets that end before they begin, overlap, leave a gap, do not start at 0;
 //   - data that ends before the last tensor (kTruncated), or (memory and files, whose size is
 //     known) bytes after it.
-// Memory grows only as bytes arrive, in chunks of at most 64 MiB, so a lying header in a short
-// stream costs no more than the stream holds.
+// Memory grows only as bytes arrive (read_bounded), so a lying header in a short stream costs about
+// what the stream holds; memory and files are checked against their size before anything is read.
 //
 // The JSON parser is a small strict one for exactly this grammar rather than nlohmann/json: the
 // library's headers depend on Eigen alone, duplicate keys must be refused (nlohmann keeps the last
@@ -429,16 +429,21 @@ inline std::uint64_t check_layout(std::vector<SafetensorsEntry>& entries,
 }
 
 // Reads `size` bytes through read_some(out, want) -> bytes read (0 at the end) into `out`, growing
-// it in chunks of at most 64 MiB as bytes arrive. Returns false if the source ended first.
+// it as bytes arrive by chunks that start at 64 KiB and double up to 64 MiB, so that a size the
+// source does not hold costs at most about twice what it does hold. Returns false if the source
+// ended first.
 template <typename ReadSome>
 bool read_bounded(std::vector<unsigned char>& out, std::uint64_t size, ReadSome& read_some,
                   const std::string& source) {
-  constexpr std::uint64_t kChunk = std::uint64_t{64} << 20;
+  constexpr std::uint64_t kFirstChunk = std::uint64_t{64} << 10;
+  constexpr std::uint64_t kMaxChunk = std::uint64_t{64} << 20;
   out.clear();
   try {
     while (out.size() < size) {
       const std::size_t at = out.size();
-      const auto want = static_cast<std::size_t>(std::min<std::uint64_t>(kChunk, size - at));
+      const std::uint64_t chunk =
+          std::min<std::uint64_t>(std::max<std::uint64_t>(kFirstChunk, at), kMaxChunk);
+      const auto want = static_cast<std::size_t>(std::min<std::uint64_t>(chunk, size - at));
       out.resize(at + want);
       const std::size_t got = read_some(out.data() + at, want);
       out.resize(at + got);
