@@ -7,12 +7,14 @@ include(GoogleTest)
 # each compile again, which is most of a test file's compile time (five SAC test files: 125 s of CPU
 # apart, 62 s together at -O3). The folders:
 #   nn/             layers, networks, GEMM, AdamW, parameter store (links simba::compiled)
+#   io/             named tensors and safetensors
 #   rl/             SAC, its losses, the trainer, checkpoints, the task registry, the analyses
 #   agents/         SimbaV2's layers and agent, the off-policy heads, TD3/DDPG, PPO
 #   envs/           the toy tasks and the replay buffer (header-only: counts Eigen's allocations)
 #   no_allocation/  allocation counts of every network and agent (header-only, slow label)
 #   cli/            the simba_sac program, run as a user runs it (slow label)
-# A folder with its own CMakeLists.txt (an optional dependency's tests) is added as a subdirectory
+# A folder with its own CMakeLists.txt (an optional dependency's tests: interop/, the PyTorch round
+# trips) is added as a subdirectory
 # instead. Test names (Suite.Case) do not depend on the grouping, so `ctest -R` and
 # `--gtest_filter` pick tests as always; -DSIMBA_TEST_UNITY=OFF compiles each file separately
 # (faster to rebuild one file while working on it).
