@@ -172,7 +172,7 @@ TEST(Network, ASequentialOfYourOwnListing) {
   EXPECT_NE(copy.predict(x), net.predict(x));
 }
 
-// ---- Actor and Critic (rl/networks.hpp) ---------------------------------------------------------
+// ---- Actor and Critic (models/actor.hpp, models/critic.hpp) -------------------------------------
 
 TEST(Networks, CriticCloneIsAnIndependentTarget) {
   Rng rng(13);

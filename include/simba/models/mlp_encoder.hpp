@@ -22,7 +22,7 @@ namespace simba {
 //   forward(X: input_dim x B) -> Z: hidden x B; backward(dZ: hidden x B) -> dX: input_dim x B.
 // The layers are listed once, in the constructor; meets the layer shape (layers/layer.hpp).
 template <typename Scalar>
-class MlpEncoder final : public Encoder<Scalar> {
+class MlpEncoder : public Encoder<Scalar> {
  public:
   MlpEncoder(ParameterStore<Scalar>& store, std::string name, Index input_dim, Index hidden,
              Index layers)

@@ -32,7 +32,7 @@ struct SimbaEncoderOptions {
 //   forward(X: input_dim x B) -> Z: hidden x B; backward(dZ: hidden x B) -> dX: input_dim x B.
 // The layers are listed once, in the constructor; meets the layer shape (layers/layer.hpp).
 template <typename Scalar>
-class SimbaEncoder final : public Encoder<Scalar> {
+class SimbaEncoder : public Encoder<Scalar> {
  public:
   SimbaEncoder(ParameterStore<Scalar>& store, std::string name, Index input_dim, Index hidden,
                Index blocks, SimbaEncoderOptions options = {})

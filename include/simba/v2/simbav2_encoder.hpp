@@ -25,7 +25,7 @@ namespace simba {
 //   vector (the owner calls it after each optimiser step, never on a target network).
 // Meets the layer shape (layers/layer.hpp); an Encoder, so a network can hold it at run time.
 template <typename Scalar>
-class SimbaV2Encoder final : public Encoder<Scalar> {
+class SimbaV2Encoder : public Encoder<Scalar> {
  public:
   SimbaV2Encoder(ParameterStore<Scalar>& store, std::string name, Index input_dim, Index hidden,
                  Index blocks, Index expansion = 4)
