@@ -107,7 +107,7 @@ class CriticBench : public NetworkBench<CriticBench, simba::Critic<float>> {
 class V2CriticBench : public NetworkBench<V2CriticBench, simba::SimbaV2Critic<float>> {
  public:
   explicit V2CriticBench(const CriticCase& c)
-      : NetworkBench(1, simba::AdamWConfig{1e-4, 0.9, 0.999, 1e-8, 0.0}, c.obs_dim + c.act_dim,
+      : NetworkBench(1, simba::AdamWConfig{1e-4, 0.9, 0.999, 1e-8, 0.0}, c.obs_dim, c.act_dim,
                      simba::SimbaV2NetworkConfig{c.hidden, c.blocks, 4}),
         x_(simba_bench::random_matrix(c.obs_dim + c.act_dim, kBatch, 2)),
         d_log_probs_(simba_bench::random_matrix(net_.atoms(), kBatch, 3)),

@@ -83,9 +83,9 @@ void run_v2_update(benchmark::State& state, Index obs_dim, Index act_dim) {
   benchmark::DoNotOptimize(loss);
 
   const auto actor =
-      simba_bench::simbav2_layers(obs_dim, config.actor.hidden, config.actor.blocks, 2, act_dim);
+      simba_bench::simbav2_layers(obs_dim, config.actor.hidden, config.actor.depth, 2, act_dim);
   const auto critic = simba_bench::simbav2_layers(obs_dim + act_dim, config.critic.hidden,
-                                                  config.critic.blocks, 1, config.support.atoms);
+                                                  config.critic.depth, 1, config.support.atoms);
   simba_bench::set_flop_counters(
       state, simba_bench::total_flops(simba_bench::sac_update_gemms(actor, critic, kBatch)));
 }

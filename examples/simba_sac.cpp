@@ -418,9 +418,9 @@ simba::SimbaV2SacConfig simbav2_from_preset(const simba_examples::EnvPreset& p, 
   simba::SimbaV2SacConfig c;
   if (!paper_sizes) {
     c.actor.hidden = s.actor.hidden;
-    c.actor.blocks = s.actor.depth;
+    c.actor.depth = s.actor.depth;
     c.critic.hidden = s.critic.hidden;
-    c.critic.blocks = s.critic.depth;
+    c.critic.depth = s.critic.depth;
   }
   c.num_critics = critics;
   c.gamma = s.gamma;
@@ -486,8 +486,8 @@ RunConfig make_config(const Options& o) {
         o.critics ? std::optional<int>(static_cast<int>(*o.critics)) : std::nullopt);
     if (o.actor_hidden) rc.v2.actor.hidden = *o.actor_hidden;
     if (o.critic_hidden) rc.v2.critic.hidden = *o.critic_hidden;
-    if (o.actor_blocks) rc.v2.actor.blocks = *o.actor_blocks;
-    if (o.critic_blocks) rc.v2.critic.blocks = *o.critic_blocks;
+    if (o.actor_blocks) rc.v2.actor.depth = *o.actor_blocks;
+    if (o.critic_blocks) rc.v2.critic.depth = *o.critic_blocks;
     if (o.lr_decay_updates) rc.v2.lr_decay_updates = *o.lr_decay_updates;
     try {
       simba::validate(rc.v2);

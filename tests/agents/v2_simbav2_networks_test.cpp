@@ -75,7 +75,8 @@ TEST(SimbaV2Actor, WeightRowsStayOnTheSphereThroughAdamStepsAndProjection) {
 
 TEST(SimbaV2Critic, WeightRowsStayOnTheSphereThroughAdamWStepsAndProjection) {
   Rng rng(2);
-  SimbaV2Critic<double> critic(/*input_dim=*/4, {6, 2, 2}, rng, CategoricalSupport{11, -5, 5});
+  SimbaV2Critic<double> critic(/*obs_dim=*/3, /*act_dim=*/1, {6, 2, 2}, rng,
+                               CategoricalSupport{11, -5, 5});
   AdamW<double> adamw(critic.params(), AdamWConfig{1e-2, 0.9, 0.999, 1e-8, 1e-2});
   auto target = critic.clone();
   const Eigen::VectorXd target_values = target.params().values();
@@ -101,7 +102,7 @@ TEST(SimbaV2Critic, WeightRowsStayOnTheSphereThroughAdamWStepsAndProjection) {
 TEST(SimbaV2Networks, ShapesAndPredictAgreeWithForward) {
   Rng rng(3);
   SimbaV2Actor<float> actor(5, 2, {16, 1, 4}, rng);
-  SimbaV2Critic<float> critic(7, {16, 2, 4}, rng);
+  SimbaV2Critic<float> critic(5, 2, {16, 2, 4}, rng);
   EXPECT_EQ(critic.atoms(), 101);
   const Eigen::MatrixXf obs = Eigen::MatrixXf::Random(5, 3), noise = Eigen::MatrixXf::Random(2, 3);
   const Eigen::MatrixXf action = actor.forward(obs, noise);
@@ -154,7 +155,7 @@ TEST(SimbaV2Networks, CloneIsIndependentAndMoves) {
 TEST(SimbaV2Networks, InferIsPredictBitForBit) {
   Rng rng(9);
   SimbaV2Actor<float> actor(5, 2, {16, 1, 4}, rng);
-  SimbaV2Critic<float> critic(7, {16, 2, 4}, rng);
+  SimbaV2Critic<float> critic(5, 2, {16, 2, 4}, rng);
   for (const Index batch : {1, 6, 1}) {
     const Matrix<float> obs = random_matrix(5, batch, rng).cast<float>();
     const Matrix<float> noise = random_matrix(2, batch, rng).cast<float>();

@@ -157,7 +157,7 @@ TEST(V2TorchAgreement, ActorOutputsAndGradients) {
 
 TEST(V2TorchAgreement, CriticOutputsAndGradients) {
   Rng rng(2);
-  SimbaV2Critic<double> critic(kObs + kAct, kCriticConfig, rng);
+  SimbaV2Critic<double> critic(kObs, kAct, kCriticConfig, rng);
   ASSERT_EQ(critic.atoms(), 101);
   load(critic.params(), "critic0");
   const Eigen::MatrixXd& x = fx("critic_input");

@@ -1,7 +1,7 @@
-// The no-allocation rule for SimbaV2 (as tests/no_allocation/no_allocation_test.cpp for SimBa): a steady-state
-// training step of the SimbaV2 actor and critic (forward, backward, Adam step, projection, with an
-// unchanged batch size) allocates nothing. Single-threaded, at sizes where Eigen's GEMM packing
-// buffers fit on the stack.
+// The no-allocation rule for SimbaV2 (as tests/no_allocation/no_allocation_test.cpp for SimBa): a
+// steady-state training step of the SimbaV2 actor and critic (forward, backward, Adam step,
+// projection, with an unchanged batch size) allocates nothing. Single-threaded, at sizes where
+// Eigen's GEMM packing buffers fit on the stack.
 
 // Must precede every other include: it configures Eigen's allocation checks.
 #include "support/allocation_counter.hpp"
@@ -39,7 +39,7 @@ simba::AdamWConfig adam() { return {1e-3, 0.9, 0.999, 1e-8, 0.0}; }
 class Critic {
  public:
   Critic(Index input_dim, Index hidden, Index blocks, Index batch)
-      : rng_(42), net_(input_dim, {hidden, blocks, 4}, rng_) {
+      : rng_(42), net_(input_dim, /*act_dim=*/0, {hidden, blocks, 4}, rng_) {
     optimizer_.emplace(net_.params(), adam());
     x_.resize(input_dim, batch);
     simba::fill_standard_normal(x_, rng_);

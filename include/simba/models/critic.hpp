@@ -18,6 +18,23 @@
 
 namespace simba {
 
+namespace detail {
+
+// [obs ; action] into out (resized only when the batch changes), for a model whose input is the
+// two stacked: what CriticModel and SimbaV2CriticModel's forward(obs, action) share.
+template <typename Scalar>
+void stack_inputs(const std::string& label, Index obs_dim, Index act_dim,
+                  const ConstMatrixRef<Scalar>& obs, const ConstMatrixRef<Scalar>& action,
+                  Matrix<Scalar>& out) {
+  require_shape(label, "observation", obs, obs_dim, kAnyDim);
+  require_shape(label, "action", action, act_dim, obs.cols());
+  out.resize(obs_dim + act_dim, obs.cols());
+  out.topRows(obs_dim) = obs;
+  out.bottomRows(act_dim) = action;
+}
+
+}  // namespace detail
+
 // Q = ValueHead(encoder([obs ; action])) (1 x B), the encoder (make_encoder(config)) declaring
 // `<name>.encoder.*` and then the head `<name>.head.*`; reset_parameters() initialises them in
 // that order. A model with two inputs (layers/layer.hpp): it meets the layer shape on their
@@ -68,7 +85,7 @@ class CriticModel {
   }
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& obs,
                                 const ConstMatrixRef<Scalar>& action) {
-    stack(obs, action, stacked_);
+    detail::stack_inputs(label_, obs_dim_, action_dim(), obs, action, stacked_);
     return forward(stacked_);
   }
   // Returns dL/d[obs ; action]; adds parameter gradients unless kInputOnly.
@@ -82,7 +99,7 @@ class CriticModel {
   Matrix<Scalar> predict(const ConstMatrixRef<Scalar>& obs,
                          const ConstMatrixRef<Scalar>& action) const {
     Matrix<Scalar> x;
-    stack(obs, action, x);
+    detail::stack_inputs(label_, obs_dim_, action_dim(), obs, action, x);
     return predict(x);
   }
   // predict into buffers owned by the model (apart from forward's caches): bit-identical,
@@ -103,15 +120,6 @@ class CriticModel {
         "Critic",
         "observation and action dimensions must be in [0, " + std::to_string(kMaxParameters) + "]");
     return obs_dim + act_dim;
-  }
-
-  void stack(const ConstMatrixRef<Scalar>& obs, const ConstMatrixRef<Scalar>& action,
-             Matrix<Scalar>& out) const {
-    require_shape(label_, "observation", obs, observation_dim(), kAnyDim);
-    require_shape(label_, "action", action, action_dim(), obs.cols());
-    out.resize(input_dim(), obs.cols());
-    out.topRows(obs_dim_) = obs;
-    out.bottomRows(action_dim()) = action;
   }
 
   std::string name_;

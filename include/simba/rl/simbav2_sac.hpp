@@ -69,7 +69,7 @@ class SimbaV2Sac {
         actor_opt_(actor_.params(), adam()) {
     for (int i = 0; i < *config_.num_critics; ++i) {
       critics_.push_back(
-          std::make_unique<CriticNet>(obs_dim + act_dim, config_.critic, rng_, config_.support));
+          std::make_unique<CriticNet>(obs_dim, act_dim, config_.critic, rng_, config_.support));
       targets_.push_back(std::make_unique<CriticNet>(critics_.back()->clone()));
       critic_opts_.push_back(std::make_unique<AdamW<Scalar>>(critics_.back()->params(), adam()));
     }

@@ -85,7 +85,7 @@ inline SimbaV2SacConfig resolve(SimbaV2SacConfig c, const TaskSpec& task) {
 inline void validate(const SimbaV2SacConfig& c) {
   const std::string where = "SimbaV2SacConfig";
   const auto net = [&](const SimbaV2NetworkConfig& n, const char* name) {
-    require(n.hidden > 0 && n.blocks > 0 && n.expansion > 0, where,
+    require(n.hidden > 0 && n.depth > 0 && n.expansion > 0, where,
             std::string(name) + ": hidden, blocks and expansion must be positive");
   };
   net(c.actor, "actor");
@@ -128,7 +128,7 @@ inline std::vector<std::pair<std::string, std::string>> simbav2_sac_config_field
   const auto num = [](double v) { return detail::number_text(v); };
   const auto net = [&](const std::string& name, const SimbaV2NetworkConfig& n) {
     f.emplace_back(name + ".hidden", std::to_string(n.hidden));
-    f.emplace_back(name + ".blocks", std::to_string(n.blocks));
+    f.emplace_back(name + ".blocks", std::to_string(n.depth));  // checkpoints' name for depth
     f.emplace_back(name + ".expansion", std::to_string(n.expansion));
   };
   net("actor", c.actor);

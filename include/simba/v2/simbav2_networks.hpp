@@ -1,6 +1,6 @@
-// SimbaV2's actor and critic as values: an encoder and a head on one ParameterStore each, with the
-// projection that keeps their HyperDense weights on the sphere
-// (docs/conventions.md#simbav2-layers).
+// SimbaV2's actor and critic: the models (an encoder and a head, with the projection that keeps
+// their HyperDense weights on the sphere, docs/conventions.md#simbav2-layers) and the Network<>s
+// that own them, constructed like SimBa's Actor and Critic.
 #pragma once
 
 #include <string>
@@ -10,6 +10,7 @@
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
+#include "simba/models/critic.hpp"
 #include "simba/models/network.hpp"
 #include "simba/v2/hyper_categorical_value_head.hpp"
 #include "simba/v2/hyper_tanh_gaussian_head.hpp"
@@ -17,42 +18,46 @@
 
 namespace simba {
 
-// The encoder's sizes. The reference uses hidden 128 with 1 block for the actor and hidden 512
-// with 2 blocks for the critic (simbav2_actor_defaults / simbav2_critic_defaults).
+// The encoder's sizes, named as NetworkConfig's: `depth` is the number of blocks. The reference
+// uses hidden 128 with 1 block for the actor and hidden 512 with 2 blocks for the critic
+// (simbav2_actor_defaults / simbav2_critic_defaults).
 struct SimbaV2NetworkConfig {
   Index hidden = 128;
-  Index blocks = 1;
+  Index depth = 1;
   Index expansion = 4;
 };
 inline SimbaV2NetworkConfig simbav2_actor_defaults() { return {128, 1, 4}; }
 inline SimbaV2NetworkConfig simbav2_critic_defaults() { return {512, 2, 4}; }
 
-// Policy network: normalised observation (obs_dim x B) -> SimbaV2Encoder -> HyperTanhGaussianHead
-// -> action (act_dim x B). Groups `actor.encoder.*`, `actor.head.*`.
-// project() re-normalises every HyperDense weight vector: call it after each optimiser step of
-// this network (the constructor's initialisation is already projected). A value: movable, not
-// copyable; clone() is the deep copy with independent parameters.
+// Normalised observation (obs_dim x B) -> SimbaV2Encoder -> HyperTanhGaussianHead -> action
+// (act_dim x B). Groups `<name>.encoder.*`, then `<name>.head.*`; reset_parameters() initialises
+// them in that order (the HyperDense rows start on the sphere). project() re-normalises every
+// HyperDense weight vector: call it after each optimiser step of the network. The passes are
+// those of ActorModel with a stochastic head (models/actor.hpp), except that sample() returns the
+// action with its log-density. Movable, not copyable.
 template <typename Scalar>
-class SimbaV2Actor {
+class SimbaV2ActorModel {
  public:
-  SimbaV2Actor(Index obs_dim, Index act_dim, const SimbaV2NetworkConfig& config, Rng& rng)
-      : SimbaV2Actor(obs_dim, act_dim, config) {
-    reset_parameters(rng);
-  }
-  SimbaV2Actor(const SimbaV2Actor&) = delete;
-  SimbaV2Actor& operator=(const SimbaV2Actor&) = delete;
-  SimbaV2Actor(SimbaV2Actor&&) noexcept = default;
-  SimbaV2Actor& operator=(SimbaV2Actor&&) noexcept = default;
+  using scalar_type = Scalar;
 
-  // Same configuration, values and gradients; independent storage; no training caches.
-  SimbaV2Actor clone() const {
-    SimbaV2Actor copy(observation_dim(), action_dim(), config_);
-    copy.store_.values() = store_.values();
-    copy.store_.grads() = store_.grads();
-    return copy;
-  }
+  SimbaV2ActorModel(ParameterStore<Scalar>& store, const std::string& name, Index obs_dim,
+                    Index act_dim, const SimbaV2NetworkConfig& config)
+      : name_(name),
+        config_(config),
+        encoder_(store, name + ".encoder", obs_dim, config.hidden, config.depth, config.expansion),
+        head_(store, name + ".head", config.hidden, act_dim) {}
 
-  // Initial values, drawn only from rng; the HyperDense rows start on the sphere.
+  const std::string& name() const { return name_; }
+  const SimbaV2NetworkConfig& config() const { return config_; }
+  Index input_dim() const { return encoder_.input_dim(); }
+  Index output_dim() const { return head_.action_dim(); }
+  Index observation_dim() const { return encoder_.input_dim(); }
+  Index action_dim() const { return head_.action_dim(); }
+  SimbaV2Encoder<Scalar>& encoder() { return encoder_; }
+  const SimbaV2Encoder<Scalar>& encoder() const { return encoder_; }
+  HyperTanhGaussianHead<Scalar>& head() { return head_; }
+  const HyperTanhGaussianHead<Scalar>& head() const { return head_; }
+
   void reset_parameters(Rng& rng) {
     encoder_.reset_parameters(rng);
     head_.reset_parameters(rng);
@@ -61,16 +66,6 @@ class SimbaV2Actor {
     encoder_.project();
     head_.project();
   }
-
-  const SimbaV2NetworkConfig& config() const { return config_; }
-  Index observation_dim() const { return encoder_.input_dim(); }
-  Index action_dim() const { return head_.action_dim(); }
-  ParameterStore<Scalar>& params() { return store_; }
-  const ParameterStore<Scalar>& params() const { return store_; }
-  SimbaV2Encoder<Scalar>& encoder() { return encoder_; }
-  const SimbaV2Encoder<Scalar>& encoder() const { return encoder_; }
-  HyperTanhGaussianHead<Scalar>& head() { return head_; }
-  const HyperTanhGaussianHead<Scalar>& head() const { return head_; }
 
   // Reparameterised sample with caller-given standard normal noise (act_dim x B); caches for
   // backward. log_prob() (1 x B) refers to the same call.
@@ -110,43 +105,47 @@ class SimbaV2Actor {
   const Matrix<Scalar>& inferred_log_prob() const { return head_.inferred_log_prob(); }
 
  private:
-  // Built and allocated, parameters zero.
-  SimbaV2Actor(Index obs_dim, Index act_dim, const SimbaV2NetworkConfig& config)
-      : config_(config),
-        encoder_(store_, "actor.encoder", obs_dim, config.hidden, config.blocks, config.expansion),
-        head_(store_, "actor.head", config.hidden, act_dim) {
-    store_.allocate();
-  }
-
+  std::string name_;
   SimbaV2NetworkConfig config_;
-  ParameterStore<Scalar> store_;  // declared before the layers: they register into it
   SimbaV2Encoder<Scalar> encoder_;
   HyperTanhGaussianHead<Scalar> head_;
 };
 
-// Distributional Q network: [RSNorm(obs) ; action] (input_dim x B) -> SimbaV2Encoder ->
-// HyperCategoricalValueHead -> log-probabilities over the support (atoms x B) and Q (1 x B).
-// Groups `critic.encoder.*`, `critic.head.*`. project() as for SimbaV2Actor; a target critic
-// (clone(), then Polyak updates of its params()) is never projected.
+// Distributional Q: [RSNorm(obs) ; action] ((obs_dim + act_dim) x B) -> SimbaV2Encoder ->
+// HyperCategoricalValueHead -> log-probabilities over the support (atoms x B), with probs() and
+// q() (1 x B) of the same call. Groups `<name>.encoder.*`, then `<name>.head.*`. Two inputs as
+// CriticModel's (models/critic.hpp): it meets the layer shape on their concatenation (output the
+// log-probabilities), backward returns dL/d[obs ; action], and forward(obs, action) stacks them
+// into a buffer of its own. project() as for SimbaV2ActorModel; a target critic (clone(), then
+// Polyak updates of its params()) is never projected. Movable, not copyable.
 template <typename Scalar>
-class SimbaV2Critic {
+class SimbaV2CriticModel {
  public:
-  SimbaV2Critic(Index input_dim, const SimbaV2NetworkConfig& config, Rng& rng,
-                CategoricalSupport support = {})
-      : SimbaV2Critic(input_dim, config, support) {
-    reset_parameters(rng);
-  }
-  SimbaV2Critic(const SimbaV2Critic&) = delete;
-  SimbaV2Critic& operator=(const SimbaV2Critic&) = delete;
-  SimbaV2Critic(SimbaV2Critic&&) noexcept = default;
-  SimbaV2Critic& operator=(SimbaV2Critic&&) noexcept = default;
+  using scalar_type = Scalar;
 
-  SimbaV2Critic clone() const {
-    SimbaV2Critic copy(input_dim(), config_, support_);
-    copy.store_.values() = store_.values();
-    copy.store_.grads() = store_.grads();
-    return copy;
-  }
+  SimbaV2CriticModel(ParameterStore<Scalar>& store, const std::string& name, Index obs_dim,
+                     Index act_dim, const SimbaV2NetworkConfig& config,
+                     const CategoricalSupport& support = {})
+      : name_(name),
+        label_("SimbaV2CriticModel '" + name + "'"),
+        config_(config),
+        obs_dim_(checked_dim(obs_dim)),
+        encoder_(store, name + ".encoder", obs_dim + checked_dim(act_dim), config.hidden,
+                 config.depth, config.expansion),
+        head_(store, name + ".head", config.hidden, support) {}
+
+  const std::string& name() const { return name_; }
+  const SimbaV2NetworkConfig& config() const { return config_; }
+  Index input_dim() const { return encoder_.input_dim(); }
+  Index output_dim() const { return head_.atoms(); }
+  Index observation_dim() const { return obs_dim_; }
+  Index action_dim() const { return input_dim() - obs_dim_; }
+  Index atoms() const { return head_.atoms(); }
+  const Vector<Scalar>& support() const { return head_.support(); }
+  SimbaV2Encoder<Scalar>& encoder() { return encoder_; }
+  const SimbaV2Encoder<Scalar>& encoder() const { return encoder_; }
+  HyperCategoricalValueHead<Scalar>& head() { return head_; }
+  const HyperCategoricalValueHead<Scalar>& head() const { return head_; }
 
   void reset_parameters(Rng& rng) {
     encoder_.reset_parameters(rng);
@@ -157,20 +156,14 @@ class SimbaV2Critic {
     head_.project();
   }
 
-  const SimbaV2NetworkConfig& config() const { return config_; }
-  Index input_dim() const { return encoder_.input_dim(); }
-  Index atoms() const { return head_.atoms(); }
-  const Vector<Scalar>& support() const { return head_.support(); }
-  ParameterStore<Scalar>& params() { return store_; }
-  const ParameterStore<Scalar>& params() const { return store_; }
-  SimbaV2Encoder<Scalar>& encoder() { return encoder_; }
-  const SimbaV2Encoder<Scalar>& encoder() const { return encoder_; }
-  HyperCategoricalValueHead<Scalar>& head() { return head_; }
-  const HyperCategoricalValueHead<Scalar>& head() const { return head_; }
-
   // Log-probabilities (atoms x B), caching for backward; probs() and q() refer to the same call.
   const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& obs_action) {
     return head_.forward(encoder_.forward(obs_action));
+  }
+  const Matrix<Scalar>& forward(const ConstMatrixRef<Scalar>& obs,
+                                const ConstMatrixRef<Scalar>& action) {
+    detail::stack_inputs(label_, obs_dim_, action_dim(), obs, action, stacked_);
+    return forward(stacked_);
   }
   const Matrix<Scalar>& probs() const { return head_.probs(); }
   const Matrix<Scalar>& q() const { return head_.q(); }
@@ -182,6 +175,11 @@ class SimbaV2Critic {
                                  const ConstMatrixRef<Scalar>& d_q,
                                  GradMode mode = GradMode::kParamsAndInput) {
     return encoder_.backward(head_.backward(d_log_probs, d_q, mode), mode);
+  }
+  // The same with the gradient wrt the log-probabilities only (the layer shape's backward).
+  const Matrix<Scalar>& backward(const ConstMatrixRef<Scalar>& d_log_probs,
+                                 GradMode mode = GradMode::kParamsAndInput) {
+    return encoder_.backward(head_.backward(d_log_probs, mode), mode);
   }
 
   // Without caches: log-probabilities, Q.
@@ -203,21 +201,54 @@ class SimbaV2Critic {
   }
 
  private:
-  SimbaV2Critic(Index input_dim, const SimbaV2NetworkConfig& config,
-                const CategoricalSupport& support)
-      : config_(config),
-        support_(support),
-        encoder_(store_, "critic.encoder", input_dim, config.hidden, config.blocks,
-                 config.expansion),
-        head_(store_, "critic.head", config.hidden, support) {
-    store_.allocate();
+  // A dimension in [0, kMaxParameters], so that obs_dim + act_dim cannot overflow.
+  Index checked_dim(Index dim) const {
+    require(
+        dim >= 0 && dim <= kMaxParameters, label_,
+        "observation and action dimensions must be in [0, " + std::to_string(kMaxParameters) + "]");
+    return dim;
   }
 
+  std::string name_;
+  std::string label_;
   SimbaV2NetworkConfig config_;
-  CategoricalSupport support_;
-  ParameterStore<Scalar> store_;
+  Index obs_dim_;
   SimbaV2Encoder<Scalar> encoder_;
   HyperCategoricalValueHead<Scalar> head_;
+  Matrix<Scalar> stacked_;  // forward(obs, action)'s input
+};
+
+static_assert(is_layer_v<SimbaV2CriticModel<float>> && is_layer_v<SimbaV2CriticModel<double>>);
+
+// SimbaV2's policy: Network<SimbaV2ActorModel> named `actor` (groups `actor.encoder.*`,
+// `actor.head.*`), constructed as SimBa's Actor. A value: movable, not copyable; clone()
+// (Network's) is the deep copy with independent parameters.
+template <typename Scalar>
+class SimbaV2Actor : public Network<SimbaV2ActorModel<Scalar>> {
+ public:
+  using Base = Network<SimbaV2ActorModel<Scalar>>;
+
+  SimbaV2Actor(Index obs_dim, Index act_dim, const SimbaV2NetworkConfig& config, Rng& rng)
+      : Base(builder_of<SimbaV2ActorModel<Scalar>>(std::string("actor"), obs_dim, act_dim, config),
+             rng) {}
+  // From clone()'s result.
+  SimbaV2Actor(Base&& network) noexcept : Base(std::move(network)) {}  // NOLINT(google-explicit-*)
+};
+
+// SimbaV2's distributional Q network: Network<SimbaV2CriticModel> named `critic` (groups
+// `critic.encoder.*`, `critic.head.*`), constructed as SimBa's Critic, the support last.
+template <typename Scalar>
+class SimbaV2Critic : public Network<SimbaV2CriticModel<Scalar>> {
+ public:
+  using Base = Network<SimbaV2CriticModel<Scalar>>;
+
+  SimbaV2Critic(Index obs_dim, Index act_dim, const SimbaV2NetworkConfig& config, Rng& rng,
+                const CategoricalSupport& support = {})
+      : Base(builder_of<SimbaV2CriticModel<Scalar>>(std::string("critic"), obs_dim, act_dim, config,
+                                                    support),
+             rng) {}
+  // From clone()'s result.
+  SimbaV2Critic(Base&& network) noexcept : Base(std::move(network)) {}  // NOLINT(google-explicit-*)
 };
 
 // The projection for a Network<Model> whose model has project() (a SimbaV2Encoder, a
