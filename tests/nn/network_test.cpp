@@ -12,10 +12,11 @@
 #include "simba/layers/linear.hpp"
 #include "simba/layers/relu.hpp"
 #include "simba/layers/sequential.hpp"
+#include "simba/models/actor.hpp"
+#include "simba/models/critic.hpp"
 #include "simba/models/mlp_encoder.hpp"
 #include "simba/models/simba_encoder.hpp"
 #include "simba/optim/adamw.hpp"
-#include "simba/rl/networks.hpp"
 #include "support/gradient_check.hpp"
 #include "support/shape_error.hpp"
 

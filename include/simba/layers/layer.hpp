@@ -49,6 +49,14 @@ namespace simba {
 // the members' construction order, which checkpoints and the torch-agreement tests depend on, and
 // composites build their children in their member list or in a Sequential with the same call.
 //
+// A model with several inputs (a critic of observation and action) meets the shape on their
+// concatenation along the feature axis, in a stated order: input_dim() is the sum of the widths,
+// backward returns the gradient wrt the stacked input, whose row blocks are the gradients wrt each
+// input (so one backward serves a loss on the parameters and, with kInputOnly, a loss on one
+// input). It may add forward(x1, x2) that stacks them into a buffer it owns (models/critic.hpp).
+// A model whose passes take more (a policy's noise, a second upstream gradient) is not a layer but
+// is still owned and cloned by Network<> (models/network.hpp).
+//
 // Composition: Sequential (layers/sequential.hpp) lists a model's layers once; forward, predict,
 // backward and reset follow from that list. is_layer_v below checks every member except the
 // constructor (whose sizes differ per layer); each layer states `static_assert(is_layer_v<...>)`

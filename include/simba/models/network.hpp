@@ -63,7 +63,8 @@ struct NetworkStorage {
 // The builder is kept (shared, immutable) for clone(); capture sizes by value, not by reference.
 // A named network type (Actor, Critic) derives from Network<ItsModel> with a constructor from its
 // sizes and a converting constructor from Network<ItsModel>&&, so clone() serves it too.
-// Members named params, model or clone of the model are hidden by the network's.
+// Model must be a class that is not final; members named params, model or clone of the model are
+// hidden by the network's.
 template <typename Model>
 class Network : private detail::NetworkStorage<Model>, public Model {
   using Storage = detail::NetworkStorage<Model>;
