@@ -12,10 +12,11 @@
 #include "simba/layers/linear.hpp"
 #include "simba/layers/relu.hpp"
 #include "simba/layers/sequential.hpp"
+#include "simba/models/actor.hpp"
+#include "simba/models/critic.hpp"
 #include "simba/models/mlp_encoder.hpp"
 #include "simba/models/simba_encoder.hpp"
 #include "simba/optim/adamw.hpp"
-#include "simba/rl/networks.hpp"
 #include "support/gradient_check.hpp"
 #include "support/shape_error.hpp"
 
@@ -172,7 +173,7 @@ TEST(Network, ASequentialOfYourOwnListing) {
   EXPECT_NE(copy.predict(x), net.predict(x));
 }
 
-// ---- Actor and Critic (rl/networks.hpp) ---------------------------------------------------------
+// ---- Actor and Critic (models/actor.hpp, models/critic.hpp) -------------------------------------
 
 TEST(Networks, CriticCloneIsAnIndependentTarget) {
   Rng rng(13);
