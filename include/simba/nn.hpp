@@ -23,6 +23,8 @@
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
 #include "simba/io/named_tensors.hpp"
+#include "simba/io/onnx.hpp"
+#include "simba/io/protobuf.hpp"
 #include "simba/io/safetensors.hpp"
 #include "simba/io/tensor.hpp"
 #include "simba/layers/layer.hpp"

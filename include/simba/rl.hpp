@@ -11,6 +11,7 @@
 #include "simba/rl/evaluate.hpp"
 #include "simba/rl/gae.hpp"
 #include "simba/rl/networks.hpp"
+#include "simba/rl/onnx_export.hpp"
 #include "simba/rl/ppo.hpp"
 #include "simba/rl/ppo_actor.hpp"
 #include "simba/rl/ppo_checkpoint.hpp"
