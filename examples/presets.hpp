@@ -154,6 +154,15 @@ inline PpoPreset ppo_preset(const std::string& name) {
     // episodes stuck near the bottom), mean -173.9 against -211.0
     // (benchmarks/results/learning/ppo_pendulum/).
     c.mean_bound_coef = 1.0;
+    // An entropy bonus of 0.01 keeps the log-std from collapsing (-1.7 at the end without it).
+    // With the bound loss alone seed 4's mean pushes full torque from starts 0.2-0.7 rad off the
+    // bottom, where gravity wins and the pendulum stays (22 of 360 grid starts, -1500): at gamma
+    // 0.9 (a 10-step horizon) that fixed point and a swing-up differ by 0.5-3 % of the discounted
+    // return, so only exploration gets out. Gamma 0.95 or 0.98 remove it but 2-3 of seeds 0-9
+    // then spin. With the bonus: seeds 0-9 mean -176.5 (worst -238.7), unseen seeds 30-39 -169.4
+    // (worst -222.1); seed 0 still has 39 of 360 trapped grid starts
+    // (benchmarks/results/learning/ppo_pendulum/).
+    c.entropy_coef = 0.01;
     p.steps = 100'000;
   } else if (name == "mountaincar") {
     // Sparse goal reward: keep exploration up and add a small entropy bonus. An initial log-std of

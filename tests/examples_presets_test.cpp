@@ -51,6 +51,21 @@ TEST(EnvPreset, EveryPresetIsAValidConfigurationWithTheHeuristicDiscount) {
   EXPECT_DOUBLE_EQ(*env_preset("pendulum").sac.gamma, 0.975);
 }
 
+// The PPO presets validate for every task; the mean's bound loss and the entropy bonus are
+// Pendulum's (with MountainCar's own bonus), the other tasks keep neither.
+TEST(PpoPreset, EveryPresetIsValidAndOnlyPendulumBoundsItsMean) {
+  for (const auto& name : env_names()) {
+    const PpoPreset p = ppo_preset(name);
+    EXPECT_NO_THROW(validate(p.ppo)) << name;
+    ASSERT_TRUE(p.ppo.gamma.has_value()) << name;
+    EXPECT_EQ(p.ppo.lr_anneal_steps, p.steps) << name;
+    EXPECT_EQ(p.ppo.mean_bound_coef, name == "pendulum" ? 1.0 : 0.0) << name;
+    const bool bonus = name == "pendulum" || name == "mountaincar";
+    EXPECT_EQ(p.ppo.entropy_coef, bonus ? 0.01 : 0.0) << name;
+  }
+  EXPECT_EQ(*ppo_preset("pendulum").ppo.gamma, 0.9);
+}
+
 }  // namespace
 }  // namespace examples_presets_test
 }  // namespace simba_examples
