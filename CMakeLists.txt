@@ -79,6 +79,9 @@ if(SIMBA_USE_ONEDNN)
   endif()
 endif()
 
+# The DeepMind Control tasks on MuJoCo, optional (simba::dmc; cmake/SimbaMujoco.cmake).
+include(cmake/SimbaMujoco.cmake)
+
 include(cmake/SimbaInstall.cmake)
 
 # Also when a parent project turns one of these on explicitly: our programs need the options target.

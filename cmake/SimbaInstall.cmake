@@ -9,6 +9,9 @@ install(TARGETS simba EXPORT simbaTargets)
 if(TARGET simba_compiled)
   install(TARGETS simba_compiled EXPORT simbaTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()
+if(TARGET simba_dmc)
+  install(TARGETS simba_dmc EXPORT simbaTargets)
+endif()
 install(EXPORT simbaTargets
         NAMESPACE simba::
         DESTINATION ${CMAKE_INSTALL_DATADIR}/cmake/simba)

@@ -8,6 +8,8 @@
 #   v2        core, layers, models, v2   (SimbaV2's layers and networks)
 #   envs      core, envs   (rl/envs/: the toy tasks, usable without the RL stack)
 #   rl        everything but the umbrellas (rl/: agents, replay, training loop)
+#   dmc       core, envs, rl, dmc   (dmc/: the DeepMind Control tasks on MuJoCo, simba::dmc; no
+#             umbrella includes them, and nothing outside dmc/ includes dmc/)
 #
 # and rl/trainer.hpp, directly or not, includes no toy task (rl/envs/ other than the environment
 # concept, environment.hpp, and its checkpoint hook, env_checkpoint.hpp).
@@ -28,6 +30,7 @@ set(allowed_nn core layers models optim io nn)
 set(allowed_v2 core layers models v2)
 set(allowed_envs core envs)
 set(allowed_rl core layers models optim io nn analysis envs rl v2)
+set(allowed_dmc core envs rl dmc)
 
 function(folder_of header out)
   if(header MATCHES "^simba/rl/envs/")

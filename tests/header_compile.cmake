@@ -13,6 +13,11 @@ endif()
 file(GLOB_RECURSE SIMBA_PUBLIC_HEADERS CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/include
      ${PROJECT_SOURCE_DIR}/include/simba/*.hpp)
 list(SORT SIMBA_PUBLIC_HEADERS)
+# The DMC headers (simba/dmc/) include MuJoCo: compiled alone only where it is found, linking
+# simba::dmc.
+if(NOT TARGET simba_dmc)
+  list(FILTER SIMBA_PUBLIC_HEADERS EXCLUDE REGEX "^simba/dmc/")
+endif()
 
 set(simba_header_sources)
 set(SIMBA_HEADER_ARRAY)
@@ -31,6 +36,9 @@ add_executable(simba_header_compile EXCLUDE_FROM_ALL
                                     ${CMAKE_CURRENT_BINARY_DIR}/header_compile/main.cpp
                                     ${simba_header_sources})
 target_link_libraries(simba_header_compile PRIVATE simba_project_options)
+if(TARGET simba_dmc)
+  target_link_libraries(simba_header_compile PRIVATE simba::dmc)
+endif()
 # Whether a header compiles alone does not depend on optimisation, and these files only include:
 # -O0 (after the configuration's flags, so it wins) compiles them in a fraction of the time.
 target_compile_options(simba_header_compile PRIVATE -O0)

@@ -27,3 +27,24 @@ set_tests_properties(simba_onednn_option_names_missing_package PROPERTIES
   PASS_REGULAR_EXPRESSION
     "SIMBA_USE_ONEDNN=ON needs oneDNN:.*apt-get[ \n]+install[ \n]+(ocl-icd-opencl-dev|libdnnl-dev)"
   LABELS "slow;packaging")
+# MuJoCo (libmujoco-dev) is optional too (cmake/SimbaMujoco.cmake; labels "slow;packaging"):
+#  - simba_configures_without_mujoco: hidden, the project configures and says the DMC tasks are
+#    unavailable;
+#  - simba_mujoco_option_names_missing_package: -DSIMBA_WITH_MUJOCO=ON without it fails, naming
+#    the package.
+add_test(NAME simba_configures_without_mujoco
+  COMMAND ${CMAKE_COMMAND} -S ${PROJECT_SOURCE_DIR}
+          -B ${CMAKE_CURRENT_BINARY_DIR}/optional/without_mujoco
+          ${SIMBA_OPTIONAL_CONFIGURE_OPTIONS} -DCMAKE_DISABLE_FIND_PACKAGE_mujoco=ON)
+set_tests_properties(simba_configures_without_mujoco PROPERTIES
+  PASS_REGULAR_EXPRESSION "simba: MuJoCo not found[^\n]*DeepMind Control tasks[^\n]*unavailable"
+  FAIL_REGULAR_EXPRESSION "CMake Error"
+  LABELS "slow;packaging")
+add_test(NAME simba_mujoco_option_names_missing_package
+  COMMAND ${CMAKE_COMMAND} -S ${PROJECT_SOURCE_DIR}
+          -B ${CMAKE_CURRENT_BINARY_DIR}/optional/mujoco_option_without_mujoco
+          ${SIMBA_OPTIONAL_CONFIGURE_OPTIONS} -DCMAKE_DISABLE_FIND_PACKAGE_mujoco=ON
+          -DSIMBA_WITH_MUJOCO=ON)
+set_tests_properties(simba_mujoco_option_names_missing_package PROPERTIES
+  PASS_REGULAR_EXPRESSION "SIMBA_WITH_MUJOCO=ON needs MuJoCo.*apt-get[ \n]+install[ \n]+libmujoco-dev"
+  LABELS "slow;packaging")

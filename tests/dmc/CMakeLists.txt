@@ -1,0 +1,25 @@
+# The DeepMind Control tasks on MuJoCo (include/simba/dmc/): one program, dmc_tests, built only
+# where MuJoCo is found (the target simba::dmc exists; cmake/SimbaMujoco.cmake) and, with
+# SIMBA_TEST_PROGRAMS set, only when it names dmc_tests or one of this folder's files.
+if(NOT TARGET simba_dmc)
+  return()
+endif()
+file(GLOB SIMBA_DMC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+if(SIMBA_TEST_PROGRAMS AND NOT "dmc_tests" IN_LIST SIMBA_TEST_PROGRAMS)
+  set(wanted OFF)
+  foreach(source ${SIMBA_DMC_TEST_SOURCES})
+    get_filename_component(name ${source} NAME_WE)
+    if(name IN_LIST SIMBA_TEST_PROGRAMS)
+      set(wanted ON)
+    endif()
+  endforeach()
+  if(NOT wanted)
+    return()
+  endif()
+endif()
+add_executable(dmc_tests ${SIMBA_DMC_TEST_SOURCES})
+target_link_libraries(dmc_tests PRIVATE simba_project_programs simba::dmc GTest::gtest
+                                        GTest::gtest_main)
+simba_test_optimization(dmc_tests)
+set_target_properties(dmc_tests PROPERTIES UNITY_BUILD ${SIMBA_TEST_UNITY} UNITY_BUILD_BATCH_SIZE 0)
+gtest_discover_tests(dmc_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit;dmc")
