@@ -30,3 +30,10 @@ endforeach()
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(simba_sac PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+# The DMC tasks' step cost (examples/dmc/), where MuJoCo is found (cmake/SimbaMujoco.cmake).
+if(TARGET simba_dmc)
+  add_executable(dmc_step_cost EXCLUDE_FROM_ALL dmc/dmc_step_cost.cpp)
+  add_dependencies(examples dmc_step_cost)
+  target_link_libraries(dmc_step_cost PRIVATE simba_project_options simba::dmc)
+endif()

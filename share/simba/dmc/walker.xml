@@ -1,0 +1,58 @@
+<!-- simba's MJCF for DMC walker-walk, written from the task definition
+     (ENVIRONMENTS_MUJOCO.md section 4). Only what affects dynamics, rewards and observations. -->
+<mujoco model="walker">
+  <compiler angle="degree"/>
+  <option timestep="0.0025" integrator="Euler"/>
+  <default>
+    <joint damping="0.1" armature="0.01" limited="true" solimplimit="0 0.99 0.01"/>
+    <geom contype="1" conaffinity="0" friction="0.7 0.1 0.1"/>
+    <default class="walker">
+      <geom type="capsule"/>
+      <joint axis="0 -1 0"/>
+    </default>
+  </default>
+  <worldbody>
+    <geom name="floor" type="plane" pos="248 0 0" size="250 0.8 0.2" conaffinity="1"/>
+    <body name="torso" pos="0 0 1.3" childclass="walker">
+      <joint name="rootz" type="slide" axis="0 0 1" limited="false" damping="0" armature="0"/>
+      <joint name="rootx" type="slide" axis="1 0 0" limited="false" damping="0" armature="0"/>
+      <joint name="rooty" type="hinge" axis="0 1 0" limited="false" damping="0" armature="0"/>
+      <geom name="torso" size="0.07 0.3"/>
+      <body name="right_thigh" pos="0 -0.05 -0.3">
+        <joint name="right_hip" type="hinge" range="-20 100"/>
+        <geom name="right_thigh" pos="0 0 -0.225" size="0.05 0.225"/>
+        <body name="right_leg" pos="0 0 -0.7">
+          <joint name="right_knee" type="hinge" pos="0 0 0.25" range="-150 0"/>
+          <geom name="right_leg" size="0.04 0.25"/>
+          <body name="right_foot" pos="0.06 0 -0.25">
+            <joint name="right_ankle" type="hinge" pos="-0.06 0 0" range="-45 45"/>
+            <geom name="right_foot" zaxis="1 0 0" size="0.05 0.1"/>
+          </body>
+        </body>
+      </body>
+      <body name="left_thigh" pos="0 0.05 -0.3">
+        <joint name="left_hip" type="hinge" range="-20 100"/>
+        <geom name="left_thigh" pos="0 0 -0.225" size="0.05 0.225"/>
+        <body name="left_leg" pos="0 0 -0.7">
+          <joint name="left_knee" type="hinge" pos="0 0 0.25" range="-150 0"/>
+          <geom name="left_leg" size="0.04 0.25"/>
+          <body name="left_foot" pos="0.06 0 -0.25">
+            <joint name="left_ankle" type="hinge" pos="-0.06 0 0" range="-45 45"/>
+            <geom name="left_foot" zaxis="1 0 0" size="0.05 0.1"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <sensor>
+    <subtreelinvel name="torso_subtreelinvel" body="torso"/>
+  </sensor>
+  <actuator>
+    <motor name="right_hip" joint="right_hip" gear="100" ctrlrange="-1 1" ctrllimited="true"/>
+    <motor name="right_knee" joint="right_knee" gear="50" ctrlrange="-1 1" ctrllimited="true"/>
+    <motor name="right_ankle" joint="right_ankle" gear="20" ctrlrange="-1 1" ctrllimited="true"/>
+    <motor name="left_hip" joint="left_hip" gear="100" ctrlrange="-1 1" ctrllimited="true"/>
+    <motor name="left_knee" joint="left_knee" gear="50" ctrlrange="-1 1" ctrllimited="true"/>
+    <motor name="left_ankle" joint="left_ankle" gear="20" ctrlrange="-1 1" ctrllimited="true"/>
+  </actuator>
+</mujoco>
