@@ -12,10 +12,45 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <string>
 
 #include "simba/core/random.hpp"
 #include "simba/dmc/registry.hpp"
+
+namespace {
+
+template <typename Env>
+void measure(int episodes, int repeat) {
+  using Clock = std::chrono::steady_clock;
+  Env env(simba::dmc::DmcOptions{repeat, {}});
+  const mjModel* m = env.model();
+  simba::Rng rng(12345);
+  Eigen::VectorXd a(env.action_dim());
+  double step_seconds = 0.0, reset_seconds = 0.0, total = 0.0, lo = 1e300, hi = -1e300;
+  for (int e = 0; e < episodes; ++e) {
+    const auto r0 = Clock::now();
+    env.reset(rng);
+    reset_seconds += std::chrono::duration<double>(Clock::now() - r0).count();
+    double ret = 0.0;
+    for (;;) {
+      for (simba::Index i = 0; i < a.size(); ++i) a[i] = simba::uniform(rng, -1.0, 1.0);
+      const auto s0 = Clock::now();
+      const simba::envs::StepResult r = env.step(a);
+      step_seconds += std::chrono::duration<double>(Clock::now() - s0).count();
+      ret += r.reward;
+      if (r.truncated || r.terminated) break;
+    }
+    total += ret;
+    lo = std::min(lo, ret);
+    hi = std::max(hi, ret);
+  }
+  const double env_steps = static_cast<double>(episodes) * simba::dmc::kEpisodeEnvSteps;
+  std::printf("| %s | %d/%d/%d | %lld | %d | %.1f | %.0f | %.1f (%.1f-%.1f) |\n", Env::kName + 4,
+              m->nq, m->nv, m->nu, static_cast<long long>(env.observation_dim()), Env::sub_steps(),
+              1e6 * step_seconds / env_steps, 1e6 * reset_seconds / episodes, total / episodes, lo,
+              hi);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   const int episodes = argc > 1 ? std::atoi(argv[1]) : 20;
@@ -24,47 +59,18 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: dmc_step_cost [episodes >= 1] [action_repeat >= 1]\n");
     return 2;
   }
-  using Clock = std::chrono::steady_clock;
   std::printf(
       "| task | nq/nv/nu | obs | substeps | us per env step | us per reset | random return "
       "(mean, min-max) |\n|---|---|---:|---:|---:|---:|---|\n");
-  for (const std::string& task : simba::dmc::task_names()) {
-    simba::AnyEnv env = simba::dmc::make_env(task, simba::dmc::DmcOptions{repeat, {}});
-    simba::Rng rng(12345);
-    Eigen::VectorXd a(env.action_dim());
-    double step_seconds = 0.0, reset_seconds = 0.0, total = 0.0;
-    double lo = 1e300, hi = -1e300;
-    long long env_steps = 0;
-    for (int e = 0; e < episodes; ++e) {
-      const auto r0 = Clock::now();
-      env.reset(rng);
-      const auto r1 = Clock::now();
-      reset_seconds += std::chrono::duration<double>(r1 - r0).count();
-      double ret = 0.0;
-      for (;;) {
-        for (simba::Index i = 0; i < a.size(); ++i) a[i] = simba::uniform(rng, -1.0, 1.0);
-        const auto s0 = Clock::now();
-        const simba::envs::StepResult r = env.step(a);
-        step_seconds += std::chrono::duration<double>(Clock::now() - s0).count();
-        ret += r.reward;
-        if (r.truncated || r.terminated) break;
-      }
-      env_steps += simba::dmc::kEpisodeEnvSteps;
-      total += ret;
-      lo = std::min(lo, ret);
-      hi = std::max(hi, ret);
-    }
-    const mjModel* m = nullptr;
-    int substeps = 0;
-    if (auto* x = env.get<simba::dmc::CartpoleSwingup>()) m = x->model(), substeps = 1;
-    if (auto* x = env.get<simba::dmc::PendulumSwingup>()) m = x->model(), substeps = 1;
-    if (auto* x = env.get<simba::dmc::CheetahRun>()) m = x->model(), substeps = 1;
-    if (auto* x = env.get<simba::dmc::WalkerWalk>()) m = x->model(), substeps = 10;
-    std::printf("| %s | %d/%d/%d | %lld | %d | %.1f | %.0f | %.1f (%.1f-%.1f) |\n", task.c_str(),
-                m ? m->nq : 0, m ? m->nv : 0, m ? m->nu : 0,
-                static_cast<long long>(env.observation_dim()), substeps,
-                1e6 * step_seconds / static_cast<double>(env_steps), 1e6 * reset_seconds / episodes,
-                total / episodes, lo, hi);
-  }
+  namespace d = simba::dmc;
+  measure<d::CartpoleSwingup>(episodes, repeat);
+  measure<d::PendulumSwingup>(episodes, repeat);
+  measure<d::CheetahRun>(episodes, repeat);
+  measure<d::WalkerWalk>(episodes, repeat);
+  measure<d::ReacherEasy>(episodes, repeat);
+  measure<d::ReacherHard>(episodes, repeat);
+  measure<d::HopperStand>(episodes, repeat);
+  measure<d::HopperHop>(episodes, repeat);
+  measure<d::FingerSpin>(episodes, repeat);
   return 0;
 }

@@ -236,8 +236,17 @@ TEST(DmcRegistry, NamesAndRefusals) {
     EXPECT_EQ(env.max_episode_steps(), 500);
     EXPECT_EQ(dmc::make_env("dmc:" + task).name(), env.name());
   }
-  EXPECT_EQ(dmc::make_env("cheetah-run").observation_dim(), 17);
-  EXPECT_EQ(dmc::make_env("walker-walk").observation_dim(), 24);
+  // The document's summary table: observation and action sizes.
+  const std::pair<const char*, std::pair<int, int>> sizes[] = {
+      {"cartpole-swingup", {5, 1}}, {"pendulum-swingup", {3, 1}}, {"cheetah-run", {17, 6}},
+      {"walker-walk", {24, 6}},     {"reacher-easy", {6, 2}},     {"reacher-hard", {6, 2}},
+      {"hopper-stand", {15, 4}},    {"hopper-hop", {15, 4}},      {"finger-spin", {9, 2}}};
+  EXPECT_EQ(dmc::task_names().size(), 9u);
+  for (const auto& [task, dims] : sizes) {
+    const AnyEnv env = dmc::make_env(task);
+    EXPECT_EQ(env.observation_dim(), dims.first) << task;
+    EXPECT_EQ(env.action_dim(), dims.second) << task;
+  }
   try {
     dmc::make_env("humanoid-run");
     FAIL() << "no exception";

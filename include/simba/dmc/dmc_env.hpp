@@ -75,6 +75,8 @@ class DmcEnv {
   int max_episode_steps() const { return clock_.max_steps(); }
   bool can_terminate() const { return false; }
   int action_repeat() const { return repeat_; }
+  // Physics steps per dm_control step.
+  static constexpr int sub_steps() { return Task::kSubSteps; }
   // Agent steps and dm_control steps taken in the current (or last) episode.
   int elapsed_steps() const { return clock_.elapsed(); }
   int env_steps() const { return env_steps_; }
