@@ -37,3 +37,9 @@ if(TARGET simba_dmc)
   add_dependencies(examples dmc_step_cost)
   target_link_libraries(dmc_step_cost PRIVATE simba_project_options simba::dmc)
 endif()
+# simba_sac trains on the DMC tasks (--env dmc:<task>) where MuJoCo is found; elsewhere it refuses
+# those names, saying the build has no MuJoCo (examples/tasks.hpp).
+if(TARGET simba_dmc)
+  target_link_libraries(simba_sac PRIVATE simba::dmc)
+  target_compile_definitions(simba_sac PRIVATE SIMBA_EXAMPLES_WITH_DMC)
+endif()

@@ -12,6 +12,7 @@
 #include "simba/rl/env_registry.hpp"
 #include "simba/rl/ppo_config.hpp"
 #include "simba/rl/sac_config.hpp"
+#include "tasks.hpp"
 
 namespace simba_examples {
 
@@ -34,7 +35,7 @@ struct EnvPreset {
 // are the paper's (actor SimBa h=128 L=1, critic SimBa h=512 L=2) and the learning rates its 1e-4;
 // otherwise smaller networks sized to finish in minutes on two cores.
 inline EnvPreset env_preset(const std::string& name, bool paper_sizes = false) {
-  const simba::AnyEnv env = simba::make_env(name);  // std::invalid_argument for an unknown name
+  const simba::AnyEnv env = make_task_env(name);  // std::invalid_argument for an unknown name
   EnvPreset p;
   p.env = name;
   simba::SacConfig& c = p.sac;
@@ -87,6 +88,31 @@ inline EnvPreset env_preset(const std::string& name, bool paper_sizes = false) {
     const bool big = name == "lqr256";
     p.zero_action_return = big ? -533.33 : -266.67;
     p.reference_return = big ? -58.6381 : -29.3191;
+  } else if (is_dmc_name(name)) {
+    // The SimBa authors' DMC settings (ENVIRONMENTS_MUJOCO.md section 8): the environment repeats
+    // each action twice (dmc::DmcEnv's default), so an episode is 500 agent steps of 1000
+    // dm_control steps and gamma resolves to 0.99; 5,000 uniform warm-up transitions; 2 updates per
+    // agent step; 10 deterministic evaluation episodes every 50k dm_control steps (25k agent
+    // steps); the paper's networks and learning rate always (paper_sizes does not change them).
+    // Steps here are the trainer's, agent steps: the preset's 50,000 are 100k environment steps.
+    c.actor = {"simba", 128, 1};
+    c.critic = {"simba", 512, 2};
+    c.actor_lr = c.critic_lr = c.temperature_lr = 1e-4;
+    c.warmup_steps = 5000;
+    c.replay_ratio = 2.0;
+    p.steps = 50'000;
+    p.eval_every = 25'000;
+    p.eval_episodes = 10;
+    // SimBa's published mean at 100k environment steps (10 seeds).
+    if (name == "dmc:cartpole-swingup") p.reference_return = 869;
+    if (name == "dmc:pendulum-swingup") p.reference_return = 575;
+    if (name == "dmc:cheetah-run") p.reference_return = 559;
+    if (name == "dmc:walker-walk") p.reference_return = 951;
+    if (name == "dmc:reacher-easy") p.reference_return = 854;
+    if (name == "dmc:reacher-hard") p.reference_return = 939;
+    if (name == "dmc:hopper-stand") p.reference_return = 172;
+    if (name == "dmc:hopper-hop") p.reference_return = 86;
+    if (name == "dmc:finger-spin") p.reference_return = 659;
   } else {  // pendulum16, reacher16
     c.actor = {"simba", 64, 1};
     c.critic = {"simba", 128, 1};
@@ -130,7 +156,7 @@ struct PpoPreset {
 };
 
 inline PpoPreset ppo_preset(const std::string& name) {
-  const simba::AnyEnv env = simba::make_env(name);  // std::invalid_argument for an unknown name
+  const simba::AnyEnv env = make_task_env(name);  // std::invalid_argument for an unknown name
   PpoPreset p;
   simba::PpoConfig& c = p.ppo;
   c.actor = {"simba", 64, 1};

@@ -5,6 +5,7 @@
 //   simba_sac --env pendulum --algo td3                        (TD3 on the same preset)
 //   simba_sac --env pendulum --algo simbav2                    (SimbaV2 on the same preset)
 //   simba_sac --env pendulum --algo ppo                        (PPO on its own preset)
+//   simba_sac --env dmc:cheetah-run                            (a DMC task: needs MuJoCo)
 //   simba_sac --resume runs/pendulum_seed0 --steps 40000      (continue the same run)
 //   simba_sac --config run.toml                                (flags from a file)
 //
@@ -194,17 +195,15 @@ CLI::Validator number_in(double min, double max) {
 
 std::string env_list(const char* separator) {
   std::string names;
-  for (const auto& n : simba::env_names()) names += (names.empty() ? "" : separator) + n;
+  for (const auto& n : simba_examples::task_names()) names += (names.empty() ? "" : separator) + n;
+  if (!simba_examples::have_dmc()) names += std::string(separator) + "dmc:<task> (needs MuJoCo)";
   return names;
 }
 
 CLI::Validator env_name() {
   return CLI::Validator(
-      [](std::string& name) -> std::string {
-        if (simba::is_env_name(name)) return {};
-        return "unknown environment '" + name + "' (valid: " + env_list(", ") + ")";
-      },
-      "", "environment name");
+      [](std::string& name) -> std::string { return simba_examples::task_name_problem(name); }, "",
+      "environment name");
 }
 
 // The value of an on/off flag: a bare flag is "true"; a --config file or --flag=VALUE may say
@@ -250,9 +249,11 @@ CLI::Option* add_number(CLI::App& app, const std::string& name, std::optional<do
 }
 
 const char* kDescription =
-    R"(Trains Soft Actor-Critic with SimBa networks on a toy task. Every --env has a preset (network
+    R"(Trains Soft Actor-Critic with SimBa networks on a toy task or, in a build with MuJoCo, a
+DeepMind Control task (--env dmc:cheetah-run; docs/dmc.md). Every --env has a preset (network
 sizes, steps, warm-up, replay ratio, discount from the horizon heuristic, critics); flags override
-it. Ranges are in brackets; a flag outside its range, a malformed value or an unknown flag exits
+it. A dmc: task repeats each action twice: a step is one agent decision, two dm_control steps.
+Ranges are in brackets; a flag outside its range, a malformed value or an unknown flag exits
 with status 2 before anything is written. --algo td3 or ddpg trains TD3 or DDPG instead, on the
 same preset (networks, steps, warm-up, replay ratio, discount, learning rates) with the
 algorithm's own settings (TD3: 2 critics, target smoothing 0.2 clipped at 0.5, policy delay 2;
@@ -764,7 +765,7 @@ int run(const Options& o) {
     }
   }
   if (rc.algo == "ppo") return run_ppo(o, rc);
-  const simba::AnyEnv probe = simba::make_env(rc.preset.env);
+  const simba::AnyEnv probe = simba_examples::make_task_env(rc.preset.env);
   if (rc.algo == "sac") {
     simba::Sac<float> agent(probe.observation_dim(), probe.action_dim(), rc.preset.sac);
     return run(o, rc, agent);
@@ -925,8 +926,8 @@ int run(const Options& o, const RunConfig& rc, Agent& agent) {
   // The trainer saves no checkpoint itself: the loop below does, through the atomic writer.
   simba::TrainerConfig tc = rc.trainer;
   tc.checkpoint_every = 0;
-  simba::Trainer<simba::AnyEnv, Agent> trainer(agent, simba::make_env(p.env),
-                                               simba::make_env(p.env), tc);
+  simba::Trainer<simba::AnyEnv, Agent> trainer(agent, simba_examples::make_task_env(p.env),
+                                               simba_examples::make_task_env(p.env), tc);
 
   // A file of the resumed directory (empty without --resume).
   const auto previous = [&](const char* file) {
@@ -1163,11 +1164,12 @@ int run_ppo(const Options& o, const RunConfig& rc) {
                      (exists_or_link(checkpoint) ? kCheckpointFile : kProgressFile) +
                      "); replace it with --overwrite");
   }
-  simba::Ppo<float> agent(simba::make_env(p.env), rc.ppo);
+  simba::Ppo<float> agent(simba_examples::make_task_env(p.env), rc.ppo);
   std::vector<simba::AnyEnv> envs;
-  for (simba::Index i = 0; i < rc.ppo.num_envs; ++i) envs.push_back(simba::make_env(p.env));
+  for (simba::Index i = 0; i < rc.ppo.num_envs; ++i)
+    envs.push_back(simba_examples::make_task_env(p.env));
   simba::VectorEnv<simba::AnyEnv> venv(std::move(envs), simba::derive_seed(seed, 1));
-  simba::AnyEnv eval_env = simba::make_env(p.env);
+  simba::AnyEnv eval_env = simba_examples::make_task_env(p.env);
   simba::Rng eval_rng(simba::derive_seed(seed, 2));
 
   if (o.overwrite)

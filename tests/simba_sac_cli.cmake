@@ -13,6 +13,9 @@ if(TARGET simba_sac AND TARGET cli_tests)
     SIMBA_SAC_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/simba_sac_cli"
     SIMBA_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/examples/plot_learning_curves.sh")
   add_dependencies(cli_tests simba_sac)
+  if(TARGET simba_dmc)  # simba_sac trains the DMC tasks (examples/CMakeLists.txt)
+    target_compile_definitions(cli_tests PRIVATE SIMBA_SAC_WITH_DMC)
+  endif()
   set_target_properties(cli_tests PROPERTIES EXCLUDE_FROM_ALL ON)
   add_test(NAME cli_tests_build
     COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target cli_tests

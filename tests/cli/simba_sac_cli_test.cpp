@@ -140,6 +140,42 @@ TEST_F(SimbaSacCli, Bf16RunsAndSaysWhenItIsUnavailable) {
 
 // --algo simbav2 --paper-sizes gives the reference's networks (actor h128 1 block, critic h512
 // 2 blocks), which the width and depth flags still override.
+// --env dmc:<task> (docs/dmc.md): in a build with MuJoCo the preset is the SimBa authors' DMC
+// setting (ENVIRONMENTS_MUJOCO.md section 8); without MuJoCo the name is refused, saying so.
+TEST_F(SimbaSacCli, DmcTasksHaveTheAuthorsPresetOrAreRefusedWithoutMuJoCo) {
+#ifdef SIMBA_SAC_WITH_DMC
+  // Warm-up steps only (no update): the preset's networks are built, evaluated and saved.
+  const Result r =
+      run("--env dmc:cheetah-run --steps 20 --eval-episodes 1 --quiet --out " + dir("cheetah"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string summary = slurp(dir_ / "cheetah" / "summary.json");
+  EXPECT_EQ(json_value(summary, "env"), "\"dmc:cheetah-run\"");
+  EXPECT_EQ(json_value(summary, "actor.hidden"), "128");
+  EXPECT_EQ(json_value(summary, "actor.depth"), "1");
+  EXPECT_EQ(json_value(summary, "critic.hidden"), "512");
+  EXPECT_EQ(json_value(summary, "critic.depth"), "2");
+  EXPECT_EQ(json_value(summary, "gamma"), "0.99");
+  EXPECT_EQ(json_value(summary, "replay_ratio"), "2");
+  EXPECT_EQ(json_value(summary, "warmup_steps"), "5000");
+  EXPECT_EQ(json_value(summary, "batch_size"), "256");
+  EXPECT_EQ(json_value(summary, "actor_lr"), "0.0001");
+  EXPECT_EQ(json_value(summary, "eval_every"), "25000");  // agent steps: 50k dm_control steps
+  // A short run with updates trains and evaluates.
+  const Result tiny =
+      run("--env dmc:cartpole-swingup --actor-hidden 8 --critic-hidden 8 --batch 16 --warmup 50 "
+          "--steps 120 --eval-every 60 --eval-episodes 1 --quiet --out " +
+          dir("cartpole"));
+  ASSERT_EQ(tiny.status, 0) << tiny.err;
+  EXPECT_EQ(lines(slurp(dir_ / "cartpole" / "progress.csv")).size(), 4u);  // header, 0, 60, 120
+#else
+  const Result r = run("--env dmc:cheetah-run --out " + dir("cheetah"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.err, "this build has no MuJoCo")) << r.err;
+  EXPECT_TRUE(contains(r.err, "libmujoco-dev")) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "cheetah"));
+#endif
+}
+
 TEST_F(SimbaSacCli, SimbaV2PaperSizesAreTheReferencesAndFlagsOverrideThem) {
   const std::string v2 =
       "--env pendulum --algo simbav2 --paper-sizes --steps 2 --warmup 1 "
