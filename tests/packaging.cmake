@@ -47,3 +47,20 @@ add_test(NAME simba_packaging_add_subdirectory
           --test-command add_subdirectory_consumer)
 set_tests_properties(simba_packaging_add_subdirectory PROPERTIES
   LABELS "slow;packaging" ${SIMBA_PACKAGING_TEST_PROPERTIES})
+
+# The DMC tasks from an install (where MuJoCo is found): simba::dmc and its models under the prefix.
+if(TARGET simba_dmc)
+  add_test(NAME simba_packaging_dmc
+    COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test
+            ${SIMBA_CONSUMERS_DIR}/dmc
+            ${CMAKE_CURRENT_BINARY_DIR}/consumers/dmc
+            --build-generator ${CMAKE_GENERATOR}
+            --build-makeprogram ${CMAKE_MAKE_PROGRAM}
+            --build-options ${SIMBA_CONSUMER_OPTIONS}
+                            -DCMAKE_PREFIX_PATH=${SIMBA_PACKAGING_PREFIX}
+                            -DSIMBA_EXPECTED_PREFIX=${SIMBA_PACKAGING_PREFIX}
+            --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
+  set_tests_properties(simba_packaging_dmc PROPERTIES
+    FIXTURES_REQUIRED simba_installed
+    LABELS "slow;packaging" ${SIMBA_PACKAGING_TEST_PROPERTIES})
+endif()
