@@ -3,42 +3,48 @@
 //   dmc_step_cost [episodes] [action_repeat]     (defaults 20 and 1)
 //
 // For each task: `episodes` episodes of uniform random actions in [-1, 1] (a new draw every agent
-// step), timed with a steady clock; prints microseconds per dm_control step (one control step:
-// the task's physics substeps plus mj_step1, reward and observation; resets not counted), the
-// reset's cost and the mean and range of the episode returns. One thread; run it on an idle
-// machine (docs/dmc.md has the table).
+// step), timed in the thread's CPU time (so that other processes on a shared machine count
+// little); prints microseconds per dm_control step (one control step: the task's physics substeps
+// plus mj_step1, reward and observation, and the action draw; resets not counted), the reset's
+// cost and the mean and range of the episode returns. One thread (docs/dmc.md has the table).
 #include <Eigen/Core>
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 
 #include "simba/core/random.hpp"
 #include "simba/dmc/registry.hpp"
 
 namespace {
 
+double thread_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 template <typename Env>
 void measure(int episodes, int repeat) {
-  using Clock = std::chrono::steady_clock;
   Env env(simba::dmc::DmcOptions{repeat, {}});
   const mjModel* m = env.model();
   simba::Rng rng(12345);
   Eigen::VectorXd a(env.action_dim());
   double step_seconds = 0.0, reset_seconds = 0.0, total = 0.0, lo = 1e300, hi = -1e300;
   for (int e = 0; e < episodes; ++e) {
-    const auto r0 = Clock::now();
+    const double t0 = thread_seconds();
     env.reset(rng);
-    reset_seconds += std::chrono::duration<double>(Clock::now() - r0).count();
+    const double t1 = thread_seconds();
     double ret = 0.0;
     for (;;) {
       for (simba::Index i = 0; i < a.size(); ++i) a[i] = simba::uniform(rng, -1.0, 1.0);
-      const auto s0 = Clock::now();
       const simba::envs::StepResult r = env.step(a);
-      step_seconds += std::chrono::duration<double>(Clock::now() - s0).count();
       ret += r.reward;
       if (r.truncated || r.terminated) break;
     }
+    const double t2 = thread_seconds();
+    reset_seconds += t1 - t0;
+    step_seconds += t2 - t1;
     total += ret;
     lo = std::min(lo, ret);
     hi = std::max(hi, ret);
