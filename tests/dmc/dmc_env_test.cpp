@@ -62,7 +62,7 @@ TEST(DmcEnv, RepeatsEachActionTwiceAndSumsTheRewards) {
     const double b = once.step(u).reward;
     const envs::StepResult x = twice.step(u);
     ASSERT_EQ(x.reward, a + b) << t;
-    ASSERT_EQ(x.observation, once.observation()) << t;
+    ASSERT_EQ(twice.observation(), once.observation()) << t;
   }
   EXPECT_EQ(twice.elapsed_steps(), 100);
   EXPECT_EQ(twice.env_steps(), 200);
@@ -158,7 +158,7 @@ TEST(DmcEnv, ACopyIsAnIndependentValue) {
     fill_uniform(u, actions, -1.0, 1.0);
     const envs::StepResult x = a.step(u);
     const envs::StepResult y = b.step(u);
-    ASSERT_EQ(x.observation, y.observation) << t;
+    ASSERT_EQ(a.observation(), b.observation()) << t;
     ASSERT_EQ(x.reward, y.reward) << t;
   }
 }
@@ -168,12 +168,13 @@ TEST(DmcEnv, ACopyIsAnIndependentValue) {
 void check_round_trip(const std::string& task, int steps_before) {
   AnyEnv env = dmc::make_env(task);
   Rng rng(17);
-  env.reset(rng);
+  Eigen::VectorXd ox, oy;  // the observations, owned here (the concept's two-argument forms)
+  env.reset(rng, ox);
   Rng actions(3);
   Eigen::VectorXd a(env.action_dim());
   for (int t = 0; t < steps_before; ++t) {
     fill_uniform(a, actions, -1.0, 1.0);
-    env.step(a);
+    env.step(a, ox);
   }
   CheckpointWriter w;
   w.begin_section("env");
@@ -183,7 +184,7 @@ void check_round_trip(const std::string& task, int steps_before) {
 
   AnyEnv restored = dmc::make_env(task);
   Rng other(99);
-  restored.reset(other);
+  restored.reset(other, oy);
   const CheckpointReader reader(path);
   SectionReader r = reader.section("env");
   const auto state = EnvCheckpoint<AnyEnv>::read(r, restored);
@@ -191,9 +192,9 @@ void check_round_trip(const std::string& task, int steps_before) {
   EnvCheckpoint<AnyEnv>::apply(restored, state);
   for (int t = steps_before; t < env.max_episode_steps(); ++t) {
     fill_uniform(a, actions, -1.0, 1.0);
-    const envs::StepResult x = env.step(a);
-    const envs::StepResult y = restored.step(a);
-    ASSERT_EQ(x.observation, y.observation) << task << " step " << t;
+    const envs::StepResult x = env.step(a, ox);
+    const envs::StepResult y = restored.step(a, oy);
+    ASSERT_EQ(ox, oy) << task << " step " << t;
     ASSERT_EQ(x.reward, y.reward) << task << " step " << t;
     ASSERT_EQ(x.truncated, y.truncated) << task << " step " << t;
   }
@@ -210,7 +211,8 @@ TEST(DmcEnv, ACheckpointOfAnotherTaskOrRepeatIsRefused) {
   w.begin_section("env");
   AnyEnv cheetah = dmc::make_env("cheetah-run");
   Rng rng(1);
-  cheetah.reset(rng);
+  Eigen::VectorXd observation;
+  cheetah.reset(rng, observation);
   EnvCheckpoint<AnyEnv>::write(w, cheetah);
   const std::string path = ::testing::TempDir() + "dmc_env_test_refused";
   w.save(path);

@@ -54,7 +54,7 @@ void expect_deterministic_and_500_steps() {
     for (Index i = 0; i < u.size(); ++i) u[i] = uniform(actions, -1.0, 1.0);
     const envs::StepResult x = a.step(u);
     const envs::StepResult y = b.step(u);
-    ASSERT_EQ(x.observation, y.observation) << t;
+    ASSERT_EQ(a.observation(), b.observation()) << t;
     ASSERT_EQ(x.reward, y.reward) << t;
     ASSERT_EQ(x.truncated, t == 500) << t;
     ASSERT_FALSE(x.terminated);
@@ -241,8 +241,9 @@ TEST(DmcHopper, TouchLagsOneSubstepBehindThePositions) {
     mj_forward(m, scratch);
     const double toe = scratch->sensordata[3], heel = scratch->sensordata[4];
     const envs::StepResult r = env.step(u);
-    ASSERT_EQ(r.observation[6], std::log1p(toe)) << t;
-    ASSERT_EQ(r.observation[7], std::log1p(heel)) << t;
+    ASSERT_FALSE(r.truncated);
+    ASSERT_EQ(env.observation()[6], std::log1p(toe)) << t;
+    ASSERT_EQ(env.observation()[7], std::log1p(heel)) << t;
     mj_copyData(scratch, m, env.data());
     mj_forward(m, scratch);
     touching += toe + heel > 0.0;

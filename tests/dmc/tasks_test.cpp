@@ -87,7 +87,7 @@ void expect_deterministic_per_seed() {
     for (Index i = 0; i < u.size(); ++i) u[i] = uniform(actions, -1.0, 1.0);
     const envs::StepResult x = a.step(u);
     const envs::StepResult y = b.step(u);
-    ASSERT_EQ(x.observation, y.observation) << t;
+    ASSERT_EQ(a.observation(), b.observation()) << t;
     ASSERT_EQ(x.reward, y.reward) << t;
   }
 }

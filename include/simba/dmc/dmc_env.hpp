@@ -59,8 +59,12 @@ inline int checked_action_repeat(const char* owner, int repeat) {
 }
 
 template <typename Task>
-class DmcEnv {
+class DmcEnv : public envs::CopiesObservation<DmcEnv<Task>> {
  public:
+  // The concept's reset(rng, observation) and step(action, observation) (rl/envs/environment.hpp),
+  // and the one-argument forms below that return this environment's own buffer.
+  using envs::CopiesObservation<DmcEnv<Task>>::reset;
+  using envs::CopiesObservation<DmcEnv<Task>>::step;
   static constexpr const char* kName = Task::kName;
 
   explicit DmcEnv(DmcOptions options = {})
@@ -107,7 +111,7 @@ class DmcEnv {
     env_steps_ += n;
     task_.write_observation(m, d, observation_.data());
     const bool truncated = clock_.advance(false);
-    return envs::StepResult{observation_, reward, false, truncated};
+    return envs::StepResult{reward, false, truncated};
   }
 
   const Eigen::VectorXd& observation() const { return observation_; }

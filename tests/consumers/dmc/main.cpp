@@ -18,9 +18,11 @@ int main(int argc, char** argv) {
   for (const std::string& task : simba::dmc::task_names()) {
     simba::AnyEnv env = simba::dmc::make_env(task);
     simba::Rng rng(1);
-    env.reset(rng);
-    const simba::envs::StepResult r = env.step(Eigen::VectorXd::Zero(env.action_dim()));
-    if (r.observation.size() != env.observation_dim()) return 1;
+    Eigen::VectorXd observation;
+    env.reset(rng, observation);
+    const simba::envs::StepResult r =
+        env.step(Eigen::VectorXd::Zero(env.action_dim()), observation);
+    if (observation.size() != env.observation_dim()) return 1;
     std::printf("%s: reward %g\n", env.name().c_str(), r.reward);
   }
   return 0;
