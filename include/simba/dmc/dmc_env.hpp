@@ -22,6 +22,9 @@
 //   Eigen::VectorXd episode_state() const; void set_episode_state(const Eigen::VectorXd&);
 //                                              // what an episode draws beyond qpos (reacher's
 //                                              // target), for checkpoints
+// reset(rng, observation) and step(action, observation), the concept's forms, write into the
+// caller's vector; reset(rng) and step(action) keep the observation in observation(). A step
+// allocates nothing (tests/dmc/allocation_test.cpp).
 // Copies are independent values (the model is shared read-only, the simulation state deep-copied).
 // A wrong action size throws std::invalid_argument, a NaN or infinite action std::domain_error.
 #pragma once
