@@ -1307,6 +1307,11 @@ int main(int argc, char** argv) {
     return usage_error(e.what());
   } catch (const UsageError& e) {
     return usage_error(e.what());
+  } catch (const std::exception& e) {
+    // Building the task can fail for reasons outside the flags (a DMC model file missing or
+    // refused by MuJoCo): a run error, not a usage error.
+    std::fprintf(stderr, "simba_sac: %s\n", e.what());
+    return 1;
   }
   try {
     return run(options);
