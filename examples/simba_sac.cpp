@@ -52,10 +52,13 @@
 #include "simba/core/atomic_file.hpp"
 #include "simba/core/gemm_bf16.hpp"
 #include "simba/core/loadable_image.hpp"
+#include "simba/io/named_tensors.hpp"
+#include "simba/io/safetensors.hpp"
 #include "simba/rl/agent_checkpoint.hpp"
 #include "simba/rl/critic_plasticity.hpp"
 #include "simba/rl/env_registry.hpp"
 #include "simba/rl/envs/lqr_policy_report.hpp"
+#include "simba/rl/onnx_export.hpp"
 #include "simba/rl/ppo.hpp"
 #include "simba/rl/ppo_checkpoint.hpp"
 #include "simba/rl/sac.hpp"
@@ -116,6 +119,7 @@ struct Options {
   std::optional<double> replay_ratio, lr, actor_lr, critic_lr, gamma;
   std::int64_t threads = 1;
   std::string out, resume;
+  std::string export_onnx, export_safetensors;  // files written after the final checkpoint
   bool overwrite = false;
   bool quiet = false;
   bool log_plasticity = false;
@@ -232,6 +236,18 @@ CLI::Validator directory() {
       "", "directory");
 }
 
+// A file flag's value: not empty, and not a flag (as directory()).
+CLI::Validator file_path() {
+  return CLI::Validator(
+      [](std::string& file) -> std::string {
+        if (file.empty()) return "needs a file";
+        if (file[0] == '-')
+          return "needs a file, got '" + file + "' (write ./" + file + " for a file of that name)";
+        return {};
+      },
+      "", "file");
+}
+
 // An integer flag stored in `target`, its range appended to the help text.
 template <typename Target>
 CLI::Option* add_integer(CLI::App& app, const std::string& name, Target& target, std::int64_t min,
@@ -274,7 +290,8 @@ clip_fraction,updates_per_s.)";
 
 const char* kFooter =
     R"(Outputs: OUT/progress.csv (one row per evaluation), OUT/summary.json, OUT/checkpoint.simba,
-with --log-plasticity OUT/plasticity.csv. A directory that already holds a run (a checkpoint or
+with --log-plasticity OUT/plasticity.csv; --export-onnx and --export-safetensors FILEs after the final
+checkpoint (not when interrupted). A directory that already holds a run (a checkpoint or
 progress.csv) is refused unless the run continues it (--resume DIR) or replaces it (--overwrite).
 A --config file holds one flag per line, as NAME = VALUE with the flag's name without dashes
 (steps = 40000, actor-arch = "mlp", quiet = true); flags on the command line take precedence.
@@ -364,6 +381,17 @@ void add_flags(CLI::App& app, Options& o) {
                "drawn from the replay buffer) to\nOUT/plasticity.csv; training is unchanged by it")
       ->check(true_or_false());
   app.add_flag("--quiet", o.quiet, "no progress output")->check(true_or_false());
+  app.add_option("--export-onnx", o.export_onnx,
+                 "at the end, also write the policy's deterministic action as an ONNX\nmodel "
+                 "(docs/weights.md#onnx; sac, td3, ddpg); with --resume of a\nfinished run, "
+                 "exports it without training further")
+      ->type_name("FILE")
+      ->check(file_path());
+  app.add_option("--export-safetensors", o.export_safetensors,
+                 "at the end, also write the actor's and critics' tensors and RSNorm's\n"
+                 "statistics as safetensors (docs/weights.md; every --algo)")
+      ->type_name("FILE")
+      ->check(file_path());
   app.add_flag("--bf16", o.bf16,
                "float products with bfloat16 inputs (oneDNN builds, -DSIMBA_USE_ONEDNN=ON, on a\n"
                "CPU with AVX512_BF16 or AMX; elsewhere it says so at start-up and runs in float)")
@@ -898,6 +926,92 @@ std::string unsavable_message(const simba::UnsavableStateError& e, const fs::pat
                                         "one every N steps)"));
 }
 
+// --- Exports (docs/weights.md) ------------------------------------------------------------------
+
+// Refuses, before anything is written, an export the run could not make: ONNX of an actor the
+// exporter does not support (SimbaV2's, PPO's Gaussian one), a path that is a directory, whose
+// directory does not exist (unless it is the run directory `out`, made by the run), that is one
+// of the run's own files, or that both flags give.
+void check_exports(const Options& o, const std::string& algo, const fs::path& out) {
+  if (!o.export_onnx.empty() && (algo == "simbav2" || algo == "ppo"))
+    throw UsageError("--export-onnx does not apply to --algo " + algo + " (the ONNX exporter " +
+                     (algo == "ppo" ? "has no Gaussian PPO actor" : "has no SimbaV2 actor yet") +
+                     "; --export-safetensors writes its weights)");
+  const auto normal = [](const fs::path& p) { return fs::absolute(p).lexically_normal(); };
+  for (const auto& [flag, file] :
+       {std::pair<const char*, const std::string&>{"--export-onnx", o.export_onnx},
+        {"--export-safetensors", o.export_safetensors}}) {
+    if (file.empty()) continue;
+    const fs::path path(file);
+    std::error_code ec;
+    if (fs::is_directory(path, ec))
+      throw UsageError(std::string(flag) + " " + file + " is a directory; give a file to write");
+    const fs::path parent = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+    if (!fs::is_directory(parent, ec) && normal(parent) != normal(out))
+      throw UsageError(std::string(flag) + " " + file + ": its directory " + parent.string() +
+                       " does not exist");
+    for (const char* own : {kCheckpointFile, kProgressFile, kSummaryFile, kPlasticityFile})
+      if (normal(path) == normal(out / own))
+        throw UsageError(std::string(flag) + " " + file + " is the run's own " + own +
+                         "; give another file");
+  }
+  if (!o.export_onnx.empty() && !o.export_safetensors.empty() &&
+      normal(o.export_onnx) == normal(o.export_safetensors))
+    throw UsageError("--export-onnx and --export-safetensors both give " + o.export_onnx);
+}
+
+template <class Agent, class = void>
+struct HasTemperature : std::false_type {};
+template <class Agent>
+struct HasTemperature<Agent, std::void_t<decltype(std::declval<const Agent&>().temperature())>>
+    : std::true_type {};
+template <class Agent, class = void>
+struct HasCriticEnsemble : std::false_type {};
+template <class Agent>
+struct HasCriticEnsemble<Agent, std::void_t<decltype(std::declval<const Agent&>().num_critics())>>
+    : std::true_type {};
+
+// The agent's tensors in one list: the actor's (actor.*), each critic's (critic<i>.*, the
+// checkpoint's numbering; PPO's one value network critic.*), the temperature (log_alpha, SAC and
+// SimbaV2) and RSNorm's statistics (rsnorm.*). Target networks and optimiser state stay in the
+// checkpoint.
+template <class Agent>
+std::vector<simba::NamedTensor> agent_tensors(const Agent& agent) {
+  std::vector<simba::NamedTensor> all = simba::named_tensors(agent.actor().params());
+  const auto append = [&all](std::vector<simba::NamedTensor> more) {
+    for (simba::NamedTensor& t : more) all.push_back(std::move(t));
+  };
+  if constexpr (HasCriticEnsemble<Agent>::value) {
+    for (int i = 0; i < agent.num_critics(); ++i)
+      append(simba::renamed(simba::named_tensors(agent.critic(i).params()),
+                            {{"critic.", "critic" + std::to_string(i) + "."}}));
+  } else {
+    append(simba::named_tensors(agent.critic().params()));
+  }
+  if constexpr (HasTemperature<Agent>::value) append(simba::named_tensors(agent.temperature()));
+  simba::append_named_tensors(all, agent.rsnorm());
+  return all;
+}
+
+// Writes the exports (each atomically; a file that cannot be written is a WeightsError naming it,
+// status 1, with the run itself saved).
+template <class Agent>
+void write_exports(const Options& o, const Agent& agent) {
+  if (!o.export_onnx.empty()) {
+    if constexpr (std::is_same_v<Agent, simba::Sac<float>> ||
+                  std::is_same_v<Agent, simba::Td3<float>>)
+      simba::save_onnx(o.export_onnx, agent);
+    else
+      throw std::logic_error("--export-onnx: check_exports lets no other agent through");
+    if (!o.quiet) std::printf("exported the policy to %s (ONNX)\n", o.export_onnx.c_str());
+  }
+  if (!o.export_safetensors.empty()) {
+    simba::save_safetensors(o.export_safetensors, agent_tensors(agent));
+    if (!o.quiet)
+      std::printf("exported the weights to %s (safetensors)\n", o.export_safetensors.c_str());
+  }
+}
+
 // The run with an agent of either algorithm.
 template <typename Agent>
 int run(const Options& o, const RunConfig& rc, Agent& agent) {
@@ -913,6 +1027,7 @@ int run(const Options& o, const RunConfig& rc, Agent& agent) {
   const fs::path plasticity = out / kPlasticityFile;
   const fs::path summary = out / kSummaryFile;
 
+  check_exports(o, rc.algo, out);
   const bool continues = !o.resume.empty() && same_directory(out, fs::path(o.resume));
   if (continues && o.overwrite)
     throw UsageError("--overwrite would replace the run that --resume " + o.resume +
@@ -1101,6 +1216,7 @@ int run(const Options& o, const RunConfig& rc, Agent& agent) {
   const double wall = trainer.wall_seconds();
   simba::write_file_atomically(summary.string(),
                                summary_json(rc, agent, last, trainer.env_steps(), wall, lqr));
+  write_exports(o, agent);
   if (!o.quiet)
     std::printf(
         "%s: %lld steps, %lld updates in %.1f s (%.0f steps/s, %.0f updates/s); final "
@@ -1155,6 +1271,7 @@ int run_ppo(const Options& o, const RunConfig& rc) {
   const fs::path checkpoint = out / kCheckpointFile;
   const fs::path progress = out / kProgressFile;
   const fs::path summary = out / kSummaryFile;
+  check_exports(o, rc.algo, out);
   std::optional<simba_examples::RunDirectoryClaim> claim;
   claim_run_directory(claim, out);
   if (!o.overwrite && (exists_or_link(checkpoint) || exists_or_link(progress))) {
@@ -1254,6 +1371,7 @@ int run_ppo(const Options& o, const RunConfig& rc) {
                             ? nlohmann::ordered_json(value == "true")
                             : config_value(key, value);
   simba::write_file_atomically(summary.string(), j.dump(2) + "\n");
+  write_exports(o, agent);
   if (!o.quiet)
     std::printf("%s: %lld steps, %lld updates in %.1f s; final eval %.1f +- %.1f; wrote %s\n",
                 p.env.c_str(), static_cast<long long>(agent.steps()),
