@@ -12,12 +12,15 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "simba/core/checkpoint.hpp"
 #include "simba/core/gemm_bf16.hpp"
+#include "simba/io/onnx.hpp"
+#include "simba/io/safetensors.hpp"
 
 namespace simba_sac_cli_test {
 namespace {
@@ -108,8 +111,9 @@ TEST_F(SimbaSacCli, HelpPrintsTheUsageAndExitsZero) {
   EXPECT_EQ(r.status, 0);
   EXPECT_NE(r.out.find("--resume DIR"), std::string::npos);
   EXPECT_NE(r.out.find("--paper-sizes"), std::string::npos);
-  for (const char* part : {"--overwrite", "--config FILE", "--actor-hidden N", "[1, 8192]",
-                           "[1, 2^28]", "[1, 1024]", "[0, 1024]", "[1, 10000]"})
+  for (const char* part :
+       {"--overwrite", "--config FILE", "--export-onnx FILE", "--export-safetensors FILE",
+        "--actor-hidden N", "[1, 8192]", "[1, 2^28]", "[1, 1024]", "[0, 1024]", "[1, 10000]"})
     EXPECT_TRUE(contains(r.out, part)) << part << " in\n" << r.out;
   EXPECT_EQ(run("-h").out, r.out);
 }
@@ -931,6 +935,127 @@ TEST_F(SimbaSacCli, AnInterruptInALongEvaluationIsActedOnAtOnce) {
   EXPECT_TRUE(contains(slurp(dir_ / "err.txt"), "interrupted at step 0; checkpoint saved"));
   const simba::CheckpointReader checkpoint((dir_ / "run" / "checkpoint.simba").string());
   EXPECT_TRUE(checkpoint.has_section("trainer.state"));
+}
+
+// --- --export-onnx and --export-safetensors (docs/weights.md) ----------------------------------
+
+// The names and shapes of a safetensors file, read back by simba's reader.
+std::map<std::string, std::vector<std::int64_t>> shapes_of(const fs::path& file) {
+  std::map<std::string, std::vector<std::int64_t>> out;
+  for (const simba::NamedTensor& t : simba::load_safetensors(file.string()).tensors)
+    out[t.name] = t.shape;
+  return out;
+}
+
+// The tensors of `file` under "actor." and "rsnorm.", in the file's order.
+std::vector<simba::NamedTensor> policy_tensors(const fs::path& file) {
+  std::vector<simba::NamedTensor> out;
+  for (simba::NamedTensor& t : simba::load_safetensors(file.string()).tensors)
+    if (t.name.rfind("actor.", 0) == 0 || t.name.rfind("rsnorm.", 0) == 0)
+      out.push_back(std::move(t));
+  return out;
+}
+
+using Shape = std::vector<std::int64_t>;
+
+// A SAC run with two critics exports both files at its end; the safetensors file holds the
+// actor's, both critics', the temperature's and RSNorm's tensors under the documented names, and
+// the ONNX file is, byte for byte, the model io/onnx.hpp builds from those actor and RSNorm
+// tensors. A --resume of the finished run with its --steps exports the same model without
+// training further.
+TEST_F(SimbaSacCli, ExportsOnnxAndSafetensorsAtTheEndAndFromAFinishedRun) {
+  const Result r = run(kTiny + " --critics 2 --steps 200 --out " + dir("run") + " --export-onnx " +
+                       dir("run/policy.onnx") + " --export-safetensors " + dir("weights.st"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto shapes = shapes_of(dir_ / "weights.st");
+  const std::map<std::string, Shape> expected = {{"actor.encoder.embed.weight", {8, 3}},
+                                                 {"actor.encoder.block0.fc1.weight", {32, 8}},
+                                                 {"actor.encoder.ln.weight", {8}},
+                                                 {"actor.head.mean.weight", {1, 8}},
+                                                 {"actor.head.log_std.bias", {1}},
+                                                 {"critic0.encoder.embed.weight", {8, 4}},
+                                                 {"critic1.encoder.embed.weight", {8, 4}},
+                                                 {"critic1.encoder.block0.fc2.weight", {8, 32}},
+                                                 {"critic0.head.weight", {1, 8}},
+                                                 {"critic1.head.bias", {1}},
+                                                 {"log_alpha", {1}},
+                                                 {"rsnorm.mean", {3}},
+                                                 {"rsnorm.var", {3}},
+                                                 {"rsnorm.count", {}}};
+  for (const auto& [name, shape] : expected) {
+    ASSERT_TRUE(shapes.count(name)) << name;
+    EXPECT_EQ(shapes.at(name), shape) << name;
+  }
+  // 14 actor tensors, 12 per critic, log_alpha and 3 statistics; nothing else.
+  EXPECT_EQ(shapes.size(), 14u + 2 * 12 + 1 + 3);
+  for (const auto& [name, shape] : shapes) EXPECT_NE(name.rfind("critic.", 0), 0u) << name;
+
+  const std::string onnx = slurp(dir_ / "run" / "policy.onnx");
+  ASSERT_GE(onnx.size(), 2u);
+  EXPECT_EQ(onnx.substr(0, 2), std::string("\x08\x08", 2)) << "ModelProto.ir_version = 8 first";
+  simba::OnnxPolicyLayout layout;  // SimBa, 1 block, tanh-Gaussian head: the preset's actor
+  EXPECT_TRUE(onnx == simba::onnx_policy_bytes(policy_tensors(dir_ / "weights.st"), layout))
+      << "the ONNX model is not the one the exported tensors give";
+
+  // The finished run, resumed at its own --steps: nothing trained, the same model exported.
+  const std::string updates = json_value(slurp(dir_ / "run" / "summary.json"), "updates");
+  const Result again = run(kTiny + " --critics 2 --steps 200 --resume " + dir("run") +
+                           " --export-onnx " + dir("again.onnx"));
+  ASSERT_EQ(again.status, 0) << again.err;
+  EXPECT_EQ(json_value(slurp(dir_ / "run" / "summary.json"), "env_steps"), "200");
+  EXPECT_EQ(json_value(slurp(dir_ / "run" / "summary.json"), "updates"), updates);
+  EXPECT_TRUE(slurp(dir_ / "again.onnx") == onnx) << "the resumed run's policy changed";
+}
+
+// TD3 and DDPG export their deterministic head; the model is the one its tensors give.
+TEST_F(SimbaSacCli, Td3AndDdpgExportTheirDeterministicPolicy) {
+  for (const std::string algo : {"td3", "ddpg"}) {
+    const Result r =
+        run(kTiny + " --algo " + algo + " --steps 200 --out " + dir(algo) + " --export-onnx " +
+            dir(algo + ".onnx") + " --export-safetensors " + dir(algo + ".st"));
+    ASSERT_EQ(r.status, 0) << algo << ": " << r.err;
+    const auto shapes = shapes_of(dir_ / (algo + ".st"));
+    EXPECT_EQ(shapes.at("actor.head.weight"), Shape({1, 8})) << algo;
+    EXPECT_EQ(shapes.count("critic0.head.weight"), 1u) << algo;
+    EXPECT_EQ(shapes.count("critic1.head.weight"), algo == "td3" ? 1u : 0u) << algo;
+    EXPECT_EQ(shapes.count("log_alpha"), 0u) << algo;
+    simba::OnnxPolicyLayout layout;
+    layout.head = simba::OnnxHead::kDeterministicTanh;
+    EXPECT_TRUE(slurp(dir_ / (algo + ".onnx")) ==
+                simba::onnx_policy_bytes(policy_tensors(dir_ / (algo + ".st")), layout))
+        << algo;
+  }
+}
+
+// Exports the run could not make are usage errors (status 2) naming the flag and the path, before
+// anything is written: ONNX of SimbaV2's or PPO's actor, a directory, a missing directory, the
+// run's own files, one file for both, a flag as the file.
+TEST_F(SimbaSacCli, ExportsTheRunCannotMakeAreRefusedBeforeAnythingIsWritten) {
+  fs::create_directories(dir_ / "a_directory");
+  const std::string never = " --steps 200 --out " + dir("never");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--algo simbav2 --export-onnx " + dir("p.onnx"),
+       "--export-onnx does not apply to --algo simbav2"},
+      {"--export-onnx " + dir("a_directory"), "a_directory is a directory"},
+      {"--export-safetensors " + dir("a_directory"), "a_directory is a directory"},
+      {"--export-onnx " + dir("missing/p.onnx"), "missing/p.onnx: its directory"},
+      {"--export-safetensors " + dir("missing/w.st"), "missing/w.st: its directory"},
+      {"--export-onnx " + dir("never/checkpoint.simba"), "is the run's own checkpoint.simba"},
+      {"--export-safetensors " + dir("never/summary.json"), "is the run's own summary.json"},
+      {"--export-onnx " + dir("x") + " --export-safetensors " + dir("x"), "both give"},
+      {"--export-onnx --quiet", "needs a file, got '--quiet'"}};
+  const Result ppo =
+      run("--env pendulum --quiet --algo ppo" + never + " --export-onnx " + dir("p.onnx"));
+  EXPECT_EQ(ppo.status, 2) << ppo.err;
+  EXPECT_TRUE(contains(ppo.err, "--export-onnx does not apply to --algo ppo")) << ppo.err;
+  for (const auto& [args, message] : cases) {
+    const Result r = run(kTiny + never + " " + args);
+    EXPECT_EQ(r.status, 2) << args << ": " << r.err;
+    EXPECT_TRUE(contains(r.err, message)) << args << ": " << r.err;
+    EXPECT_FALSE(fs::exists(dir_ / "never")) << args;
+    EXPECT_FALSE(fs::exists(dir_ / "p.onnx")) << args;
+    EXPECT_FALSE(fs::exists(dir_ / "missing")) << args;
+  }
 }
 
 }  // namespace
