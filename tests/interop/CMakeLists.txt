@@ -41,3 +41,22 @@ add_test(NAME interop_onnx_export COMMAND interop_tests --gtest_filter=OnnxExpor
 set_tests_properties(interop_torch_roundtrip interop_onnx_export PROPERTIES
   FIXTURES_REQUIRED simba_interop_built LABELS "interop;slow" TIMEOUT 600
   SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+
+# The two examples (examples/torch_policy_in_cpp.cpp with torch_policy.py, examples/onnx_serving.cpp
+# with onnx_serve.js), run end to end by examples_test.sh; each compares its outputs with the other
+# side's and fails beyond 1e-5. Built by their own fixture (the examples are outside the default
+# build).
+if(TARGET torch_policy_in_cpp AND TARGET onnx_serving)
+  add_test(NAME interop_examples_build
+    COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target torch_policy_in_cpp onnx_serving
+            --config $<CONFIG> --parallel 2)
+  set_tests_properties(interop_examples_build PROPERTIES
+    FIXTURES_SETUP simba_interop_examples_built LABELS "interop;slow" TIMEOUT 900)
+  add_test(NAME interop_examples
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/examples_test.sh ${PROJECT_SOURCE_DIR}
+            $<TARGET_FILE:torch_policy_in_cpp> $<TARGET_FILE:onnx_serving>
+            ${SIMBA_INTEROP_PYTHON} ${SIMBA_INTEROP_NODE} ${SIMBA_INTEROP_NODE_MODULES})
+  set_tests_properties(interop_examples PROPERTIES
+    FIXTURES_REQUIRED simba_interop_examples_built LABELS "interop;slow" TIMEOUT 600
+    SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+endif()
