@@ -383,8 +383,8 @@ void add_flags(CLI::App& app, Options& o) {
   app.add_flag("--quiet", o.quiet, "no progress output")->check(true_or_false());
   app.add_option("--export-onnx", o.export_onnx,
                  "at the end, also write the policy's deterministic action as an ONNX\nmodel "
-                 "(docs/weights.md#onnx; sac, td3, ddpg); with --resume of a\nfinished run, "
-                 "exports it without training further")
+                 "(docs/weights.md#onnx; sac, td3, ddpg); --resume DIR --steps N at\nthe run's own "
+                 "N exports a finished run without training it")
       ->type_name("FILE")
       ->check(file_path());
   app.add_option("--export-safetensors", o.export_safetensors,
