@@ -27,6 +27,7 @@
 #include "simba/rl/td3.hpp"
 #include "simba/rl/td3_checkpoint.hpp"
 #include "simba/rl/td3_config.hpp"
+#include "simba/rl/td3_losses.hpp"
 #include "simba/rl/trainer.hpp"
 #include "simba/rl/trainer_agent.hpp"
 #include "simba/rl/transition_batch_checks.hpp"

@@ -21,7 +21,9 @@
 #include "simba/rl/deterministic_actor.hpp"
 #include "simba/rl/networks.hpp"
 #include "simba/rl/sac_config.hpp"
+#include "simba/rl/sac_losses.hpp"
 #include "simba/rl/td3_config.hpp"
+#include "simba/rl/td3_losses.hpp"
 #include "simba/rl/transition_batch_checks.hpp"
 
 namespace simba {
@@ -165,21 +167,16 @@ class Td3 {
 
   // Target policy smoothing noise (act_dim x batch): clip(target_noise * N(0, 1), -c, c), drawn
   // column by column from the agent's engine; zero, with no draws, when target_noise is 0.
+  // (simba::sample_target_noise, rl/td3_losses.hpp.)
   void sample_target_noise(Index batch, Matrix<Scalar>& noise) {
     noise.resize(act_dim_, batch);
-    if (config_.target_noise == 0) {
-      noise.setZero();
-      return;
-    }
-    fill_standard_normal(noise, rng_);
-    const auto sigma = static_cast<Scalar>(config_.target_noise);
-    const auto clip = static_cast<Scalar>(config_.target_noise_clip);
-    noise.array() = (sigma * noise.array()).max(-clip).min(clip);
+    simba::sample_target_noise<Scalar>(config_.target_noise, config_.target_noise_clip, rng_,
+                                       noise);
   }
 
-  // sum_i mean((Q_i(s, a) - y)^2), y = r + gamma (1 - terminated) min_i Q_targ_i(s', a'),
-  // a' = clip(pi_targ(s') + target_noise, -1, 1) with the given (already clipped) noise; y is a
-  // constant.
+  // sum_i mean((Q_i(s, a) - y)^2) (mse_critic_loss), y = r + gamma (1 - terminated)
+  // min_i Q_targ_i(s', a') (td_target), a' = clip(pi_targ(s') + target_noise, -1, 1)
+  // (smoothed_target_action) with the given (already clipped) noise; y is a constant.
   double critic_loss(const ConstMatrixRef<Scalar>& obs_n, const ConstMatrixRef<Scalar>& action,
                      const ConstMatrixRef<Scalar>& reward, const ConstMatrixRef<Scalar>& next_n,
                      const ConstMatrixRef<Scalar>& terminated,
@@ -187,43 +184,37 @@ class Td3 {
     const Index batch = obs_n.cols();
     critic_in_.resize(obs_dim_ + act_dim_, batch);
     critic_in_.topRows(obs_dim_) = next_n;
-    critic_in_.bottomRows(act_dim_).array() =
-        (target_actor_.infer(next_n).array() + target_noise.array()).max(Scalar(-1)).min(Scalar(1));
+    smoothed_target_action<Scalar>(target_actor_.infer(next_n), target_noise,
+                                   critic_in_.bottomRows(act_dim_));
     min_q_ = targets_[0]->infer(critic_in_);
     for (std::size_t i = 1; i < targets_.size(); ++i)
       min_q_ = min_q_.cwiseMin(targets_[i]->infer(critic_in_));
-    const auto gamma = static_cast<Scalar>(*config_.gamma);
-    target_.resize(1, batch);
-    target_.array() = reward.array() + gamma * (Scalar(1) - terminated.array()) * min_q_.array();
+    td_target<Scalar>(reward, terminated, min_q_, static_cast<Scalar>(*config_.gamma), target_);
 
     critic_in_.topRows(obs_dim_) = obs_n;
     critic_in_.bottomRows(act_dim_) = action;
     q_.resize(static_cast<Index>(critics_.size()), batch);
     double loss = 0;
-    const Scalar two_over_b = Scalar(2) / static_cast<Scalar>(batch);
     for (std::size_t i = 0; i < critics_.size(); ++i) {
-      const auto row = static_cast<Index>(i);
-      q_.row(row) = critics_[i]->forward(critic_in_);
-      loss +=
-          static_cast<double>((q_.row(row) - target_).squaredNorm()) / static_cast<double>(batch);
-      if (accumulate) {
-        d_q_ = two_over_b * (q_.row(row) - target_);
-        critics_[i]->backward(d_q_);
-      }
+      // The critic's own (contiguous) output: a row of q_ would bind to a copy.
+      const Matrix<Scalar>& q = critics_[i]->forward(critic_in_);
+      q_.row(static_cast<Index>(i)) = q;
+      loss += mse_critic_loss<Scalar>(q, target_, accumulate ? &d_q_ : nullptr);
+      if (accumulate) critics_[i]->backward(d_q_);
     }
     return loss;
   }
 
-  // -mean Q_1(s, pi(s)) (TD3 and DDPG both use the first critic).
+  // -mean Q_1(s, pi(s)) (deterministic_actor_loss; TD3 and DDPG both use the first critic).
   double actor_loss(const ConstMatrixRef<Scalar>& obs_n, bool accumulate) {
     const Index batch = obs_n.cols();
     const Matrix<Scalar>& a = actor_.forward(obs_n);
     critic_in_.resize(obs_dim_ + act_dim_, batch);
     critic_in_.topRows(obs_dim_) = obs_n;
     critic_in_.bottomRows(act_dim_) = a;
-    const Scalar loss = -critics_[0]->forward(critic_in_).mean();
+    const Scalar loss = deterministic_actor_loss<Scalar>(critics_[0]->forward(critic_in_),
+                                                         accumulate ? &d_q_ : nullptr);
     if (accumulate) {
-      d_q_.setConstant(1, batch, Scalar(-1) / static_cast<Scalar>(batch));
       d_action_ = critics_[0]->backward(d_q_, GradMode::kInputOnly).bottomRows(act_dim_);
       actor_.backward(d_action_);
     }
