@@ -7,6 +7,7 @@
 #pragma once
 
 #include "simba/rl/agent_checkpoint.hpp"
+#include "simba/rl/c51_losses.hpp"
 #include "simba/rl/deterministic_actor.hpp"
 #include "simba/rl/evaluate.hpp"
 #include "simba/rl/gae.hpp"

@@ -4,6 +4,7 @@
 // includes it. A test (simba_umbrella_includes_all_headers) fails when a header of v2/ is missing.
 #pragma once
 
+#include "simba/v2/categorical_cross_entropy.hpp"
 #include "simba/v2/categorical_projection.hpp"
 #include "simba/v2/hyper_categorical_value_head.hpp"
 #include "simba/v2/hyper_dense.hpp"

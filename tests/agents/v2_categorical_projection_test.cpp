@@ -5,6 +5,7 @@
 #include <string>
 
 #include "simba/core/random.hpp"
+#include "simba/v2/categorical_cross_entropy.hpp"
 #include "simba/v2/categorical_projection.hpp"
 
 namespace simba {

@@ -12,7 +12,9 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
+#include "simba/rl/c51_losses.hpp"
 #include "simba/rl/simbav2_sac.hpp"
 #include "simba/v2/simbav2_networks.hpp"
 
@@ -99,6 +101,10 @@ class Report {
   void compare(const std::string& quantity, const Eigen::MatrixXd& actual,
                const std::string& expected) {
     add(quantity, v2_torch_agreement_test::compare(actual, fx(expected), expected));
+  }
+  void compare(const std::string& quantity, const Eigen::MatrixXd& actual,
+               const Eigen::MatrixXd& expected, const std::string& what) {
+    add(quantity, v2_torch_agreement_test::compare(actual, expected, what));
   }
   ~Report() {
     for (const auto& [q, w] : worst_)
@@ -205,6 +211,58 @@ TEST(V2TorchAgreement, FullCriticLossAndGradients) {
   const Eigen::MatrixXd& q0 = fx("loss.target_q0");
   const Eigen::MatrixXd& q1 = fx("loss.target_q1");
   EXPECT_TRUE((q1.array() < q0.array()).any() && (q0.array() < q1.array()).any());
+}
+
+// The same loss from the free functions a user's own update would call (rl/c51_losses.hpp), on
+// networks holding the fixture's weights: the lower-target choice over the two target critics
+// (fold_lower_categorical), the projection (project_categorical), the cross-entropy on each
+// critic's logits (categorical_cross_entropy_logits) and its gradient through the critic.
+TEST(V2TorchAgreement, C51FunctionsReproduceTheCriticLoss) {
+  Rng rng(3);
+  SimbaV2Actor<double> actor(kObs, kAct, kActorConfig, rng);
+  load(actor.params(), "actor");
+  std::vector<SimbaV2Critic<double>> critics, targets;
+  for (int i = 0; i < 2; ++i) {
+    critics.emplace_back(kObs + kAct, kCriticConfig, rng);
+    targets.emplace_back(kObs + kAct, kCriticConfig, rng);
+    load(critics.back().params(), "critic" + std::to_string(i));
+    load(targets.back().params(), "target" + std::to_string(i));
+    critics.back().params().zero_grad();
+  }
+  const double alpha = std::exp(fx("log_alpha")(0, 0));
+  const Index batch = fx("obs").cols();
+  Eigen::MatrixXd in(kObs + kAct, batch);
+  in.topRows(kObs) = fx("next_obs");
+  in.bottomRows(kAct) = actor.forward(fx("next_obs"), fx("next_noise"));
+  Eigen::MatrixXd min_q, lower;
+  Eigen::Matrix<int, 1, Eigen::Dynamic> argmin;
+  for (int i = 0; i < 2; ++i) {
+    targets[static_cast<std::size_t>(i)].forward(in);
+    fold_lower_categorical<double>(targets[static_cast<std::size_t>(i)].q(),
+                                   targets[static_cast<std::size_t>(i)].probs(), i, min_q, argmin,
+                                   lower);
+  }
+  const Eigen::MatrixXd entropy = alpha * actor.log_prob();
+  Eigen::MatrixXd projected(critics[0].atoms(), batch);
+  project_categorical<double>(CategoricalSupport{}, lower, fx("reward"), fx("terminated"), entropy,
+                              fx("gamma")(0, 0), projected);
+  Report report;
+  report.compare("lower target Q", min_q,
+                 fx("loss.target_q0").cwiseMin(fx("loss.target_q1")).eval(), "min target Q");
+  report.compare("projected target distribution", projected, "loss.projected");
+  in.topRows(kObs) = fx("obs");
+  in.bottomRows(kAct) = fx("action");
+  double loss = 0;
+  Eigen::MatrixXd log_p, p, d_logits;
+  for (int i = 0; i < 2; ++i) {
+    auto& c = critics[static_cast<std::size_t>(i)];
+    c.forward(in);
+    loss += categorical_cross_entropy_logits<double>(projected, c.logits(), log_p, p, &d_logits);
+    c.encoder().backward(c.head().branch().backward(d_logits));
+    compare_grads(report, "critic loss parameter gradients", c.params(),
+                  "loss.grad" + std::to_string(i) + "/");
+  }
+  report.compare("critic loss (CE1 + CE2)", Eigen::MatrixXd::Constant(1, 1, loss), "loss.value");
 }
 
 }  // namespace

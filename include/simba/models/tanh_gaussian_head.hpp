@@ -55,6 +55,9 @@ class TanhGaussianHead {
   const Matrix<Scalar>& log_prob() const { return cache_.log_prob; }
   const Matrix<Scalar>& mean() const { return mean_; }
   const Matrix<Scalar>& log_std() const { return cache_.log_std; }
+  // The log-std layer's raw output r (A x B) of the last forward, before it is bounded into
+  // log_std = -10 + 6 (1 + tanh(r)); mean() is the Gaussian's mean before tanh.
+  const Matrix<Scalar>& raw_log_std() const { return raw_log_std_; }
 
   // tanh(mean): the evaluation action. No cache.
   Matrix<Scalar> deterministic(const ConstMatrixRef<Scalar>& z) const;
@@ -91,7 +94,7 @@ class TanhGaussianHead {
   Linear<Scalar> mean_layer_, log_std_layer_;
   Cache cache_;
   Cache inference_;  // infer_*(): the same quantities, kept apart from forward's
-  Matrix<Scalar> mean_, noise_, d_mean_, d_raw_, input_grad_;
+  Matrix<Scalar> mean_, raw_log_std_, noise_, d_mean_, d_raw_, input_grad_;
 };
 
 template <typename Scalar>
@@ -106,7 +109,8 @@ const Matrix<Scalar>& TanhGaussianHead<Scalar>::forward(const ConstMatrixRef<Sca
   require_inputs(z, noise);
   mean_ = mean_layer_.forward(z);
   noise_ = noise;
-  squash(mean_, log_std_layer_.forward(z), noise_, cache_);
+  raw_log_std_ = log_std_layer_.forward(z);
+  squash(mean_, raw_log_std_, noise_, cache_);
   return cache_.action;
 }
 

@@ -82,6 +82,12 @@ class PolicyNetwork {
   Index action_dim() const { return head_.action_dim(); }
   ParameterStore<Scalar>& params() { return store_; }
   const ParameterStore<Scalar>& params() const { return store_; }
+  // The layers, for their parameters and the head's raw outputs of the last forward (for
+  // TanhGaussianHead: mean() before tanh, raw_log_std() before its bounding).
+  Encoder<Scalar>& encoder() { return *encoder_; }
+  const Encoder<Scalar>& encoder() const { return *encoder_; }
+  Head& head() { return head_; }
+  const Head& head() const { return head_; }
 
  protected:
   // Built and allocated, parameters zero.

@@ -20,10 +20,11 @@
 #include "simba/core/types.hpp"
 #include "simba/layers/running_norm.hpp"
 #include "simba/optim/adamw.hpp"
+#include "simba/rl/c51_losses.hpp"
 #include "simba/rl/sac_config.hpp"
+#include "simba/rl/sac_losses.hpp"
 #include "simba/rl/simbav2_sac_config.hpp"
 #include "simba/rl/transition_batch_checks.hpp"
-#include "simba/v2/categorical_projection.hpp"
 #include "simba/v2/reward_scaler.hpp"
 #include "simba/v2/simbav2_networks.hpp"
 
@@ -268,9 +269,9 @@ class SimbaV2Sac {
                                                static_cast<Scalar>(config_.tau));
   }
 
-  // mean(alpha * log pi(a~|s) - Q(s, a~)), Q the expected value of the online critic (the lower
-  // of two), a~ the actor's sample with `noise`. With `accumulate`, adds the gradient into the
-  // actor's gradients only (the critics' are untouched).
+  // mean(alpha * log pi(a~|s) - Q(s, a~)) (SAC's actor loss), Q the expected value of the online
+  // critic (the lower of two: fold_lower), a~ the actor's sample with `noise`. With `accumulate`,
+  // adds the gradient into the actor's gradients only (the critics' are untouched).
   double actor_loss(const ConstMatrixRef<Scalar>& obs_n, const ConstMatrixRef<Scalar>& noise,
                     bool accumulate) {
     const Index batch = obs_n.cols();
@@ -278,7 +279,12 @@ class SimbaV2Sac {
     critic_in_.resize(obs_dim_ + act_dim_, batch);
     critic_in_.topRows(obs_dim_) = obs_n;
     critic_in_.bottomRows(act_dim_) = a;
-    lower_q(critics_, critic_in_);
+    for (std::size_t i = 0; i < critics_.size(); ++i) {
+      critics_[i]->forward(critic_in_);
+      fold_lower<Scalar>(critics_[i]->q(), static_cast<int>(i), min_q_, argmin_);
+    }
+    // sac_actor_loss's value and gradients, written out: its mean over a Ref is summed in order,
+    // this one over the Matrix vectorised, and the logged loss keeps the latter's rounding.
     const auto alpha_s = static_cast<Scalar>(alpha());
     const Scalar loss = (alpha_s * actor_.log_prob() - min_q_).mean();
     if (accumulate) {
@@ -298,22 +304,23 @@ class SimbaV2Sac {
     return static_cast<double>(loss);
   }
 
-  // alpha * (H - H_target); its gradient wrt log_alpha is the same value.
+  // alpha * (H - H_target) (sac_temperature_loss); its gradient wrt log_alpha is the same value.
   double temperature_loss(double entropy, bool accumulate) {
-    const double a = alpha();
-    const double diff = entropy - target_entropy();
-    if (accumulate) temperature_.grads()(0) += static_cast<Scalar>(a * diff);
-    return a * diff;
+    double d_log_alpha = 0;
+    const double loss = sac_temperature_loss(alpha(), entropy, target_entropy(), &d_log_alpha);
+    if (accumulate) temperature_.grads()(0) += static_cast<Scalar>(d_log_alpha);
+    return loss;
   }
 
-  // sum_i CE(projected target, log-softmax of critic i at (s, a)). The target: a' = the actor's
-  // sample at s' with `next_noise`; per sample the target critic with the lower expected Q at
-  // (s', a') (ties: the first) gives the probabilities p, projected with the atoms
+  // sum_i CE(projected target, log-softmax of critic i at (s, a)) (categorical_cross_entropy).
+  // The target: a' = the actor's sample at s' with `next_noise`; per sample the target critic
+  // with the lower expected Q at (s', a') (ties: the first; fold_lower_categorical) gives the
+  // probabilities p, projected with the atoms
   // clip(r + gamma (1 - terminated) (z - alpha log pi(a'|s')), v_min, v_max)
-  // (project_categorical). With `accumulate`, adds the gradients into the critics' gradients.
-  // Before projecting, std::domain_error ("SimbaV2Sac::critic_loss: ...") naming the cause and the
-  // sample when the entropy term, a scaled reward or the chosen target probabilities are not
-  // finite; the critics are then unchanged.
+  // (project_categorical); rl/c51_losses.hpp lists the steps. With `accumulate`, adds the gradients
+  // into the critics' gradients. Before projecting, std::domain_error ("SimbaV2Sac::critic_loss:
+  // ...") naming the cause and the sample when the entropy term, a scaled reward or the chosen
+  // target probabilities are not finite; the critics are then unchanged.
   double critic_loss(const ConstMatrixRef<Scalar>& obs_n, const ConstMatrixRef<Scalar>& action,
                      const ConstMatrixRef<Scalar>& reward_scaled,
                      const ConstMatrixRef<Scalar>& next_n, const ConstMatrixRef<Scalar>& terminated,
@@ -326,10 +333,12 @@ class SimbaV2Sac {
     critic_in_.resize(obs_dim_ + act_dim_, batch);
     critic_in_.topRows(obs_dim_) = next_n;
     critic_in_.bottomRows(act_dim_) = next_a;
-    lower_q(targets_, critic_in_);
-    target_probs_.resize(atoms, batch);
-    for (Index j = 0; j < batch; ++j)
-      target_probs_.col(j) = targets_[static_cast<std::size_t>(argmin_(0, j))]->probs().col(j);
+    for (std::size_t i = 0; i < targets_.size(); ++i) {
+      CriticNet& target = *targets_[i];
+      target.forward(critic_in_);
+      fold_lower_categorical<Scalar>(target.q(), target.probs(), static_cast<int>(i), min_q_,
+                                     argmin_, target_probs_);
+    }
     check_target_inputs(reward_scaled, alpha_s);
     projected_.resize(atoms, batch);
     project_categorical<Scalar>(config_.support, target_probs_, reward_scaled, terminated,
@@ -338,11 +347,11 @@ class SimbaV2Sac {
     critic_in_.topRows(obs_dim_) = obs_n;
     critic_in_.bottomRows(act_dim_) = action;
     double loss = 0, q_sum = 0;
-    d_log_p_ = projected_ * (Scalar(-1) / static_cast<Scalar>(batch));
     zero_q_.setZero(1, batch);
     for (auto& c : critics_) {
       const Matrix<Scalar>& log_p = c->forward(critic_in_);
-      loss += categorical_cross_entropy<Scalar>(projected_, log_p);
+      loss +=
+          categorical_cross_entropy<Scalar>(projected_, log_p, accumulate ? &d_log_p_ : nullptr);
       q_sum += static_cast<double>(c->q().sum());
       if (accumulate) c->backward(d_log_p_, zero_q_);
     }
@@ -509,24 +518,6 @@ class SimbaV2Sac {
       if (!target_probs_.col(j).allFinite())
         fail("the target critic's probabilities for sample " + std::to_string(j) +
              " are not finite (its parameters are not)");
-  }
-
-  // Forward of every network on x; min_q_ (1 x B) the lowest expected Q, argmin_ which network
-  // (ties: the first). Each network keeps its own caches (probs(), backward).
-  void lower_q(std::vector<std::unique_ptr<CriticNet>>& nets, const Matrix<Scalar>& x) {
-    const Index batch = x.cols();
-    nets[0]->forward(x);
-    min_q_ = nets[0]->q();
-    argmin_.setZero(1, batch);
-    for (std::size_t i = 1; i < nets.size(); ++i) {
-      nets[i]->forward(x);
-      const Matrix<Scalar>& q = nets[i]->q();
-      for (Index j = 0; j < batch; ++j)
-        if (q(0, j) < min_q_(0, j)) {
-          min_q_(0, j) = q(0, j);
-          argmin_(0, j) = static_cast<int>(i);
-        }
-    }
   }
 
   SimbaV2SacConfig config_;

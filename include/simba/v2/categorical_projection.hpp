@@ -100,18 +100,4 @@ void project_categorical(const CategoricalSupport& support,
   }
 }
 
-// The cross-entropy -mean_j sum_i target(i, j) * log_probs(i, j) of SimbaV2's critic loss.
-template <typename Scalar>
-double categorical_cross_entropy(const ConstMatrixRef<Scalar>& target,
-                                 const ConstMatrixRef<Scalar>& log_probs) {
-  require_shape("categorical_cross_entropy", "log-probabilities", log_probs, target.rows(),
-                target.cols());
-  require(target.cols() > 0, "categorical_cross_entropy", "empty batch");
-  double total = 0;
-  for (Index j = 0; j < target.cols(); ++j)
-    for (Index i = 0; i < target.rows(); ++i)
-      total -= static_cast<double>(target(i, j)) * static_cast<double>(log_probs(i, j));
-  return total / static_cast<double>(target.cols());
-}
-
 }  // namespace simba

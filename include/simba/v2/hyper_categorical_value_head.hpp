@@ -11,6 +11,7 @@
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
 #include "simba/layers/layer.hpp"
+#include "simba/v2/categorical_cross_entropy.hpp"
 #include "simba/v2/hyper_head_branch.hpp"
 
 namespace simba {
@@ -64,6 +65,12 @@ class HyperCategoricalValueHead {
   }
 
   const Matrix<Scalar>& log_probs() const { return log_probs_; }
+  // The logits (atoms x B) of the last forward, before the log-softmax.
+  const Matrix<Scalar>& logits() const { return branch_.output(); }
+  // The output branch (`<name>.w1.weight`, `<name>.scaler.value`, `<name>.w2.weight`,
+  // `<name>.bias`).
+  HyperHeadBranch<Scalar>& branch() { return branch_; }
+  const HyperHeadBranch<Scalar>& branch() const { return branch_; }
   const Matrix<Scalar>& probs() const { return probs_; }
   const Matrix<Scalar>& q() const { return q_; }
 
@@ -133,24 +140,16 @@ class HyperCategoricalValueHead {
 
   // d_logits_ holds the gradient wrt log_p; turns it into the one wrt the logits and goes on.
   const Matrix<Scalar>& backward_logits(GradMode mode) {
-    for (Index j = 0; j < d_logits_.cols(); ++j) {
-      const Scalar total = d_logits_.col(j).sum();
-      d_logits_.col(j) -= total * probs_.col(j);
-    }
+    log_softmax_backward<Scalar>(probs_, d_logits_);
     return branch_.backward(d_logits_, mode);
   }
 
-  // The head's maths, shared by forward, the predicts and infer; outputs sized by the caller. Per
-  // column, log_p = logits - (m + log(sum exp(logits - m))), m the column's maximum.
+  // The head's maths, shared by forward, the predicts and infer; outputs sized by the caller:
+  // log_p and p by log_softmax_columns, then Q per column.
   void distribution(const Matrix<Scalar>& logits, Matrix<Scalar>& log_p, Matrix<Scalar>& p,
                     Matrix<Scalar>& q) const {
-    for (Index j = 0; j < logits.cols(); ++j) {
-      const Scalar m = logits.col(j).maxCoeff();
-      const Scalar lse = m + std::log((logits.col(j).array() - m).exp().sum());
-      log_p.col(j) = logits.col(j).array() - lse;
-      p.col(j) = log_p.col(j).array().exp().matrix();
-      q(0, j) = p.col(j).dot(support_);
-    }
+    log_softmax_columns<Scalar>(logits, log_p, p);
+    for (Index j = 0; j < logits.cols(); ++j) q(0, j) = p.col(j).dot(support_);
   }
 
   std::string name_;

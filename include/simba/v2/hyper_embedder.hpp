@@ -54,8 +54,11 @@ class HyperEmbedder {
   }
   void project() { dense_.project(); }
 
+  // The sub-layers, whose parameters are `<name>.dense.weight` and `<name>.scaler.value`.
   HyperDense<Scalar>& dense() { return dense_; }
+  const HyperDense<Scalar>& dense() const { return dense_; }
   Scaler<Scalar>& scaler() { return scaler_; }
+  const Scaler<Scalar>& scaler() const { return scaler_; }
 
   // Fused (evaluate()): the product goes straight to gemm; the input's normalisation is done in
   // place, and the scaler and the output's normalisation are one pass per column. The sublayers'

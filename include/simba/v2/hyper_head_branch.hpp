@@ -53,8 +53,19 @@ class HyperHeadBranch {
     w2_.project();
   }
 
+  // The sub-layers and the bias, whose parameters are `<name>.w1.weight`, `<name>.scaler.value`,
+  // `<name>.w2.weight` and `<name>.bias`.
+  HyperDense<Scalar>& w1() { return w1_; }
+  const HyperDense<Scalar>& w1() const { return w1_; }
+  Scaler<Scalar>& scaler() { return scaler_; }
+  const Scaler<Scalar>& scaler() const { return scaler_; }
+  HyperDense<Scalar>& w2() { return w2_; }
+  const HyperDense<Scalar>& w2() const { return w2_; }
   MatrixMap<Scalar> bias() { return bias_.value(); }
   ConstMatrixMap<Scalar> bias() const { return bias_.value(); }
+
+  // The last forward()'s output y (output_dim x B), forward's own buffer.
+  const Matrix<Scalar>& output() const { return output_; }
 
   // Fused (evaluate()): the products go straight to gemm (no copies of their inputs), the scaler
   // is done in place on W1's output and the bias is added into W2's. The sublayers' expressions

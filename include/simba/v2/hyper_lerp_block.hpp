@@ -57,6 +57,17 @@ class HyperLerpBlock {
   Index hidden_dim() const { return hidden_; }
   const std::string& name() const { return name_; }
 
+  // The sub-layers, whose parameters are `<name>.fc1.weight`, `<name>.scaler.value`,
+  // `<name>.fc2.weight` and `<name>.alpha.value` (the LERP's rate a).
+  HyperDense<Scalar>& fc1() { return fc1_; }
+  const HyperDense<Scalar>& fc1() const { return fc1_; }
+  Scaler<Scalar>& scaler() { return scaler_; }
+  const Scaler<Scalar>& scaler() const { return scaler_; }
+  HyperDense<Scalar>& fc2() { return fc2_; }
+  const HyperDense<Scalar>& fc2() const { return fc2_; }
+  Scaler<Scalar>& alpha() { return alpha_; }
+  const Scaler<Scalar>& alpha() const { return alpha_; }
+
   void reset_parameters(Rng& rng) {
     fc1_.reset_parameters(rng);
     scaler_.reset_parameters(rng);

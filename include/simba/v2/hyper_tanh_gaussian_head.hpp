@@ -68,6 +68,14 @@ class HyperTanhGaussianHead {
   const Matrix<Scalar>& log_prob() const { return cache_.log_prob; }
   const Matrix<Scalar>& mean() const { return mean_; }
   const Matrix<Scalar>& log_std() const { return cache_.log_std; }
+  // The log-std branch's raw output r (A x B) of the last forward, before it is bounded into
+  // log_std = min + (max - min) (1 + tanh(r)) / 2; mean() is the Gaussian's mean before tanh.
+  const Matrix<Scalar>& raw_log_std() const { return log_std_branch_.output(); }
+  // The two branches (`<name>.mean.*`, `<name>.log_std.*`).
+  HyperHeadBranch<Scalar>& mean_branch() { return mean_branch_; }
+  const HyperHeadBranch<Scalar>& mean_branch() const { return mean_branch_; }
+  HyperHeadBranch<Scalar>& log_std_branch() { return log_std_branch_; }
+  const HyperHeadBranch<Scalar>& log_std_branch() const { return log_std_branch_; }
   // The kept pre-tanh sample x of the last forward.
   const Matrix<Scalar>& pre_tanh() const { return cache_.pre_tanh; }
 

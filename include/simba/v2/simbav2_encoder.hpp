@@ -43,6 +43,15 @@ class SimbaV2Encoder final : public Encoder<Scalar> {
   Index output_dim() const override { return embed_.output_dim(); }
   Index num_blocks() const { return static_cast<Index>(blocks_.size()); }
 
+  // The sub-layers: the embedder (`<name>.embed.*`) and block i (`<name>.block<i>.*`, i in
+  // [0, num_blocks()); std::out_of_range otherwise).
+  HyperEmbedder<Scalar>& embed() { return embed_; }
+  const HyperEmbedder<Scalar>& embed() const { return embed_; }
+  HyperLerpBlock<Scalar>& block(Index i) { return blocks_.at(static_cast<std::size_t>(i)); }
+  const HyperLerpBlock<Scalar>& block(Index i) const {
+    return blocks_.at(static_cast<std::size_t>(i));
+  }
+
   void reset_parameters(Rng& rng) override {
     embed_.reset_parameters(rng);
     for (auto& b : blocks_) b.reset_parameters(rng);

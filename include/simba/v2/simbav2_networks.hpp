@@ -174,6 +174,8 @@ class SimbaV2Critic {
   }
   const Matrix<Scalar>& probs() const { return head_.probs(); }
   const Matrix<Scalar>& q() const { return head_.q(); }
+  // The last forward's logits (atoms x B), before the log-softmax.
+  const Matrix<Scalar>& logits() const { return head_.logits(); }
 
   // Returns dL/d(obs_action) for a loss with gradients wrt the last forward's log-probabilities
   // (the cross-entropy's: -target / B) and Q (the actor's); adds parameter gradients unless
