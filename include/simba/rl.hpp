@@ -16,6 +16,7 @@
 #include "simba/rl/ppo_actor.hpp"
 #include "simba/rl/ppo_checkpoint.hpp"
 #include "simba/rl/ppo_config.hpp"
+#include "simba/rl/ppo_losses.hpp"
 #include "simba/rl/replay_buffer.hpp"
 #include "simba/rl/replay_checkpoint.hpp"
 #include "simba/rl/sac.hpp"

@@ -20,6 +20,7 @@
 #include "simba/rl/networks.hpp"
 #include "simba/rl/ppo_actor.hpp"
 #include "simba/rl/ppo_config.hpp"
+#include "simba/rl/ppo_losses.hpp"
 #include "simba/rl/sac_config.hpp"
 #include "simba/rl/vector_env.hpp"
 
@@ -382,7 +383,6 @@ class Ppo {
     require_shape(where, "old_value", old_value, 1, b);
     reserve_loss_buffers(b);
     const Scalar half_log_2pi = Scalar(0.5 * std::log(2.0 * 3.14159265358979323846));
-    const Scalar inv_b = Scalar(1) / static_cast<Scalar>(b);
     PpoLosses out;
 
     // Policy.
@@ -392,47 +392,27 @@ class Ppo {
     const Scalar log_std_sum = actor_.log_std().sum();
     logp_ = (Scalar(-0.5) * u_.array().square()).matrix().colwise().sum();
     logp_.array() -= log_std_sum + static_cast<Scalar>(act_dim_) * half_log_2pi;
-    norm_adv_ = advantage;
-    if (config_.normalize_advantage && b > 1) {
-      const Scalar mu = norm_adv_.mean();
-      const Scalar var = (norm_adv_.array() - mu).square().sum() / static_cast<Scalar>(b - 1);
-      norm_adv_.array() = (norm_adv_.array() - mu) / (std::sqrt(var) + Scalar(1e-8));
-    }
-    const auto lo = static_cast<Scalar>(1.0 - config_.clip_range);
-    const auto hi = static_cast<Scalar>(1.0 + config_.clip_range);
-    double surrogate = 0, kl = 0;
-    Index clipped = 0;
-    for (Index j = 0; j < b; ++j) {
-      const Scalar log_ratio = logp_(0, j) - old_log_prob(0, j);
-      const Scalar ratio = std::exp(log_ratio);
-      const Scalar a = norm_adv_(0, j);
-      const Scalar s1 = ratio * a, s2 = std::min(std::max(ratio, lo), hi) * a;
-      surrogate += static_cast<double>(std::min(s1, s2));
-      d_logp_(0, j) = s1 <= s2 ? -a * ratio * inv_b : Scalar(0);
-      if (ratio < lo || ratio > hi) ++clipped;
-      kl += static_cast<double>((ratio - Scalar(1)) - log_ratio);
-    }
+    if (config_.normalize_advantage)
+      normalize_advantages<Scalar>(advantage, norm_adv_);
+    else
+      norm_adv_ = advantage;
+    const PpoSurrogate surrogate =
+        ppo_clipped_surrogate<Scalar>(logp_, old_log_prob, norm_adv_, config_.clip_range, &d_logp_);
     const double entropy =
         static_cast<double>(log_std_sum) +
         static_cast<double>(act_dim_) * (0.5 + static_cast<double>(half_log_2pi));
-    out.policy_loss = -surrogate / static_cast<double>(b);
-    // The mean's bound loss (ppo_config.hpp), kept with the policy loss.
-    const auto bound_coef = static_cast<Scalar>(config_.mean_bound_coef);
-    if (config_.mean_bound_coef > 0) {
-      const auto excess = (mean.array().abs() - Scalar(1)).max(Scalar(0));
-      out.policy_loss +=
-          static_cast<double>(bound_coef * excess.square().sum()) / static_cast<double>(b);
-    }
+    out.policy_loss = surrogate.loss;
     out.entropy = entropy;
-    out.clip_fraction = static_cast<double>(clipped) / static_cast<double>(b);
-    out.approx_kl = kl / static_cast<double>(b);
-    if (accumulate) {
-      // dlogp/dmean = u / std, dlogp/dlog_std = u^2 - 1, dH/dlog_std = 1.
+    out.clip_fraction = surrogate.clip_fraction;
+    out.approx_kl = surrogate.approx_kl;
+    if (accumulate)  // dlogp/dmean = u / std, dlogp/dlog_std = u^2 - 1, dH/dlog_std = 1.
       d_mean_.array() =
           (u_.array().rowwise() * d_logp_.row(0).array()).colwise() * inv_std_.array();
-      if (config_.mean_bound_coef > 0)
-        d_mean_.array() += Scalar(2) * bound_coef * inv_b *
-                           (mean.array().abs() - Scalar(1)).max(Scalar(0)) * mean.array().sign();
+    // The mean's bound loss (ppo_config.hpp), kept with the policy loss; its gradient is added.
+    if (config_.mean_bound_coef > 0)
+      out.policy_loss +=
+          mean_bound_loss<Scalar>(mean, config_.mean_bound_coef, accumulate ? &d_mean_ : nullptr);
+    if (accumulate) {
       d_log_std_ = ((u_.array().square() - Scalar(1)).rowwise() * d_logp_.row(0).array())
                        .matrix()
                        .rowwise()
@@ -443,24 +423,7 @@ class Ppo {
 
     // Value.
     const Matrix<Scalar>& v = critic_.forward(obs_n);
-    const auto c = static_cast<Scalar>(config_.value_clip);
-    double value_loss = 0;
-    for (Index j = 0; j < b; ++j) {
-      const Scalar e1 = v(0, j) - returns(0, j);
-      Scalar grad = e1;
-      Scalar sq = e1 * e1;
-      if (config_.value_clip > 0) {
-        const Scalar dv = v(0, j) - old_value(0, j);
-        const Scalar e2 = old_value(0, j) + std::min(std::max(dv, -c), c) - returns(0, j);
-        if (e2 * e2 > sq) {
-          sq = e2 * e2;
-          grad = (dv > -c && dv < c) ? e2 : Scalar(0);
-        }
-      }
-      value_loss += static_cast<double>(sq);
-      d_v_(0, j) = grad * inv_b;
-    }
-    out.value_loss = 0.5 * value_loss / static_cast<double>(b);
+    out.value_loss = ppo_value_loss<Scalar>(v, returns, old_value, config_.value_clip, &d_v_);
     if (accumulate) critic_.backward(d_v_);
     return out;
   }
