@@ -7,6 +7,7 @@
 #pragma once
 
 #include "simba/rl/agent_checkpoint.hpp"
+#include "simba/rl/c51_losses.hpp"
 #include "simba/rl/deterministic_actor.hpp"
 #include "simba/rl/evaluate.hpp"
 #include "simba/rl/gae.hpp"
@@ -16,6 +17,7 @@
 #include "simba/rl/ppo_actor.hpp"
 #include "simba/rl/ppo_checkpoint.hpp"
 #include "simba/rl/ppo_config.hpp"
+#include "simba/rl/ppo_losses.hpp"
 #include "simba/rl/replay_buffer.hpp"
 #include "simba/rl/replay_checkpoint.hpp"
 #include "simba/rl/sac.hpp"
@@ -28,6 +30,7 @@
 #include "simba/rl/td3.hpp"
 #include "simba/rl/td3_checkpoint.hpp"
 #include "simba/rl/td3_config.hpp"
+#include "simba/rl/td3_losses.hpp"
 #include "simba/rl/trainer.hpp"
 #include "simba/rl/trainer_agent.hpp"
 #include "simba/rl/transition_batch_checks.hpp"
