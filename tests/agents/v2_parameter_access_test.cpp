@@ -74,7 +74,7 @@ void walk(Coverage& c, const HyperHeadBranch<double>& branch) {
 
 TEST(V2ParameterAccess, EveryCriticParameterIsReachedThroughItsSubLayer) {
   Rng rng(1);
-  SimbaV2Critic<double> critic(5, {8, 2, 4}, rng);
+  SimbaV2Critic<double> critic(3, 2, {8, 2, 4}, rng);
   Coverage c(critic.params());
   walk(c, critic.encoder());
   walk(c, critic.head().branch());
@@ -95,7 +95,7 @@ TEST(V2ParameterAccess, EveryActorParameterIsReachedThroughItsSubLayer) {
 // bit.
 TEST(V2ParameterAccess, CriticLogitsAreReadableAfterAForwardPass) {
   Rng rng(3);
-  SimbaV2Critic<double> critic(5, {8, 1, 4}, rng, CategoricalSupport{21, -3.0, 3.0});
+  SimbaV2Critic<double> critic(3, 2, {8, 1, 4}, rng, CategoricalSupport{21, -3.0, 3.0});
   const M x = random_matrix(rng, 5, 4);
   const M log_p = critic.forward(x);
   ASSERT_EQ(critic.logits().rows(), 21);

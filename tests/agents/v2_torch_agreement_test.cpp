@@ -223,8 +223,8 @@ TEST(V2TorchAgreement, C51FunctionsReproduceTheCriticLoss) {
   load(actor.params(), "actor");
   std::vector<SimbaV2Critic<double>> critics, targets;
   for (int i = 0; i < 2; ++i) {
-    critics.emplace_back(kObs + kAct, kCriticConfig, rng);
-    targets.emplace_back(kObs + kAct, kCriticConfig, rng);
+    critics.emplace_back(kObs, kAct, kCriticConfig, rng);
+    targets.emplace_back(kObs, kAct, kCriticConfig, rng);
     load(critics.back().params(), "critic" + std::to_string(i));
     load(targets.back().params(), "target" + std::to_string(i));
     critics.back().params().zero_grad();
