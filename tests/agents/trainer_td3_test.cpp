@@ -26,9 +26,9 @@ using envs::Pendulum;
 static_assert(is_trainer_agent_v<Sac<float>> && is_trainer_agent_v<Sac<double>>);
 static_assert(is_trainer_agent_v<Td3<float>> && is_trainer_agent_v<Td3<double>>);
 static_assert(!is_trainer_agent_v<int> && !is_trainer_agent_v<Pendulum>);
-// Trainer<Env, Scalar> still names the Sac trainer.
+// The second parameter is the agent (a scalar there does not compile: tests/compile_fail/).
 static_assert(std::is_same_v<Trainer<Pendulum>::Agent, Sac<float>>);
-static_assert(std::is_same_v<Trainer<Pendulum, double>::Agent, Sac<double>>);
+static_assert(std::is_same_v<Trainer<Pendulum, Sac<double>>::Agent, Sac<double>>);
 static_assert(std::is_same_v<Trainer<Pendulum, Td3<float>>::Agent, Td3<float>>);
 
 using testing::expect_refused;

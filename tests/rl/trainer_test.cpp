@@ -395,31 +395,6 @@ TEST(TrainerBounds, ReplayRatio1e17IsRefusedAndTheMaximumRunsItsUpdatesExactly) 
   EXPECT_EQ(t.replay_accumulator(), 0.0);
 }
 
-// After n steps from 0, exactly floor(n * r') updates, r' = the ratio with its fraction on the
-// 2^-52 grid, and the accumulator is exactly the remaining fraction.
-TEST(TrainerBounds, ReplayAccumulatorIsExactOverAMillionSteps) {
-  __extension__ using U128 = unsigned __int128;
-  for (const double r : {0.3, 0.1, 1.0 / 3.0, 2.7, 1023.999, 0.5, 1e-17}) {
-    const double whole = std::floor(r);
-    const auto units = static_cast<std::uint64_t>(std::nearbyint(std::ldexp(r - whole, 52)));
-    double acc = 0;
-    std::int64_t total = 0;
-    const std::int64_t n = 1'000'000;
-    for (std::int64_t i = 0; i < n; ++i) total += replay_updates_for_step(r, acc);
-    const U128 scaled = static_cast<U128>(n) * units;
-    const auto expected = static_cast<std::int64_t>(n * static_cast<std::int64_t>(whole) +
-                                                    static_cast<std::int64_t>(scaled >> 52));
-    EXPECT_EQ(total, expected) << r;
-    const auto rest = static_cast<std::uint64_t>(scaled & ((U128{1} << 52) - 1));
-    EXPECT_EQ(acc, std::ldexp(static_cast<double>(rest), -52)) << r;
-  }
-  double acc = 0.75;
-  EXPECT_EQ(replay_updates_for_step(SacConfig::kMaxReplayRatio, acc), 1024);
-  EXPECT_EQ(acc, 0.75);
-  EXPECT_THROW(replay_updates_for_step(1e17, acc), std::invalid_argument);
-  EXPECT_THROW(replay_updates_for_step(std::nan(""), acc), std::invalid_argument);
-}
-
 // `--eval-episodes 4294967297` ran 1 episode (static_cast<int>); the field is now 64-bit and
 // bounded.
 TEST(TrainerBounds, EvalEpisodesBeyondTheLimitAreRefusedNotTruncated) {

@@ -13,6 +13,7 @@
 #include "simba/core/error.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
+#include "simba/rl/env_checks.hpp"
 #include "simba/rl/envs/environment.hpp"
 
 namespace simba {
@@ -51,16 +52,10 @@ EvalResult evaluate_policy(Env& env, Policy&& policy, std::int64_t episodes, Rng
           "episodes must be >= 1, got " + std::to_string(episodes));
   const auto check = [&](const Eigen::VectorXd& obs, double reward, const char* source,
                          std::int64_t episode, int step) {
-    std::string what;
-    if (!std::isfinite(reward))
+    // A wrong size is named before a bad reward, a bad reward before a bad entry.
+    std::string what = observation_problem<Scalar>(obs, env.observation_dim());
+    if (obs.size() == env.observation_dim() && !std::isfinite(reward))
       what = "a reward that is not finite (" + std::to_string(reward) + ")";
-    if (obs.size() != env.observation_dim())
-      what = "an observation of " + std::to_string(obs.size()) + " values, expected " +
-             std::to_string(env.observation_dim());
-    for (Index i = 0; what.empty() && i < obs.size(); ++i)
-      if (!std::isfinite(static_cast<Scalar>(obs[i])))
-        what = "an observation whose entry " + std::to_string(i) +
-               " is not finite in the agent's scalar (" + std::to_string(obs[i]) + ")";
     if (what.empty()) return;
     throw std::domain_error("evaluate_policy: the evaluation environment's " + std::string(source) +
                             " returned " + what + " in evaluation episode " +

@@ -67,6 +67,12 @@ struct is_running_norm_ref : std::false_type {};
 template <typename T>
 struct is_running_norm_ref<RunningNorm<T>&> : std::true_type {};
 
+template <typename T, typename = void>
+struct has_alpha_getter : std::false_type {};
+template <typename T>
+struct has_alpha_getter<T, std::void_t<decltype(std::declval<const T&>().alpha())>>
+    : std::true_type {};
+
 template <typename A, typename = void>
 struct has_observe_reward : std::false_type {};
 template <typename A>
