@@ -5,13 +5,18 @@
 //    write the observation into the caller's vector.
 // 2. Build the agent from it: the discount and the number of critics follow from the task as in
 //    the SimBa paper (agent.config() shows the values used); every other default is the paper's.
-// 3. Train with simba::Trainer (warm-up, RSNorm, replay, evaluation), or call observe/act/update
-//    in a loop of your own.
+// 3. Train with simba::Trainer (warm-up, RSNorm, replay, evaluation, checkpoints), or in a loop of
+//    your own from the same parts (own_loop below): the replay-ratio schedule, the replay buffer,
+//    observe/act/update and evaluate_policy.
 #include <Eigen/Core>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 
 #include "simba/rl/envs/environment.hpp"
+#include "simba/rl/evaluate.hpp"
+#include "simba/rl/replay_buffer.hpp"
+#include "simba/rl/replay_ratio.hpp"
 #include "simba/rl/sac.hpp"
 #include "simba/rl/trainer.hpp"
 
@@ -52,6 +57,40 @@ class PointMass {
   double x_ = 0, v_ = 0;
 };
 
+// The Trainer's loop written out (with the Trainer's seed streams it gives the same agent bit for
+// bit: tests/rl/own_loop_test.cpp). Returns the mean return of 5 deterministic episodes.
+double own_loop(simba::Sac<float>& agent, std::int64_t steps) {
+  const simba::SacConfig& c = agent.config();
+  PointMass env;
+  simba::Rng rng(1), env_rng(2);
+  simba::ReplayBuffer<float> buffer(c.buffer_capacity, env.observation_dim(), env.action_dim());
+  simba::ReplayBuffer<float>::Batch batch;
+  simba::ReplayRatio schedule(c.replay_ratio, c.warmup_steps);  // no updates in warm-up
+  Eigen::VectorXd obs(2), next(2), action(1);
+  env.reset(env_rng, obs);
+  for (std::int64_t t = 0; t < steps; ++t) {
+    agent.observe(obs);  // the RSNorm statistics, once per step
+    if (schedule.next_is_warmup())
+      action[0] = simba::uniform(rng, -1.0, 1.0);
+    else
+      agent.act(obs, /*deterministic=*/false, action);
+    const simba::envs::StepResult r = env.step(action, next);
+    buffer.add(obs, action, r.reward, next, r.terminated, r.truncated);
+    if (r.terminated || r.truncated)
+      env.reset(env_rng, obs);
+    else
+      obs.swap(next);
+    for (std::int64_t n = schedule.step(); n > 0; --n) {  // replay_ratio updates per step
+      buffer.sample(c.batch_size, rng, batch);
+      agent.update(batch);
+    }
+  }
+  PointMass eval_env;
+  simba::Rng eval_rng(3);
+  const auto policy = [&](const Eigen::VectorXd& o) { return agent.act(o, true); };
+  return simba::evaluate_policy<float>(eval_env, policy, 5, eval_rng).mean;
+}
+
 int main() {
   // One thread: at these sizes Eigen's OpenMP threads cost more than they gain.
   Eigen::setNbThreads(1);
@@ -89,5 +128,8 @@ int main() {
   const Eigen::MatrixXd forces = agent.act_batch(states, /*deterministic=*/true);
   std::printf("deterministic forces at x = -1, 0, 1: %.2f %.2f %.2f\n", forces(0, 0), forces(0, 1),
               forces(0, 2));
+
+  simba::Sac<float> own(PointMass(), config);
+  std::printf("own loop, 6000 steps: eval return %.2f\n", own_loop(own, 6'000));
   return 0;
 }

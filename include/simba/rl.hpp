@@ -1,8 +1,9 @@
 // Umbrella header for reinforcement learning: the networks of the agents, SAC, TD3/DDPG, SAC with
-// SimbaV2 networks, their configs and checkpoints, the replay buffer and the training loop. The toy
-// tasks are simba/envs.hpp; the task registry (simba/rl/env_registry.hpp, every toy task) and the
-// critic's plasticity probe (simba/rl/critic_plasticity.hpp, the analyses' SVD) are included by
-// name or through simba/simba.hpp, so this header costs neither. A test
+// SimbaV2 networks, their configs and checkpoints, the replay buffer, the training loop and its
+// parts (replay-ratio schedule, evaluation, report windows, checkpoint sections). The toy tasks are
+// simba/envs.hpp; the task registry (simba/rl/env_registry.hpp, every toy task) and the critic's
+// plasticity probe (simba/rl/critic_plasticity.hpp, the analyses' SVD) are included by name or
+// through simba/simba.hpp, so this header costs neither. A test
 // (simba_umbrella_includes_all_headers) fails when a header of these folders is missing.
 #pragma once
 
