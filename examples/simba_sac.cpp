@@ -808,9 +808,10 @@ void load_resumed(Trainer& trainer, const fs::path& file, const std::string& alg
     using Traits = simba::TrainerAgentTraits<typename Trainer::Agent>;
     const simba::CheckpointReader reader(file.string());
     std::string changed;
+    using Config = std::decay_t<decltype(trainer.agent().config())>;
     for (const simba::ConfigDifference& d :
-         simba::config_differences(reader, std::string(Traits::kPrefix) + "config",
-                                   config_fields(trainer.agent().config())))
+         simba::config_differences<Config>(reader, std::string(Traits::kPrefix) + "config",
+                                           config_fields(trainer.agent().config())))
       changed += (changed.empty() ? "" : ", ") + d.key + " " + d.in_file + " -> " + d.in_agent;
     if (!changed.empty())
       std::fprintf(stderr,

@@ -7,9 +7,11 @@
 #pragma once
 
 #include "simba/rl/agent_checkpoint.hpp"
+#include "simba/rl/config_description.hpp"
 #include "simba/rl/deterministic_actor.hpp"
 #include "simba/rl/evaluate.hpp"
 #include "simba/rl/gae.hpp"
+#include "simba/rl/network_config_description.hpp"
 #include "simba/rl/networks.hpp"
 #include "simba/rl/ppo.hpp"
 #include "simba/rl/ppo_actor.hpp"

@@ -335,15 +335,19 @@ TEST(AgentCheckpoint, AnotherTrainingSettingLoadsAndIsReported) {
   EXPECT_EQ(agent.config().batch_size, c.batch_size) << "the agent keeps its own settings";
   const CheckpointReader reader(path);
   std::vector<std::string> keys;
-  for (const ConfigDifference& d : config_differences(reader, "sac.config", sac_config_fields(c))) {
+  for (const ConfigDifference& d :
+       config_differences<SacConfig>(reader, "sac.config", sac_config_fields(c))) {
     keys.push_back(d.key);
     EXPECT_NE(d.in_file, d.in_agent) << d.key;
   }
   EXPECT_EQ(keys,
             (std::vector<std::string>{"critic_lr", "gamma", "batch_size", "replay_ratio", "seed"}));
-  EXPECT_TRUE(config_differences(reader, "sac.config", sac_config_fields(small_config())).empty());
-  EXPECT_TRUE(is_training_field("batch_size") && !is_training_field("critic.hidden") &&
-              !is_training_field("num_critics") && !is_training_field("a_field_nobody_knows"));
+  EXPECT_TRUE(config_differences<SacConfig>(reader, "sac.config", sac_config_fields(small_config()))
+                  .empty());
+  EXPECT_TRUE(is_training_field<SacConfig>("batch_size") &&
+              !is_training_field<SacConfig>("critic.hidden") &&
+              !is_training_field<SacConfig>("num_critics") &&
+              !is_training_field<SacConfig>("a_field_nobody_knows"));
   std::remove(path.c_str());
 }
 

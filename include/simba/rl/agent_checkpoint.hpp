@@ -40,47 +40,11 @@
 
 namespace simba {
 
-// Exact text of a double: "%.17g" round-trips, so equal texts mean equal values.
-inline std::string exact_text(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
-// Appends a network section's fields (`name`.arch, `name`.hidden, `name`.depth) to f: the actor's
-// and the critic's of sac_config_fields(), td3_config_fields() and ppo_config_fields().
-inline void add_network_fields(ConfigFields& f, const std::string& name, const NetworkConfig& n) {
-  f.emplace_back(name + ".arch", n.arch);
-  f.emplace_back(name + ".hidden", std::to_string(n.hidden));
-  f.emplace_back(name + ".depth", std::to_string(n.depth));
-}
-
-// Every field of a SacConfig as (name, text) pairs, in declaration order. Used to store the
-// configuration in checkpoints (and to compare it on load) and to print it.
+// Every field of a SacConfig as (name, text) pairs, in declaration order (describe_config, reals
+// as exact_text). Used to store the configuration in checkpoints (and to compare it on load) and
+// to print it.
 inline ConfigFields sac_config_fields(const SacConfig& c) {
-  ConfigFields f;
-  add_network_fields(f, "actor", c.actor);
-  add_network_fields(f, "critic", c.critic);
-  f.emplace_back("num_critics", c.num_critics ? std::to_string(*c.num_critics) : "unset");
-  f.emplace_back("actor_lr", exact_text(c.actor_lr));
-  f.emplace_back("critic_lr", exact_text(c.critic_lr));
-  f.emplace_back("temperature_lr", exact_text(c.temperature_lr));
-  f.emplace_back("actor_weight_decay", exact_text(c.actor_weight_decay));
-  f.emplace_back("critic_weight_decay", exact_text(c.critic_weight_decay));
-  f.emplace_back("adam_beta1", exact_text(c.adam_beta1));
-  f.emplace_back("adam_beta2", exact_text(c.adam_beta2));
-  f.emplace_back("adam_eps", exact_text(c.adam_eps));
-  f.emplace_back("initial_temperature", exact_text(c.initial_temperature));
-  f.emplace_back("target_entropy_scale", exact_text(c.target_entropy_scale));
-  f.emplace_back("tau", exact_text(c.tau));
-  f.emplace_back("gamma", c.gamma ? exact_text(*c.gamma) : "unset");
-  f.emplace_back("batch_size", std::to_string(c.batch_size));
-  f.emplace_back("buffer_capacity", std::to_string(c.buffer_capacity));
-  f.emplace_back("warmup_steps", std::to_string(c.warmup_steps));
-  f.emplace_back("warmup_action_repeat", std::to_string(c.warmup_action_repeat));
-  f.emplace_back("replay_ratio", exact_text(c.replay_ratio));
-  f.emplace_back("seed", std::to_string(c.seed));
-  return f;
+  return config_fields_text(c, exact_text);
 }
 
 // An agent's state: everything read_sac() validated, waiting to be assigned by apply_sac(), and

@@ -35,34 +35,10 @@
 
 namespace simba {
 
-// Every field of a PpoConfig as (name, text) pairs, in declaration order.
+// Every field of a PpoConfig as (name, text) pairs, in declaration order (describe_config, reals
+// as exact_text).
 inline ConfigFields ppo_config_fields(const PpoConfig& c) {
-  ConfigFields f;
-  add_network_fields(f, "actor", c.actor);
-  add_network_fields(f, "critic", c.critic);
-  f.emplace_back("actor_lr", exact_text(c.actor_lr));
-  f.emplace_back("critic_lr", exact_text(c.critic_lr));
-  f.emplace_back("weight_decay", exact_text(c.weight_decay));
-  f.emplace_back("adam_beta1", exact_text(c.adam_beta1));
-  f.emplace_back("adam_beta2", exact_text(c.adam_beta2));
-  f.emplace_back("adam_eps", exact_text(c.adam_eps));
-  f.emplace_back("gamma", c.gamma ? exact_text(*c.gamma) : "unset");
-  f.emplace_back("gae_lambda", exact_text(c.gae_lambda));
-  f.emplace_back("num_envs", std::to_string(c.num_envs));
-  f.emplace_back("rollout_steps", std::to_string(c.rollout_steps));
-  f.emplace_back("epochs", std::to_string(c.epochs));
-  f.emplace_back("minibatch_size", std::to_string(c.minibatch_size));
-  f.emplace_back("clip_range", exact_text(c.clip_range));
-  f.emplace_back("value_clip", exact_text(c.value_clip));
-  f.emplace_back("entropy_coef", exact_text(c.entropy_coef));
-  f.emplace_back("normalize_advantage", c.normalize_advantage ? "true" : "false");
-  f.emplace_back("max_grad_norm", exact_text(c.max_grad_norm));
-  f.emplace_back("init_log_std", exact_text(c.init_log_std));
-  f.emplace_back("mean_bound_coef", exact_text(c.mean_bound_coef));
-  f.emplace_back("reward_scale", exact_text(c.reward_scale));
-  f.emplace_back("lr_anneal_steps", std::to_string(c.lr_anneal_steps));
-  f.emplace_back("seed", std::to_string(c.seed));
-  return f;
+  return config_fields_text(c, exact_text);
 }
 
 // An agent's state: what write_ppo() writes and read_ppo() validated.

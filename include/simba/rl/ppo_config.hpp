@@ -10,6 +10,8 @@
 #include <string>
 
 #include "simba/core/error.hpp"
+#include "simba/rl/config_description.hpp"
+#include "simba/rl/network_config_description.hpp"
 #include "simba/rl/networks.hpp"
 #include "simba/rl/sac_config.hpp"
 
@@ -68,43 +70,67 @@ inline PpoConfig resolve(PpoConfig c, const TaskSpec& task) {
   return c;
 }
 
-// Throws std::invalid_argument naming the first field out of range (an unset gamma is valid here).
+// The one description of PpoConfig (rl/config_description.hpp): validate(), ppo_config_fields()
+// and is_training_field<PpoConfig>() follow from it. Only the networks are architecture fields.
+template <class C, class V, detail::if_config_t<C, PpoConfig> = 0>
+void describe_config(C& c, V&& visit) {
+  constexpr FieldKind kTrain = FieldKind::kTraining;
+  using B = FieldBound;
+  describe_group("actor", c.actor, visit);
+  describe_group("critic", c.critic, visit);
+  visit(FieldInfo{"", "actor_lr", kTrain, B::finite_nonneg(), "actor learning rate"}, c.actor_lr);
+  visit(FieldInfo{"", "critic_lr", kTrain, B::finite_nonneg(), "critic learning rate"},
+        c.critic_lr);
+  visit(FieldInfo{"", "weight_decay", kTrain, B::finite_nonneg(), "AdamW decay (0: Adam)"},
+        c.weight_decay);
+  detail::describe_adam_fields(c, visit);
+  visit(FieldInfo{"", "gamma", kTrain, B::in(0, 1), "discount; unset: the horizon heuristic"},
+        c.gamma);
+  visit(FieldInfo{"", "gae_lambda", kTrain, B::in(0, 1), "GAE lambda"}, c.gae_lambda);
+  visit(FieldInfo{"", "num_envs", kTrain, B::in(1, 4096), "environments stepped in lockstep"},
+        c.num_envs);
+  visit(FieldInfo{"", "rollout_steps", kTrain,
+                  B::in(1, static_cast<double>(PpoConfig::kMaxRolloutColumns)),
+                  "steps per environment per rollout"},
+        c.rollout_steps);
+  visit(FieldInfo{"", "epochs", kTrain, B::in(1, 1000), "passes over the rollout per update"},
+        c.epochs);
+  visit(FieldInfo{"", "minibatch_size", kTrain, B::at_least(1),
+                  "at most num_envs * rollout_steps, and divides it"},
+        c.minibatch_size);
+  visit(FieldInfo{"", "clip_range", kTrain, B::open(0, 1), "ratio clip"}, c.clip_range);
+  visit(FieldInfo{"", "value_clip", kTrain, B::finite_nonneg(), "value clip (0: none)"},
+        c.value_clip);
+  visit(FieldInfo{"", "entropy_coef", kTrain, B::finite_nonneg(), "entropy bonus weight"},
+        c.entropy_coef);
+  visit(FieldInfo{"", "normalize_advantage", kTrain, B::none(), "per-minibatch normalisation"},
+        c.normalize_advantage);
+  visit(FieldInfo{"", "max_grad_norm", kTrain, B::finite_nonneg(),
+                  "global gradient norm bound (0: none)"},
+        c.max_grad_norm);
+  visit(FieldInfo{"", "init_log_std", kTrain, B::in(-5, 2), "initial log-std"}, c.init_log_std);
+  visit(FieldInfo{"", "mean_bound_coef", kTrain, B::finite_nonneg(),
+                  "weight of the policy mean's bound loss (0: none)"},
+        c.mean_bound_coef);
+  visit(FieldInfo{"", "reward_scale", kTrain, B::positive(), "reward multiplier before GAE"},
+        c.reward_scale);
+  visit(FieldInfo{"", "lr_anneal_steps", kTrain, B::at_least(0),
+                  "linear learning-rate annealing length, env steps (0: constant)"},
+        c.lr_anneal_steps);
+  visit(FieldInfo{"", "seed", kTrain, B::none(), "random engine seed"}, c.seed);
+}
+
+// Throws std::invalid_argument naming the first field out of its bound, in declaration order, then
+// the cross-field rules: the networks', the rollout's size, the minibatch's (an unset gamma is
+// valid here).
 inline void validate(const PpoConfig& c) {
   const std::string where = "PpoConfig";
+  validate_fields(c, where);
   validate(c.actor, where + ".actor");
   validate(c.critic, where + ".critic");
-  const auto finite_nonneg = [&](double v, const char* name) {
-    require(std::isfinite(v) && v >= 0, where, std::string(name) + " must be finite and >= 0");
-  };
-  finite_nonneg(c.actor_lr, "actor_lr");
-  finite_nonneg(c.critic_lr, "critic_lr");
-  finite_nonneg(c.weight_decay, "weight_decay");
-  finite_nonneg(c.value_clip, "value_clip");
-  finite_nonneg(c.entropy_coef, "entropy_coef");
-  finite_nonneg(c.max_grad_norm, "max_grad_norm");
-  finite_nonneg(c.mean_bound_coef, "mean_bound_coef");
-  require(c.adam_beta1 >= 0 && c.adam_beta1 < 1, where, "adam_beta1 must be in [0, 1)");
-  require(c.adam_beta2 >= 0 && c.adam_beta2 < 1, where, "adam_beta2 must be in [0, 1)");
-  require(std::isfinite(c.adam_eps) && c.adam_eps > 0, where, "adam_eps must be finite and > 0");
-  if (c.gamma) require(*c.gamma >= 0 && *c.gamma <= 1, where, "gamma must be in [0, 1]");
-  require(c.gae_lambda >= 0 && c.gae_lambda <= 1, where, "gae_lambda must be in [0, 1]");
-  require(std::isfinite(c.clip_range) && c.clip_range > 0 && c.clip_range < 1, where,
-          "clip_range must be in (0, 1), got " + detail::number_text(c.clip_range));
-  require(std::isfinite(c.init_log_std) && c.init_log_std >= -5 && c.init_log_std <= 2, where,
-          "init_log_std must be in [-5, 2]");
-  require(std::isfinite(c.reward_scale) && c.reward_scale > 0, where,
-          "reward_scale must be finite and > 0");
-  require(c.lr_anneal_steps >= 0, where, "lr_anneal_steps must be >= 0");
-  require(c.num_envs >= 1 && c.num_envs <= 4096, where,
-          "num_envs must be in [1, 4096], got " + std::to_string(c.num_envs));
-  require(
-      c.rollout_steps >= 1 && c.rollout_steps <= PpoConfig::kMaxRolloutColumns, where,
-      "rollout_steps must be >= 1 and at most " + std::to_string(PpoConfig::kMaxRolloutColumns));
   require(
       c.num_envs * c.rollout_steps <= PpoConfig::kMaxRolloutColumns, where,
       "num_envs * rollout_steps must be at most " + std::to_string(PpoConfig::kMaxRolloutColumns));
-  require(c.epochs >= 1 && c.epochs <= 1000, where,
-          "epochs must be in [1, 1000], got " + std::to_string(c.epochs));
   require(c.minibatch_size >= 1 && c.minibatch_size <= c.num_envs * c.rollout_steps, where,
           "minibatch_size must be in [1, num_envs * rollout_steps = " +
               std::to_string(c.num_envs * c.rollout_steps) + "], got " +

@@ -9,27 +9,15 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
-#include <cstdlib>
 #include <optional>
 #include <string>
 
 #include "simba/core/error.hpp"
+#include "simba/rl/config_description.hpp"
+#include "simba/rl/network_config_description.hpp"
 #include "simba/rl/networks.hpp"
 
 namespace simba {
-
-namespace detail {
-// Shortest round-tripping text of a double, for messages ("1024", "1e+17", "0.3").
-inline std::string number_text(double v) {
-  char buf[40];
-  for (int digits = 1; digits <= 17; ++digits) {
-    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-    if (std::strtod(buf, nullptr) == v) break;
-  }
-  return buf;
-}
-}  // namespace detail
 
 struct SacConfig {
   NetworkConfig actor{"simba", 128, 1};
@@ -73,52 +61,40 @@ struct SacConfig {
 
 namespace detail {
 
-// The checks validate(SacConfig) and validate(Td3Config) share, each throwing std::invalid_argument
-// with `where` (the struct's name) and the field. Each validate() calls them in its own order, so
-// the first field out of range it names is as before.
-
-// The two networks, and num_critics (1 or 2) when set.
-inline void validate_networks(const std::string& where, const NetworkConfig& actor,
-                              const NetworkConfig& critic, std::optional<int> num_critics) {
-  validate(actor, where + ".actor");
-  validate(critic, where + ".critic");
-  if (num_critics)
-    require(*num_critics == 1 || *num_critics == 2, where,
-            "num_critics must be 1 or 2, got " + std::to_string(*num_critics));
+// The fields SacConfig, Td3Config and SimbaV2SacConfig describe alike (describe_config below):
+// the optimiser's constants, and at the end the training loop's sizes (SacConfig's bounds) and
+// the seed.
+template <class C, class V>
+void describe_adam_fields(C& c, V& visit) {
+  constexpr FieldKind kTrain = FieldKind::kTraining;
+  visit(FieldInfo{"", "adam_beta1", kTrain, FieldBound::half_open(0, 1), "Adam(W) beta1"},
+        c.adam_beta1);
+  visit(FieldInfo{"", "adam_beta2", kTrain, FieldBound::half_open(0, 1), "Adam(W) beta2"},
+        c.adam_beta2);
+  visit(FieldInfo{"", "adam_eps", kTrain, FieldBound::positive(), "Adam(W) epsilon"}, c.adam_eps);
 }
 
-inline void require_finite_nonneg(const std::string& where, double v, const char* name) {
-  require(std::isfinite(v) && v >= 0, where, std::string(name) + " must be finite and >= 0");
-}
-
-inline void validate_replay_ratio(const std::string& where, double replay_ratio) {
-  require(std::isfinite(replay_ratio) && replay_ratio >= 0 &&
-              replay_ratio <= SacConfig::kMaxReplayRatio,
-          where,
-          "replay_ratio must be in [0, " + number_text(SacConfig::kMaxReplayRatio) + "], got " +
-              number_text(replay_ratio));
-}
-
-// tau in [0, 1]; gamma in [0, 1] when set.
-inline void validate_discounting(const std::string& where, double tau,
-                                 const std::optional<double>& gamma) {
-  require(tau >= 0 && tau <= 1, where, "tau must be in [0, 1]");
-  if (gamma) require(*gamma >= 0 && *gamma <= 1, where, "gamma must be in [0, 1]");
-}
-
-// The training loop's sizes: batch_size, buffer_capacity (SacConfig's bounds), warmup_steps,
-// warmup_action_repeat.
-template <class Config>
-void validate_loop_sizes(const std::string& where, const Config& c) {
-  const auto in_range = [&](Index v, Index max, const char* name) {
-    require(v > 0 && v <= max, where,
-            std::string(name) + " must be in [1, " + std::to_string(max) + "], got " +
-                std::to_string(v));
-  };
-  in_range(c.batch_size, SacConfig::kMaxBatchSize, "batch_size");
-  in_range(c.buffer_capacity, SacConfig::kMaxBufferCapacity, "buffer_capacity");
-  require(c.warmup_steps >= 0, where, "warmup_steps must be >= 0");
-  require(c.warmup_action_repeat >= 1, where, "warmup_action_repeat must be >= 1");
+template <class C, class V>
+void describe_loop_fields(C& c, V& visit) {
+  constexpr FieldKind kTrain = FieldKind::kTraining;
+  using B = FieldBound;
+  visit(FieldInfo{"", "batch_size", kTrain, B::in(1, static_cast<double>(SacConfig::kMaxBatchSize)),
+                  "batch size"},
+        c.batch_size);
+  visit(FieldInfo{"", "buffer_capacity", kTrain,
+                  B::in(1, static_cast<double>(SacConfig::kMaxBufferCapacity)),
+                  "replay capacity, transitions"},
+        c.buffer_capacity);
+  visit(FieldInfo{"", "warmup_steps", kTrain, B::at_least(0),
+                  "uniform random actions before any update"},
+        c.warmup_steps);
+  visit(FieldInfo{"", "warmup_action_repeat", kTrain, B::at_least(1),
+                  "env steps each warm-up action is held"},
+        c.warmup_action_repeat);
+  visit(FieldInfo{"", "replay_ratio", kTrain, B::in(0, SacConfig::kMaxReplayRatio),
+                  "updates per environment step"},
+        c.replay_ratio);
+  visit(FieldInfo{"", "seed", kTrain, B::none(), "random engine seed"}, c.seed);
 }
 
 // What the constructors of Td3 and Ppo check (their checked()): validate(c), positive dimensions,
@@ -182,22 +158,47 @@ inline SacConfig resolve(SacConfig c, const TaskSpec& task) {
   return c;
 }
 
-// Throws std::invalid_argument naming the first field out of range. Unset optional fields are
-// valid here (resolve() fills them in).
+// The one description of SacConfig (rl/config_description.hpp): every field in declaration order
+// with its checkpoint key, kind, bound and help. validate(), sac_config_fields() (the checkpoint's
+// list), is_training_field<SacConfig>() and simba_sac's summary.json follow from it.
+template <class C, class V, detail::if_config_t<C, SacConfig> = 0>
+void describe_config(C& c, V&& visit) {
+  constexpr FieldKind kArch = FieldKind::kArchitecture, kTrain = FieldKind::kTraining;
+  using B = FieldBound;
+  describe_group("actor", c.actor, visit);
+  describe_group("critic", c.critic, visit);
+  visit(FieldInfo{"", "num_critics", kArch, B::either(1, 2),
+                  "1 or 2 (clipped double Q); unset: 2 exactly when the task can terminate"},
+        c.num_critics);
+  visit(FieldInfo{"", "actor_lr", kTrain, B::finite_nonneg(), "actor learning rate"}, c.actor_lr);
+  visit(FieldInfo{"", "critic_lr", kTrain, B::finite_nonneg(), "critic learning rate"},
+        c.critic_lr);
+  visit(FieldInfo{"", "temperature_lr", kTrain, B::finite_nonneg(), "temperature learning rate"},
+        c.temperature_lr);
+  visit(FieldInfo{"", "actor_weight_decay", kTrain, B::finite_nonneg(), "actor AdamW decay"},
+        c.actor_weight_decay);
+  visit(FieldInfo{"", "critic_weight_decay", kTrain, B::finite_nonneg(), "critic AdamW decay"},
+        c.critic_weight_decay);
+  detail::describe_adam_fields(c, visit);
+  visit(FieldInfo{"", "initial_temperature", kTrain, B::positive(), "alpha_0"},
+        c.initial_temperature);
+  visit(FieldInfo{"", "target_entropy_scale", kTrain, B::finite_nonneg(),
+                  "target entropy = -scale * |A|"},
+        c.target_entropy_scale);
+  visit(FieldInfo{"", "tau", kTrain, B::in(0, 1), "Polyak rate of the target critic"}, c.tau);
+  visit(FieldInfo{"", "gamma", kTrain, B::in(0, 1), "discount; unset: the horizon heuristic"},
+        c.gamma);
+  detail::describe_loop_fields(c, visit);
+}
+
+// Throws std::invalid_argument naming the first field out of its bound, in declaration order
+// ("SacConfig: tau must be in [0, 1], got 1.5"; "SacConfig.actor: ..." for a network's field),
+// then the networks' cross-field rule (validate(NetworkConfig)). Unset optional fields are valid
+// here (resolve() fills them in).
 inline void validate(const SacConfig& c) {
-  const std::string where = "SacConfig";
-  detail::validate_networks(where, c.actor, c.critic, c.num_critics);
-  detail::require_finite_nonneg(where, c.actor_lr, "actor_lr");
-  detail::require_finite_nonneg(where, c.critic_lr, "critic_lr");
-  detail::require_finite_nonneg(where, c.temperature_lr, "temperature_lr");
-  detail::require_finite_nonneg(where, c.actor_weight_decay, "actor_weight_decay");
-  detail::require_finite_nonneg(where, c.critic_weight_decay, "critic_weight_decay");
-  detail::require_finite_nonneg(where, c.target_entropy_scale, "target_entropy_scale");
-  detail::validate_replay_ratio(where, c.replay_ratio);
-  require(c.initial_temperature > 0 && std::isfinite(c.initial_temperature), where,
-          "initial_temperature must be positive");
-  detail::validate_discounting(where, c.tau, c.gamma);
-  detail::validate_loop_sizes(where, c);
+  validate_fields(c, "SacConfig");
+  validate(c.actor, "SacConfig.actor");
+  validate(c.critic, "SacConfig.critic");
 }
 
 }  // namespace simba

@@ -14,6 +14,7 @@
 
 #include "simba/core/error.hpp"
 #include "simba/core/types.hpp"
+#include "simba/rl/config_description.hpp"
 #include "simba/rl/sac_config.hpp"
 #include "simba/v2/hyper_categorical_value_head.hpp"
 #include "simba/v2/simbav2_networks.hpp"
@@ -81,80 +82,74 @@ inline SimbaV2SacConfig resolve(SimbaV2SacConfig c, const TaskSpec& task) {
   return c;
 }
 
-// Throws std::invalid_argument naming the first field out of range (unset optionals are valid).
-inline void validate(const SimbaV2SacConfig& c) {
-  const std::string where = "SimbaV2SacConfig";
-  const auto net = [&](const SimbaV2NetworkConfig& n, const char* name) {
-    require(n.hidden > 0 && n.blocks > 0 && n.expansion > 0, where,
-            std::string(name) + ": hidden, blocks and expansion must be positive");
-  };
-  net(c.actor, "actor");
-  net(c.critic, "critic");
-  require(c.support.atoms >= 2 && std::isfinite(c.support.min) && std::isfinite(c.support.max) &&
-              c.support.min < c.support.max,
-          where, "support needs at least 2 atoms and finite bounds with min < max");
-  if (c.num_critics)
-    require(*c.num_critics == 1 || *c.num_critics == 2, where,
-            "num_critics must be 1 or 2, got " + std::to_string(*c.num_critics));
-  const auto positive = [&](double v, const char* name) {
-    require(std::isfinite(v) && v > 0, where, std::string(name) + " must be finite and > 0");
-  };
-  positive(c.lr_init, "lr_init");
-  positive(c.lr_end, "lr_end");
-  positive(c.initial_temperature, "initial_temperature");
-  positive(c.reward_g_max, "reward_g_max");
-  positive(c.adam_eps, "adam_eps");
-  require(c.lr_decay_updates > 0, where, "lr_decay_updates must be positive");
-  require(c.adam_beta1 >= 0 && c.adam_beta1 < 1 && c.adam_beta2 >= 0 && c.adam_beta2 < 1, where,
-          "adam betas must be in [0, 1)");
-  require(std::isfinite(c.target_entropy_scale) && c.target_entropy_scale >= 0, where,
-          "target_entropy_scale must be finite and >= 0");
-  require(c.tau >= 0 && c.tau <= 1, where, "tau must be in [0, 1]");
-  if (c.gamma) require(*c.gamma >= 0 && *c.gamma <= 1, where, "gamma must be in [0, 1]");
-  require(c.batch_size > 0 && c.buffer_capacity > 0 && c.warmup_steps >= 0 &&
-              c.warmup_action_repeat >= 1,
-          where,
-          "batch_size, buffer_capacity and warmup_action_repeat must be positive, warmup_steps "
-          ">= 0");
-  require(std::isfinite(c.replay_ratio) && c.replay_ratio >= 0 &&
-              c.replay_ratio <= SacConfig::kMaxReplayRatio,
-          where, "replay_ratio must be in [0, " + std::to_string(SacConfig::kMaxReplayRatio) + "]");
+// The descriptions of SimbaV2NetworkConfig and CategoricalSupport (rl/config_description.hpp):
+// all architecture fields.
+template <class C, class V, detail::if_config_t<C, SimbaV2NetworkConfig> = 0>
+void describe_config(C& n, V&& visit) {
+  constexpr FieldKind kArch = FieldKind::kArchitecture;
+  visit(FieldInfo{"", "hidden", kArch, FieldBound::at_least(1), "encoder width"}, n.hidden);
+  visit(FieldInfo{"", "blocks", kArch, FieldBound::at_least(1), "hyperspherical blocks"}, n.blocks);
+  visit(FieldInfo{"", "expansion", kArch, FieldBound::at_least(1), "block MLP expansion factor"},
+        n.expansion);
 }
 
-// Every field as (name, exact text) pairs, in declaration order (checkpoints compare them).
-inline std::vector<std::pair<std::string, std::string>> simbav2_sac_config_fields(
-    const SimbaV2SacConfig& c) {
-  std::vector<std::pair<std::string, std::string>> f;
-  const auto num = [](double v) { return detail::number_text(v); };
-  const auto net = [&](const std::string& name, const SimbaV2NetworkConfig& n) {
-    f.emplace_back(name + ".hidden", std::to_string(n.hidden));
-    f.emplace_back(name + ".blocks", std::to_string(n.blocks));
-    f.emplace_back(name + ".expansion", std::to_string(n.expansion));
-  };
-  net("actor", c.actor);
-  net("critic", c.critic);
-  f.emplace_back("support.atoms", std::to_string(c.support.atoms));
-  f.emplace_back("support.min", num(c.support.min));
-  f.emplace_back("support.max", num(c.support.max));
-  f.emplace_back("num_critics", c.num_critics ? std::to_string(*c.num_critics) : "unset");
-  f.emplace_back("lr_init", num(c.lr_init));
-  f.emplace_back("lr_end", num(c.lr_end));
-  f.emplace_back("lr_decay_updates", std::to_string(c.lr_decay_updates));
-  f.emplace_back("adam_beta1", num(c.adam_beta1));
-  f.emplace_back("adam_beta2", num(c.adam_beta2));
-  f.emplace_back("adam_eps", num(c.adam_eps));
-  f.emplace_back("initial_temperature", num(c.initial_temperature));
-  f.emplace_back("target_entropy_scale", num(c.target_entropy_scale));
-  f.emplace_back("tau", num(c.tau));
-  f.emplace_back("gamma", c.gamma ? num(*c.gamma) : "unset");
-  f.emplace_back("reward_g_max", num(c.reward_g_max));
-  f.emplace_back("batch_size", std::to_string(c.batch_size));
-  f.emplace_back("buffer_capacity", std::to_string(c.buffer_capacity));
-  f.emplace_back("warmup_steps", std::to_string(c.warmup_steps));
-  f.emplace_back("warmup_action_repeat", std::to_string(c.warmup_action_repeat));
-  f.emplace_back("replay_ratio", num(c.replay_ratio));
-  f.emplace_back("seed", std::to_string(c.seed));
-  return f;
+// min < max is the cross-field rule validate(SimbaV2SacConfig) adds.
+template <class C, class V, detail::if_config_t<C, CategoricalSupport> = 0>
+void describe_config(C& s, V&& visit) {
+  constexpr FieldKind kArch = FieldKind::kArchitecture;
+  visit(FieldInfo{"", "atoms", kArch, FieldBound::at_least(2), "atoms of the value support"},
+        s.atoms);
+  visit(FieldInfo{"", "min", kArch, FieldBound::finite(), "lowest atom (< max)"}, s.min);
+  visit(FieldInfo{"", "max", kArch, FieldBound::finite(), "highest atom (> min)"}, s.max);
+}
+
+// The one description of SimbaV2SacConfig: validate(), simbav2_sac_config_fields() and
+// is_training_field<SimbaV2SacConfig>() follow from it. The loop's bounds (batch, buffer, replay
+// ratio) are SacConfig's.
+template <class C, class V, detail::if_config_t<C, SimbaV2SacConfig> = 0>
+void describe_config(C& c, V&& visit) {
+  constexpr FieldKind kArch = FieldKind::kArchitecture, kTrain = FieldKind::kTraining;
+  using B = FieldBound;
+  describe_group("actor", c.actor, visit);
+  describe_group("critic", c.critic, visit);
+  describe_group("support", c.support, visit);
+  visit(FieldInfo{"", "num_critics", kArch, B::either(1, 2),
+                  "1 or 2; unset: 2 exactly when the task can terminate"},
+        c.num_critics);
+  visit(FieldInfo{"", "lr_init", kTrain, B::positive(), "learning rate at the first update"},
+        c.lr_init);
+  visit(FieldInfo{"", "lr_end", kTrain, B::positive(), "learning rate at the schedule's end"},
+        c.lr_end);
+  visit(FieldInfo{"", "lr_decay_updates", kTrain, B::at_least(1),
+                  "length of the linear learning-rate schedule, optimiser steps"},
+        c.lr_decay_updates);
+  detail::describe_adam_fields(c, visit);
+  visit(FieldInfo{"", "initial_temperature", kTrain, B::positive(), "alpha_0"},
+        c.initial_temperature);
+  visit(FieldInfo{"", "target_entropy_scale", kTrain, B::finite_nonneg(),
+                  "target entropy = -scale * |A|"},
+        c.target_entropy_scale);
+  visit(FieldInfo{"", "tau", kTrain, B::in(0, 1), "Polyak rate of the target critics"}, c.tau);
+  visit(FieldInfo{"", "gamma", kTrain, B::in(0, 1), "discount; unset: the horizon heuristic"},
+        c.gamma);
+  visit(FieldInfo{"", "reward_g_max", kTrain, B::positive(), "the reward scaler's G_max bound"},
+        c.reward_g_max);
+  detail::describe_loop_fields(c, visit);
+}
+
+// Throws std::invalid_argument naming the first field out of its bound, in declaration order,
+// then the support's min < max (unset optionals are valid).
+inline void validate(const SimbaV2SacConfig& c) {
+  validate_fields(c, "SimbaV2SacConfig");
+  require(c.support.min < c.support.max, "SimbaV2SacConfig.support",
+          "min must be < max, got min " + detail::number_text(c.support.min) + ", max " +
+              detail::number_text(c.support.max));
+}
+
+// Every field as (name, exact text) pairs, in declaration order (describe_config; reals as the
+// shortest round-tripping text, as its checkpoints have always held them).
+inline ConfigFields simbav2_sac_config_fields(const SimbaV2SacConfig& c) {
+  return config_fields_text(c, detail::number_text);
 }
 
 }  // namespace simba

@@ -13,8 +13,10 @@
 //   string scalar type, i64 obs_dim, i64 act_dim, u64 n, n x (string key, string value)
 // with the agent's configuration fields (sac_config_fields(), td3_config_fields(),
 // simbav2_sac_config_fields(), ppo_config_fields()); on load every key must equal this agent's,
-// and so must the value of every architecture field; a training field (is_training_field) may
-// differ, and config_differences() lists where it does.
+// and so must the value of every architecture field; a training field (is_training_field<Config>,
+// from the configuration's description: rl/config_description.hpp) may differ, and
+// config_differences() lists where it does. A replay buffer of another capacity is still refused
+// by its own section's check.
 //
 // save_agent, load_agent and parameter_checksum, written once here for every agent type with an
 // AgentCheckpointTraits specialisation (Sac, Td3, SimbaV2Sac, Ppo).
@@ -26,6 +28,7 @@
 #include <istream>
 #include <ostream>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -36,65 +39,9 @@
 #include "simba/core/network_checkpoint.hpp"
 #include "simba/core/types.hpp"
 #include "simba/optim/adamw_checkpoint.hpp"
+#include "simba/rl/config_description.hpp"
 
 namespace simba {
-
-// An agent configuration as (name, text) pairs, in declaration order.
-using ConfigFields = std::vector<std::pair<std::string, std::string>>;
-
-// Whether a configuration field only steers training (learning rates and their schedules,
-// optimiser constants, discount, temperature and noise settings, batch, replay capacity, warm-up,
-// replay ratio, rollout and PPO loss settings, seed): a checkpoint whose value differs still
-// loads, and config_differences() reports it. Every other field (the networks: actor.*, critic.*,
-// num_critics, SimbaV2's support.*; and any field not listed here) defines the networks or the
-// layout of the saved state and must match. A replay buffer of another capacity is still refused
-// by its own section's check.
-inline bool is_training_field(const std::string& key) {
-  static const char* const kTraining[] = {"actor_lr",
-                                          "critic_lr",
-                                          "temperature_lr",
-                                          "actor_weight_decay",
-                                          "critic_weight_decay",
-                                          "weight_decay",
-                                          "adam_beta1",
-                                          "adam_beta2",
-                                          "adam_eps",
-                                          "initial_temperature",
-                                          "target_entropy_scale",
-                                          "tau",
-                                          "gamma",
-                                          "batch_size",
-                                          "buffer_capacity",
-                                          "warmup_steps",
-                                          "warmup_action_repeat",
-                                          "replay_ratio",
-                                          "seed",
-                                          "exploration_noise",
-                                          "target_noise",
-                                          "target_noise_clip",
-                                          "policy_delay",
-                                          "lr_init",
-                                          "lr_end",
-                                          "lr_decay_updates",
-                                          "reward_g_max",
-                                          "gae_lambda",
-                                          "num_envs",
-                                          "rollout_steps",
-                                          "epochs",
-                                          "minibatch_size",
-                                          "clip_range",
-                                          "value_clip",
-                                          "entropy_coef",
-                                          "normalize_advantage",
-                                          "max_grad_norm",
-                                          "init_log_std",
-                                          "mean_bound_coef",
-                                          "reward_scale",
-                                          "lr_anneal_steps"};
-  for (const char* k : kTraining)
-    if (key == k) return true;
-  return false;
-}
 
 // A training field whose value in a checkpoint differs from the loading agent's.
 struct ConfigDifference {
@@ -119,10 +66,11 @@ void write_agent_config(CheckpointWriter& w, const std::string& section, Index o
 
 // Throws kLayout naming the first difference between the file's configuration and the expected
 // one (scalar type, dimensions, the field names in order, then the values of the architecture
-// fields: is_training_field() false). Training fields may differ (config_differences lists them).
+// fields: is_training(key) false). Training fields may differ (config_differences lists them).
 template <typename Scalar>
 void check_agent_config(const CheckpointReader& reader, const std::string& section, Index obs_dim,
-                        Index act_dim, const ConfigFields& expected) {
+                        Index act_dim, const ConfigFields& expected,
+                        bool (*is_training)(const std::string&)) {
   SectionReader r = reader.section(section);
   const std::string type = r.read_string();
   if (type != scalar_type_name<Scalar>())
@@ -140,7 +88,7 @@ void check_agent_config(const CheckpointReader& reader, const std::string& secti
     if (key != want_key)
       r.fail("configuration field " + std::to_string(k) + " is '" + key + "' in the file, '" +
              want_key + "' expected");
-    if (value != want_value && !is_training_field(key))
+    if (value != want_value && !is_training(key))
       r.fail("configuration differs: " + key + " is " + value + " in the file, " + want_value +
              " in this agent (it defines the networks or the state's layout, so it must match)");
   }
@@ -269,30 +217,33 @@ inline ConfigFields read_config_fields(const CheckpointReader& reader, const std
   return fields;
 }
 
-// The training fields (is_training_field) whose value in the configuration section `section` of
-// `reader` differs from `expected` (an agent's *_config_fields()), in the file's order: what a
-// load that succeeded took over with other training settings. Throws CheckpointError for a
-// malformed section.
-inline std::vector<ConfigDifference> config_differences(const CheckpointReader& reader,
-                                                        const std::string& section,
-                                                        const ConfigFields& expected) {
+// The training fields of Config (is_training_field<Config>) whose value in the configuration
+// section `section` of `reader` differs from `expected` (an agent's *_config_fields()), in the
+// file's order: what a load that succeeded took over with other training settings. Throws
+// CheckpointError for a malformed section.
+template <class Config>
+std::vector<ConfigDifference> config_differences(const CheckpointReader& reader,
+                                                 const std::string& section,
+                                                 const ConfigFields& expected) {
   std::vector<ConfigDifference> out;
   for (const auto& [key, value] : read_config_fields(reader, section))
     for (const auto& [want_key, want_value] : expected)
-      if (key == want_key && value != want_value && is_training_field(key))
+      if (key == want_key && value != want_value && is_training_field<Config>(key))
         out.push_back({key, value, want_value});
   return out;
 }
 
 // Reads and validates the sections write_staged_agent() wrote against `agent` (not modified):
-// the configuration must match `fields` (names, and the values of the architecture fields; see
-// is_training_field) and the agent's dimensions and scalar type, the state fit the agent's
-// layouts and bounds. Throws CheckpointError (kLayout) naming the first problem.
+// the configuration must match `fields` (names, and the values of the architecture fields of the
+// agent's configuration type; see is_training_field<Config>) and the agent's dimensions and scalar
+// type, the state fit the agent's layouts and bounds. Throws CheckpointError (kLayout) naming the
+// first problem.
 template <typename Scalar, class State, class Agent>
 State read_staged_agent(const CheckpointReader& reader, const Agent& agent,
                         const std::string& prefix, const ConfigFields& fields) {
+  using Config = std::decay_t<decltype(agent.config())>;
   detail::check_agent_config<Scalar>(reader, prefix + "config", agent.observation_dim(),
-                                     agent.action_dim(), fields);
+                                     agent.action_dim(), fields, &is_training_field<Config>);
   State s;
   CheckpointInArchive in(reader, prefix);
   describe(in, s, agent);

@@ -36,32 +36,10 @@
 
 namespace simba {
 
-// Every field of a Td3Config as (name, text) pairs, in declaration order.
+// Every field of a Td3Config as (name, text) pairs, in declaration order (describe_config, reals
+// as exact_text).
 inline ConfigFields td3_config_fields(const Td3Config& c) {
-  ConfigFields f;
-  add_network_fields(f, "actor", c.actor);
-  add_network_fields(f, "critic", c.critic);
-  f.emplace_back("num_critics", std::to_string(c.num_critics));
-  f.emplace_back("actor_lr", exact_text(c.actor_lr));
-  f.emplace_back("critic_lr", exact_text(c.critic_lr));
-  f.emplace_back("actor_weight_decay", exact_text(c.actor_weight_decay));
-  f.emplace_back("critic_weight_decay", exact_text(c.critic_weight_decay));
-  f.emplace_back("adam_beta1", exact_text(c.adam_beta1));
-  f.emplace_back("adam_beta2", exact_text(c.adam_beta2));
-  f.emplace_back("adam_eps", exact_text(c.adam_eps));
-  f.emplace_back("tau", exact_text(c.tau));
-  f.emplace_back("gamma", c.gamma ? exact_text(*c.gamma) : "unset");
-  f.emplace_back("exploration_noise", exact_text(c.exploration_noise));
-  f.emplace_back("target_noise", exact_text(c.target_noise));
-  f.emplace_back("target_noise_clip", exact_text(c.target_noise_clip));
-  f.emplace_back("policy_delay", std::to_string(c.policy_delay));
-  f.emplace_back("batch_size", std::to_string(c.batch_size));
-  f.emplace_back("buffer_capacity", std::to_string(c.buffer_capacity));
-  f.emplace_back("warmup_steps", std::to_string(c.warmup_steps));
-  f.emplace_back("warmup_action_repeat", std::to_string(c.warmup_action_repeat));
-  f.emplace_back("replay_ratio", exact_text(c.replay_ratio));
-  f.emplace_back("seed", std::to_string(c.seed));
-  return f;
+  return config_fields_text(c, exact_text);
 }
 
 // An agent's state: what write_td3() writes and read_td3() validated.

@@ -11,6 +11,8 @@
 #include <string>
 
 #include "simba/core/error.hpp"
+#include "simba/rl/config_description.hpp"
+#include "simba/rl/network_config_description.hpp"
 #include "simba/rl/networks.hpp"
 #include "simba/rl/sac_config.hpp"
 
@@ -73,22 +75,49 @@ inline Td3Config resolve(Td3Config c, const TaskSpec& task) {
   return c;
 }
 
-// Throws std::invalid_argument naming the first field out of range (an unset gamma is valid here).
+// The one description of Td3Config (rl/config_description.hpp), as SacConfig's: validate(),
+// td3_config_fields() and is_training_field<Td3Config>() follow from it. Its batch, buffer and
+// replay-ratio bounds are SacConfig's constants.
+template <class C, class V, detail::if_config_t<C, Td3Config> = 0>
+void describe_config(C& c, V&& visit) {
+  constexpr FieldKind kArch = FieldKind::kArchitecture, kTrain = FieldKind::kTraining;
+  using B = FieldBound;
+  describe_group("actor", c.actor, visit);
+  describe_group("critic", c.critic, visit);
+  visit(FieldInfo{"", "num_critics", kArch, B::either(1, 2), "2: clipped double Q (TD3); 1: DDPG"},
+        c.num_critics);
+  visit(FieldInfo{"", "actor_lr", kTrain, B::finite_nonneg(), "actor learning rate"}, c.actor_lr);
+  visit(FieldInfo{"", "critic_lr", kTrain, B::finite_nonneg(), "critic learning rate"},
+        c.critic_lr);
+  visit(FieldInfo{"", "actor_weight_decay", kTrain, B::finite_nonneg(), "actor AdamW decay"},
+        c.actor_weight_decay);
+  visit(FieldInfo{"", "critic_weight_decay", kTrain, B::finite_nonneg(), "critic AdamW decay"},
+        c.critic_weight_decay);
+  detail::describe_adam_fields(c, visit);
+  visit(FieldInfo{"", "tau", kTrain, B::in(0, 1), "Polyak rate of the target networks"}, c.tau);
+  visit(FieldInfo{"", "gamma", kTrain, B::in(0, 1), "discount; unset: the horizon heuristic"},
+        c.gamma);
+  visit(FieldInfo{"", "exploration_noise", kTrain, B::finite_nonneg(),
+                  "std of act()'s Gaussian exploration noise"},
+        c.exploration_noise);
+  visit(FieldInfo{"", "target_noise", kTrain, B::finite_nonneg(),
+                  "std of the target policy smoothing noise (0: none)"},
+        c.target_noise);
+  visit(FieldInfo{"", "target_noise_clip", kTrain, B::finite_nonneg(),
+                  "the smoothing noise is clipped to [-clip, clip]"},
+        c.target_noise_clip);
+  visit(FieldInfo{"", "policy_delay", kTrain, B::at_least(1),
+                  "critic updates per actor and target update"},
+        c.policy_delay);
+  detail::describe_loop_fields(c, visit);
+}
+
+// Throws std::invalid_argument naming the first field out of its bound, in declaration order,
+// then the networks' cross-field rule (an unset gamma is valid here).
 inline void validate(const Td3Config& c) {
-  const std::string where = "Td3Config";
-  detail::validate_networks(where, c.actor, c.critic, c.num_critics);
-  detail::require_finite_nonneg(where, c.actor_lr, "actor_lr");
-  detail::require_finite_nonneg(where, c.critic_lr, "critic_lr");
-  detail::require_finite_nonneg(where, c.actor_weight_decay, "actor_weight_decay");
-  detail::require_finite_nonneg(where, c.critic_weight_decay, "critic_weight_decay");
-  detail::require_finite_nonneg(where, c.exploration_noise, "exploration_noise");
-  detail::require_finite_nonneg(where, c.target_noise, "target_noise");
-  detail::require_finite_nonneg(where, c.target_noise_clip, "target_noise_clip");
-  require(c.policy_delay >= 1, where,
-          "policy_delay must be >= 1, got " + std::to_string(c.policy_delay));
-  detail::validate_discounting(where, c.tau, c.gamma);
-  detail::validate_replay_ratio(where, c.replay_ratio);
-  detail::validate_loop_sizes(where, c);
+  validate_fields(c, "Td3Config");
+  validate(c.actor, "Td3Config.actor");
+  validate(c.critic, "Td3Config.critic");
 }
 
 }  // namespace simba
