@@ -82,11 +82,15 @@ constexpr const char* kProgressHeader =
 constexpr const char* kPlasticityHeader = "env_step,dormant_ratio,srank,feature_norm";
 
 // Upper bounds of the flags, checked before any arithmetic uses them (and listed by --help).
-// Step counts: 10^12 steps is beyond any run (years at 10^4 steps/s). A replay ratio of at most
-// 1024 keeps the trainer's accumulator below 1025, where taking 1 off per update is exact (at 1e17
-// it never changed: an endless loop), and the update count below 10^12 * 1024 < 2^53.
+// A flag that sets one configuration field takes its range from the field's description
+// (field_bound below: --gamma, --replay-ratio, --critics, and the lower ends of the others), so
+// the flag and validate() cannot disagree; the caps here are the CLI's own, tighter than the
+// fields' (static_asserts below), for memory and run time.
+// Step counts: 10^12 steps is beyond any run (years at 10^4 steps/s). The replay ratio's bound,
+// SacConfig::kMaxReplayRatio = 1024, keeps the trainer's accumulator below 1025, where taking 1
+// off per update is exact (at 1e17 it never changed: an endless loop), and the update count below
+// 10^12 * 1024 < 2^53.
 constexpr std::int64_t kMaxSteps = 1'000'000'000'000;
-constexpr double kMaxReplayRatio = 1024;
 // Network widths up to 16 times the paper's largest (512) and depths far past its 4 blocks. A
 // SimBa block of width h has 8h^2 + 7h parameters and a network at most 2^31 - 1 (ParameterStore):
 // at 16384 one block is past that (8 * 2^28 = 2^31), so such a width was accepted here and refused
@@ -99,6 +103,21 @@ constexpr std::int64_t kMaxBuffer = std::int64_t{1} << 28;  // transitions
 constexpr std::int64_t kMaxEvalEpisodes = 10'000;
 constexpr std::int64_t kMaxThreads = 1024;
 constexpr double kMaxLearningRate = 1;
+static_assert(kMaxBatch <= simba::SacConfig::kMaxBatchSize &&
+                  kMaxBuffer <= simba::SacConfig::kMaxBufferCapacity,
+              "a flag may not admit a batch or buffer validate() refuses");
+
+// The bound of the field `key` of Config in its description (simba::describe_config). lo is the
+// lower end of kClosed, kAtLeast and kFiniteNonneg (0) bounds, lo and hi the values of kEither.
+template <class Config = simba::SacConfig>
+simba::FieldBound field_bound(const char* key) {
+  return simba::field_info<Config>(key).value().bound;
+}
+// The lower end of an integer field's bound.
+template <class Config = simba::SacConfig>
+std::int64_t field_min(const char* key) {
+  return static_cast<std::int64_t>(field_bound<Config>(key).lo);
+}
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -311,31 +330,39 @@ void add_flags(CLI::App& app, Options& o) {
   app.add_option("--critic-arch", o.critic_arch, "critic architecture: simba | mlp")
       ->type_name("A")
       ->check(CLI::IsMember(archs));
-  add_integer(app, "--actor-hidden", o.actor_hidden, 1, kMaxHidden, "actor width");
-  add_integer(app, "--critic-hidden", o.critic_hidden, 1, kMaxHidden, "critic width");
-  add_integer(app, "--actor-blocks", o.actor_blocks, 0, kMaxBlocks,
-              "actor residual blocks (MLP: hidden layers)");
-  add_integer(app, "--critic-blocks", o.critic_blocks, 0, kMaxBlocks,
-              "critic residual blocks (MLP: hidden layers)");
-  add_integer(app, "--critics", o.critics, 1, 2,
+  add_integer(app, "--actor-hidden", o.actor_hidden, field_min<simba::NetworkConfig>("hidden"),
+              kMaxHidden, "actor width");
+  add_integer(app, "--critic-hidden", o.critic_hidden, field_min<simba::NetworkConfig>("hidden"),
+              kMaxHidden, "critic width");
+  add_integer(app, "--actor-blocks", o.actor_blocks, field_min<simba::NetworkConfig>("depth"),
+              kMaxBlocks, "actor residual blocks (MLP: hidden layers)");
+  add_integer(app, "--critic-blocks", o.critic_blocks, field_min<simba::NetworkConfig>("depth"),
+              kMaxBlocks, "critic residual blocks (MLP: hidden layers)");
+  add_integer(app, "--critics", o.critics, field_min("num_critics"),
+              static_cast<std::int64_t>(field_bound("num_critics").hi),
               "number of SAC critics (2 = clipped double Q; not with --algo\ntd3 or ddpg)");
-  add_number(app, "--lr", o.lr, 0, kMaxLearningRate,
+  add_number(app, "--lr", o.lr, field_bound("actor_lr").lo, kMaxLearningRate,
              "learning rate of actor, critic and temperature");
-  add_number(app, "--actor-lr", o.actor_lr, 0, kMaxLearningRate, "the actor's, overrides --lr");
-  add_number(app, "--critic-lr", o.critic_lr, 0, kMaxLearningRate, "the critic's, overrides --lr");
-  add_number(app, "--gamma", o.gamma, 0, 1, "discount (default: the horizon heuristic)");
-  add_number(app, "--replay-ratio", o.replay_ratio, 0, kMaxReplayRatio,
-             "updates per environment step (fractions accumulate)");
-  add_integer(app, "--batch", o.batch, 1, kMaxBatch, "batch size");
-  add_integer(app, "--warmup", o.warmup, 0, kMaxSteps,
+  add_number(app, "--actor-lr", o.actor_lr, field_bound("actor_lr").lo, kMaxLearningRate,
+             "the actor's, overrides --lr");
+  add_number(app, "--critic-lr", o.critic_lr, field_bound("critic_lr").lo, kMaxLearningRate,
+             "the critic's, overrides --lr");
+  add_number(app, "--gamma", o.gamma, field_bound("gamma").lo, field_bound("gamma").hi,
+             "discount (default: the horizon heuristic)");
+  add_number(app, "--replay-ratio", o.replay_ratio, field_bound("replay_ratio").lo,
+             field_bound("replay_ratio").hi, "updates per environment step (fractions accumulate)");
+  add_integer(app, "--batch", o.batch, field_min("batch_size"), kMaxBatch, "batch size");
+  add_integer(app, "--warmup", o.warmup, field_min("warmup_steps"), kMaxSteps,
               "uniform random steps before the first update");
-  add_integer(app, "--warmup-repeat", o.warmup_repeat, 1, kMaxSteps,
+  add_integer(app, "--warmup-repeat", o.warmup_repeat, field_min("warmup_action_repeat"), kMaxSteps,
               "hold each uniform warm-up action for N steps (default 1;\nthe mountaincar preset "
               "uses 20)");
-  add_integer(app, "--lr-decay-updates", o.lr_decay_updates, 1, kMaxSteps,
+  add_integer(app, "--lr-decay-updates", o.lr_decay_updates,
+              field_min<simba::SimbaV2SacConfig>("lr_decay_updates"), kMaxSteps,
               "simbav2: length of the learning-rate schedule in updates\n(default steps x replay "
               "ratio; fix it to extend a run with --resume)");
-  add_integer(app, "--buffer-size", o.buffer_size, 1, kMaxBuffer, "replay capacity, transitions");
+  add_integer(app, "--buffer-size", o.buffer_size, field_min("buffer_capacity"), kMaxBuffer,
+              "replay capacity, transitions");
   add_integer(app, "--eval-every", o.eval_every, 0, kMaxSteps,
               "evaluate every N steps (0: only at the end)");
   add_integer(app, "--eval-episodes", o.eval_episodes, 1, kMaxEvalEpisodes,
@@ -646,13 +673,29 @@ void save_checkpoint(const Trainer& trainer, const fs::path& path) {
   simba::write_file_atomically(path.string(), image);
 }
 
-// A SacConfig field's text (sac_config_fields) as a JSON value: the architectures are strings,
-// integers stay integers, everything else is a double (the text is exact, so is the value).
-nlohmann::ordered_json config_value(const std::string& key, const std::string& text) {
-  if (key.size() > 5 && key.compare(key.size() - 5, 5, ".arch") == 0) return text;
-  if (!text.empty() && text.find_first_not_of("0123456789") == std::string::npos)
-    return std::stoull(text);
-  return std::strtod(text.c_str(), nullptr);
+// A configuration field's value as JSON, typed by the field (simba::describe_config): text,
+// bool, integer or real; an unset optional is null (the agents' configurations are resolved, so
+// none is).
+template <class T>
+nlohmann::ordered_json field_json(const T& value) {
+  if constexpr (std::is_floating_point_v<T>)
+    return json_number(value);
+  else
+    return value;
+}
+template <class T>
+nlohmann::ordered_json field_json(const std::optional<T>& value) {
+  return value ? field_json(*value) : nlohmann::ordered_json(nullptr);
+}
+
+// summary.json's block of the agent's configuration: every field of its description, under its
+// checkpoint key, in declaration order.
+template <class Config>
+nlohmann::ordered_json config_json(const Config& c) {
+  nlohmann::ordered_json j = nlohmann::ordered_json::object();
+  simba::describe_config(
+      c, [&](const simba::FieldInfo& f, const auto& value) { j[f.key()] = field_json(value); });
+  return j;
 }
 
 std::vector<std::pair<std::string, std::string>> config_fields(const simba::SacConfig& c) {
@@ -725,10 +768,7 @@ std::string summary_json(const RunConfig& rc, const Agent& agent, const simba::T
   config["threads"] = rc.threads;
   // The agent's configuration under its algorithm's name ("sac", "simbav2"; "td3" for td3 and
   // ddpg).
-  nlohmann::ordered_json& agent_config =
-      config[rc.algo == "sac" || rc.algo == "simbav2" ? rc.algo : "td3"];
-  for (const auto& [key, value] : config_fields(agent.config()))
-    agent_config[key] = config_value(key, value);
+  config[rc.algo == "sac" || rc.algo == "simbav2" ? rc.algo : "td3"] = config_json(agent.config());
   return j.dump(2) + "\n";
 }
 
@@ -1250,11 +1290,7 @@ int run_ppo(const Options& o, const RunConfig& rc) {
   config["eval_every"] = p.eval_every;
   config["eval_episodes"] = p.eval_episodes;
   config["threads"] = rc.threads;
-  nlohmann::ordered_json& agent_config = config["ppo"];
-  for (const auto& [key, value] : simba::ppo_config_fields(agent.config()))
-    agent_config[key] = value == "true" || value == "false"
-                            ? nlohmann::ordered_json(value == "true")
-                            : config_value(key, value);
+  config["ppo"] = config_json(agent.config());
   simba::write_file_atomically(summary.string(), j.dump(2) + "\n");
   if (!o.quiet)
     std::printf("%s: %lld steps, %lld updates in %.1f s; final eval %.1f +- %.1f; wrote %s\n",
