@@ -61,12 +61,7 @@ struct PpoConfig {
 
 // The config with an unset gamma filled in from the task.
 inline PpoConfig resolve(PpoConfig c, const TaskSpec& task) {
-  if (!c.gamma) {
-    require(task.max_episode_steps > 0, "resolve(PpoConfig)",
-            "the task's max_episode_steps must be positive to derive gamma, got " +
-                std::to_string(task.max_episode_steps));
-    c.gamma = discount_heuristic(task.max_episode_steps);
-  }
+  detail::resolve_gamma(c.gamma, task, "resolve(PpoConfig)");
   return c;
 }
 

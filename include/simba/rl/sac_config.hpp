@@ -143,18 +143,25 @@ TaskSpec task_spec(const Env& env) {
           static_cast<int>(env.max_episode_steps()), static_cast<bool>(env.can_terminate())};
 }
 
+namespace detail {
+// What every resolve() does with an unset gamma: discount_heuristic(task.max_episode_steps).
+// Throws std::invalid_argument (naming `where`) for a non-positive episode length.
+inline void resolve_gamma(std::optional<double>& gamma, const TaskSpec& task, const char* where) {
+  if (gamma) return;
+  require(task.max_episode_steps > 0, where,
+          "the task's max_episode_steps must be positive to derive gamma, got " +
+              std::to_string(task.max_episode_steps));
+  gamma = discount_heuristic(task.max_episode_steps);
+}
+}  // namespace detail
+
 // The configuration with its unset task-dependent fields chosen for `task` as the paper does:
 // gamma = discount_heuristic(task.max_episode_steps), num_critics = task.can_terminate ? 2 : 1.
 // Fields the user set are kept. Throws std::invalid_argument for a non-positive episode length
 // when gamma must be derived from it.
 inline SacConfig resolve(SacConfig c, const TaskSpec& task) {
   if (!c.num_critics) c.num_critics = task.can_terminate ? 2 : 1;
-  if (!c.gamma) {
-    require(task.max_episode_steps > 0, "resolve(SacConfig)",
-            "the task's max_episode_steps must be positive to derive gamma, got " +
-                std::to_string(task.max_episode_steps));
-    c.gamma = discount_heuristic(task.max_episode_steps);
-  }
+  detail::resolve_gamma(c.gamma, task, "resolve(SacConfig)");
   return c;
 }
 

@@ -73,12 +73,7 @@ inline double learning_rate(const SimbaV2SacConfig& c, std::int64_t count) {
 // Unset task-dependent fields chosen for `task` as the reference does (see resolve(SacConfig)).
 inline SimbaV2SacConfig resolve(SimbaV2SacConfig c, const TaskSpec& task) {
   if (!c.num_critics) c.num_critics = task.can_terminate ? 2 : 1;
-  if (!c.gamma) {
-    require(task.max_episode_steps > 0, "resolve(SimbaV2SacConfig)",
-            "the task's max_episode_steps must be positive to derive gamma, got " +
-                std::to_string(task.max_episode_steps));
-    c.gamma = discount_heuristic(task.max_episode_steps);
-  }
+  detail::resolve_gamma(c.gamma, task, "resolve(SimbaV2SacConfig)");
   return c;
 }
 

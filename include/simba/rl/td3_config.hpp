@@ -66,12 +66,7 @@ inline Td3Config ddpg_config() {
 
 // The configuration with gamma chosen for `task` as SAC's is when unset.
 inline Td3Config resolve(Td3Config c, const TaskSpec& task) {
-  if (!c.gamma) {
-    require(task.max_episode_steps > 0, "resolve(Td3Config)",
-            "the task's max_episode_steps must be positive to derive gamma, got " +
-                std::to_string(task.max_episode_steps));
-    c.gamma = discount_heuristic(task.max_episode_steps);
-  }
+  detail::resolve_gamma(c.gamma, task, "resolve(Td3Config)");
   return c;
 }
 
