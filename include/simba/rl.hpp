@@ -9,10 +9,12 @@
 
 #include "simba/rl/agent_checkpoint.hpp"
 #include "simba/rl/c51_losses.hpp"
+#include "simba/rl/config_description.hpp"
 #include "simba/rl/deterministic_actor.hpp"
 #include "simba/rl/env_checks.hpp"
 #include "simba/rl/evaluate.hpp"
 #include "simba/rl/gae.hpp"
+#include "simba/rl/network_config_description.hpp"
 #include "simba/rl/networks.hpp"
 #include "simba/rl/onnx_export.hpp"
 #include "simba/rl/ppo.hpp"
