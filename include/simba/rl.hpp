@@ -7,6 +7,7 @@
 // (simba_umbrella_includes_all_headers) fails when a header of these folders is missing.
 #pragma once
 
+#include "simba/rl/agent_acting.hpp"
 #include "simba/rl/agent_checkpoint.hpp"
 #include "simba/rl/c51_losses.hpp"
 #include "simba/rl/deterministic_actor.hpp"

@@ -15,6 +15,7 @@
 #include "simba/core/types.hpp"
 #include "simba/layers/running_norm.hpp"
 #include "simba/optim/adamw.hpp"
+#include "simba/rl/agent_acting.hpp"
 #include "simba/rl/networks.hpp"
 #include "simba/rl/sac_config.hpp"
 #include "simba/rl/sac_losses.hpp"
@@ -42,8 +43,13 @@ struct SacUpdateStats {
 // unset fields take the paper's task-dependent values; from bare dimensions, num_critics and gamma
 // must be set. config() returns the resolved configuration, every field set.
 template <typename Scalar = float>
-class Sac {
+class Sac : public AgentActing<Sac<Scalar>, Scalar> {
  public:
+  // Acting: observe(), act() and act_batch() (rl/agent_acting.hpp). The action for a raw
+  // observation is tanh(mean) when deterministic, else a sample drawn with the agent's random
+  // engine (act_dim standard normal draws).
+  static constexpr ActingNames kActingNames{"Sac::observe", "Sac::act", "Sac::act_batch"};
+
   // For any type of the environment concept (only its sizes and task facts are read).
   template <typename Env, typename = decltype(std::declval<const Env&>().can_terminate())>
   Sac(const Env& env, const SacConfig& config) : Sac(task_spec(env), config) {}
@@ -87,57 +93,6 @@ class Sac {
     return -config_.target_entropy_scale * static_cast<double>(act_dim_);
   }
   double alpha() const { return std::exp(static_cast<double>(temperature_.values()(0))); }
-
-  // Adds one raw observation (obs_dim values) to the RSNorm statistics. NaN or infinite values
-  // (after conversion to Scalar), and values whose square would overflow the statistics, throw
-  // std::domain_error naming the entry and change nothing (observe_into_rsnorm,
-  // transition_batch_checks.hpp).
-  void observe(const Eigen::Ref<const Eigen::VectorXd>& obs) {
-    require_shape("Sac::observe", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
-    observe_into_rsnorm<Scalar>("Sac::observe", rsnorm_, obs);
-  }
-
-  // An action in [-1, 1]^A for one raw observation: tanh(mean) when deterministic, else a sample
-  // drawn with the agent's random engine (act_dim standard normal draws). Does not change the
-  // RSNorm statistics. A wrong size throws std::invalid_argument; an observation that is not
-  // finite after conversion to Scalar (for float, |x| <= FLT_MAX), or so large that the networks
-  // overflow (a non-finite action), std::domain_error. Nothing changes when it throws. The same
-  // policy holds for observe(), for Td3, SimbaV2Sac and Ppo: shapes invalid_argument, values
-  // domain_error.
-  // Allocates the returned vector; the overload below writes into the caller's.
-  Eigen::VectorXd act(const Eigen::Ref<const Eigen::VectorXd>& obs, bool deterministic) {
-    Eigen::VectorXd action(act_dim_);
-    act(obs, deterministic, action);
-    return action;
-  }
-
-  // The same action written into `action` (act_dim values; std::invalid_argument otherwise,
-  // leaving it unchanged), bit for bit. Allocation-free once the agent has acted on one
-  // observation: the conversion, normalisation, noise and network passes reuse the agent's acting
-  // buffers (resized only when the number of observations changes, kept apart from update()'s).
-  void act(const Eigen::Ref<const Eigen::VectorXd>& obs, bool deterministic,
-           Eigen::Ref<Eigen::VectorXd> action) {
-    require_shape("Sac::act", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
-    require_shape("Sac::act", "action", action.rows(), action.cols(), act_dim_, 1);
-    action = act_checked(obs, deterministic).col(0).template cast<double>();
-  }
-
-  // Actions for N raw observations at once (a vectorised environment): obs_dim x N -> act_dim x N,
-  // column j for observation j, in one pass through the actor. Same checks and guarantees as
-  // act(). The stochastic path draws act_dim x N standard normals column by column from the
-  // agent's engine: exactly the draws of N calls act(obs.col(0)), ..., act(obs.col(N - 1)) in
-  // that order, and the engine ends where they would leave it. Does not change the RSNorm
-  // statistics.
-  // Bits: with N = 1 the result is act()'s bit for bit. For N > 1 each column is bit-identical to
-  // what the actor's batched products give for those draws (actor().deterministic / sample on the
-  // normalised batch), and agrees with the single calls only to rounding: Eigen evaluates one
-  // column with matrix-vector and several with matrix-matrix kernels, which sum in different
-  // orders (measured: within 4e-6 in float at the paper's sizes, obs 17, actor h128).
-  Eigen::MatrixXd act_batch(const Eigen::Ref<const Eigen::MatrixXd>& obs, bool deterministic) {
-    require_shape("Sac::act_batch", "observations", obs, obs_dim_, kAnyDim);
-    require(obs.cols() > 0, "Sac::act_batch", "no observations (0 columns)");
-    return act_checked(obs, deterministic).template cast<double>();
-  }
 
   // One SAC update on one batch of raw transitions, in the paper's order: (1) actor with the
   // pre-update critic, (2) temperature, (3) critic with targets from the updated actor and
@@ -330,39 +285,12 @@ class Sac {
     return c;
   }
 
-  // The shared part of act and act_batch: converts to Scalar and checks, normalises, draws one
-  // noise column per observation (column by column) and checks the actions. Returns the actor's
-  // inference buffer (act_dim x N). Every step works in buffers of the agent, the RSNorm and the
-  // actor (infer()), so a steady-state call allocates nothing; a template on the observation type
-  // so that a vector binds without a copy.
+  friend class AgentActing<Sac<Scalar>, Scalar>;
+  // AgentActing's step: normalises (normalize_for_acting) and runs the actor
+  // (tanh_policy_action) in acting buffers, so a steady-state call allocates nothing.
   template <typename Obs>
   const Matrix<Scalar>& act_checked(const Eigen::MatrixBase<Obs>& obs, bool deterministic) {
-    act_obs_.resize(obs_dim_, obs.cols());
-    act_obs_ = obs.template cast<Scalar>();
-    if (!act_obs_.allFinite())
-      throw std::domain_error(
-          "Sac::act: observation contains NaN or infinite values (or values beyond the range of "
-          "the agent's scalar); nothing changed");
-    const Matrix<Scalar>& normalized = rsnorm_.infer(act_obs_);
-    if (deterministic) {
-      const Matrix<Scalar>& action = actor_.infer_deterministic(normalized);
-      if (!action.allFinite()) throw_non_finite_action();
-      return action;
-    }
-    act_noise_.resize(act_dim_, obs.cols());
-    const Rng before = rng_;
-    fill_standard_normal(act_noise_, rng_);
-    const Matrix<Scalar>& action = actor_.infer_sample(normalized, act_noise_);
-    if (!action.allFinite()) {
-      rng_ = before;
-      throw_non_finite_action();
-    }
-    return action;
-  }
-  [[noreturn]] static void throw_non_finite_action() {
-    throw std::domain_error(
-        "Sac::act: the action is not finite (the observation is so large that the networks "
-        "overflow the agent's scalar); nothing changed");
+    return this->tanh_policy_action(actor_, this->normalize_for_acting(obs), deterministic, rng_);
   }
 
   // min_q_ (1 x B) = min over networks of their forward on x; argmin_ records which one.
@@ -390,9 +318,6 @@ class Sac {
   std::unique_ptr<AdamW<Scalar>> temperature_opt_;
   std::int64_t updates_ = 0;
 
-  // act()'s buffers (the raw observations in Scalar, the noise), resized only when the number of
-  // observations changes.
-  Matrix<Scalar> act_obs_, act_noise_;
   // Update-time buffers, resized only when the batch size changes.
   Matrix<Scalar> obs_n_, next_n_, noise_, next_noise_, critic_in_, min_q_, target_, q_, d_q_,
       d_action_, d_log_prob_;

@@ -20,6 +20,7 @@
 #include "simba/core/types.hpp"
 #include "simba/layers/running_norm.hpp"
 #include "simba/optim/adamw.hpp"
+#include "simba/rl/agent_acting.hpp"
 #include "simba/rl/c51_losses.hpp"
 #include "simba/rl/sac_config.hpp"
 #include "simba/rl/sac_losses.hpp"
@@ -49,8 +50,14 @@ struct SimbaV2SacUpdateStats {
 // inside update() with the scaler's current statistics).
 // Neither copyable nor movable; hold it by value or in a unique_ptr.
 template <typename Scalar = float>
-class SimbaV2Sac {
+class SimbaV2Sac : public AgentActing<SimbaV2Sac<Scalar>, Scalar, double> {
  public:
+  // Acting: observe(), act() and act_batch() (rl/agent_acting.hpp), the RSNorm's statistics and
+  // normalisation in double. The action for a raw observation is tanh(mean) when deterministic,
+  // else a sample with act_dim standard normal draws from the agent's engine.
+  static constexpr ActingNames kActingNames{"SimbaV2Sac::observe", "SimbaV2Sac::act",
+                                            "SimbaV2Sac::act_batch"};
+
   using CriticNet = SimbaV2Critic<Scalar>;
 
   template <typename Env, typename = decltype(std::declval<const Env&>().can_terminate())>
@@ -92,23 +99,6 @@ class SimbaV2Sac {
   // The schedule's rate at optimiser step count `count` (learning_rate(config(), count)).
   double learning_rate_at(std::int64_t count) const { return learning_rate(config_, count); }
 
-  // One raw observation into the RSNorm statistics (double). A wrong size throws
-  // std::invalid_argument; a NaN or infinite value std::domain_error naming the entry, and so
-  // does ("SimbaV2Sac::observe: RunningNorm ...") a value whose square would overflow the
-  // statistics; nothing changes when it throws (as Sac::observe).
-  void observe(const Eigen::Ref<const Eigen::VectorXd>& obs) {
-    require_shape("SimbaV2Sac::observe", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
-    for (Index i = 0; i < obs_dim_; ++i)
-      if (!std::isfinite(obs(i)))  // the message is built only on failure (no allocation per call)
-        throw std::domain_error("SimbaV2Sac::observe: the observation is not finite: entry " +
-                                std::to_string(i) + " is " + number_string(obs(i)) +
-                                "; the RSNorm statistics are unchanged");
-    try {
-      rsnorm_.update(obs);
-    } catch (const std::domain_error& e) {
-      throw std::domain_error(std::string("SimbaV2Sac::observe: ") + e.what());
-    }
-  }
   // One environment step's reward and done (terminated or truncated) into the reward scaler
   // (RewardScaler::observe; std::invalid_argument for a NaN or infinite reward, a done outside
   // [0, 1] or a return whose statistics would overflow, with the scaler unchanged).
@@ -116,40 +106,6 @@ class SimbaV2Sac {
   // Throws exactly what observe_reward(reward, done) would throw, and changes nothing: a training
   // loop that folds the reward in after the step's updates checks it before committing the step.
   void check_reward(double reward, double done) const { reward_scaler_.check(reward, done); }
-
-  // An action in [-1, 1]^A for one raw observation: tanh(mean) when deterministic, else a sample
-  // with act_dim standard normal draws from the agent's engine. Does not change the RSNorm
-  // statistics. A wrong size throws std::invalid_argument; a NaN or infinite observation, or one so
-  // large that the networks overflow (a non-finite action), std::domain_error (as Sac::act).
-  // Nothing changes when it throws (the engine is restored).
-  // Allocates the returned vector; the overload below writes into the caller's.
-  Eigen::VectorXd act(const Eigen::Ref<const Eigen::VectorXd>& obs, bool deterministic) {
-    Eigen::VectorXd action(act_dim_);
-    act(obs, deterministic, action);
-    return action;
-  }
-
-  // The same action written into `action` (act_dim values; std::invalid_argument otherwise,
-  // leaving it unchanged), bit for bit. Allocation-free once the agent has acted on one
-  // observation: the normalisation (in double), the conversion, the noise and the actor's passes
-  // (infer()) reuse acting buffers resized only when the batch changes, kept apart from update()'s.
-  void act(const Eigen::Ref<const Eigen::VectorXd>& obs, bool deterministic,
-           Eigen::Ref<Eigen::VectorXd> action) {
-    require_shape("SimbaV2Sac::act", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
-    require_shape("SimbaV2Sac::act", "action", action.rows(), action.cols(), act_dim_, 1);
-    action = act_checked(obs, deterministic).col(0).template cast<double>();
-  }
-
-  // Actions for N raw observations at once (obs_dim x N -> act_dim x N), with act()'s checks and
-  // guarantees; the stochastic path draws the act_dim x N normals column by column, exactly the
-  // draws of N calls act(obs.col(j)) in order. With N = 1 the result is act()'s bit for bit; for
-  // N > 1 each column agrees with the single call to rounding (matrix-matrix against
-  // matrix-vector products, as Sac::act_batch).
-  Eigen::MatrixXd act_batch(const Eigen::Ref<const Eigen::MatrixXd>& obs, bool deterministic) {
-    require_shape("SimbaV2Sac::act_batch", "observations", obs, obs_dim_, kAnyDim);
-    require(obs.cols() > 0, "SimbaV2Sac::act_batch", "no observations (0 columns)");
-    return act_checked(obs, deterministic).template cast<double>();
-  }
 
   // One update on a batch of raw transitions (columns are samples; reward and terminated 1 x B;
   // rewards unscaled: update() scales them with the reward scaler), in the reference's order:
@@ -437,37 +393,12 @@ class SimbaV2Sac {
     opt.step();
   }
 
-  // The shared part of act and act_batch: checks, normalises in double, converts, draws one noise
-  // column per observation and checks the actions; returns the actor's inference buffer.
+  friend class AgentActing<SimbaV2Sac<Scalar>, Scalar, double>;
+  // AgentActing's step: normalises in double and converts (normalize_for_acting), then runs the
+  // actor (tanh_policy_action) in acting buffers.
   template <typename Obs>
   const Matrix<Scalar>& act_checked(const Eigen::MatrixBase<Obs>& obs, bool deterministic) {
-    if (!obs.allFinite())
-      throw std::domain_error(
-          "SimbaV2Sac::act: the observation contains NaN or infinite values; nothing changed");
-    act_raw_.resize(obs_dim_, obs.cols());
-    act_raw_ = obs;
-    const Eigen::MatrixXd& normalized_d = rsnorm_.infer(act_raw_);
-    act_obs_.resize(obs_dim_, obs.cols());
-    act_obs_ = normalized_d.template cast<Scalar>();
-    if (deterministic) {
-      const Matrix<Scalar>& a = actor_.infer_deterministic(act_obs_);
-      if (!a.allFinite()) throw_non_finite_action();
-      return a;
-    }
-    act_noise_.resize(act_dim_, obs.cols());
-    const Rng before = rng_;
-    fill_standard_normal(act_noise_, rng_);
-    const Matrix<Scalar>& a = actor_.infer_sample(act_obs_, act_noise_);
-    if (!a.allFinite()) {
-      rng_ = before;
-      throw_non_finite_action();
-    }
-    return a;
-  }
-  [[noreturn]] static void throw_non_finite_action() {
-    throw std::domain_error(
-        "SimbaV2Sac::act: the action is not finite (the observation is so large that the "
-        "networks overflow the agent's scalar); nothing changed");
+    return this->tanh_policy_action(actor_, this->normalize_for_acting(obs), deterministic, rng_);
   }
 
   // update()'s check of a normalised batch (raw: the input, normalized: its RSNorm image).
@@ -536,10 +467,6 @@ class SimbaV2Sac {
   double q_mean_ = 0;
 
   Eigen::MatrixXd raw_d_;
-  // act()'s buffers (the raw observation in double, normalised in Scalar, the noise), resized
-  // only when the number of observations changes; apart from update()'s.
-  Eigen::MatrixXd act_raw_;
-  Matrix<Scalar> act_obs_, act_noise_;
   Matrix<Scalar> obs_n_, next_n_, reward_s_, noise_, next_noise_, critic_in_, min_q_, entropy_term_,
       target_probs_, projected_, d_log_p_, zero_q_, zero_log_p_, d_q_, d_action_, d_log_prob_;
   Eigen::Matrix<int, 1, Eigen::Dynamic> argmin_;

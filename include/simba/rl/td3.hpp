@@ -18,6 +18,7 @@
 #include "simba/core/types.hpp"
 #include "simba/layers/running_norm.hpp"
 #include "simba/optim/adamw.hpp"
+#include "simba/rl/agent_acting.hpp"
 #include "simba/rl/deterministic_actor.hpp"
 #include "simba/rl/networks.hpp"
 #include "simba/rl/sac_config.hpp"
@@ -51,8 +52,13 @@ struct Td3UpdateStats {
 //       the target actor and of every target critic.
 // Only `terminated` stops bootstrapping.
 template <typename Scalar = float>
-class Td3 {
+class Td3 : public AgentActing<Td3<Scalar>, Scalar> {
  public:
+  // Acting: observe(), act() and act_batch() (rl/agent_acting.hpp). The action for a raw
+  // observation is pi(s) when deterministic, else clip(pi(s) + exploration_noise * N(0, 1), -1, 1)
+  // with act_dim draws from the agent's engine.
+  static constexpr ActingNames kActingNames{"Td3::observe", "Td3::act", "Td3::act_batch"};
+
   // For any type of the environment concept: an unset gamma takes SAC's heuristic of the
   // episode length.
   template <typename Env, typename = decltype(std::declval<const Env&>().can_terminate())>
@@ -83,43 +89,6 @@ class Td3 {
   const Td3Config& config() const { return config_; }
   Index observation_dim() const { return obs_dim_; }
   Index action_dim() const { return act_dim_; }
-
-  // Adds one raw observation to the RSNorm statistics (as Sac::observe).
-  void observe(const Eigen::Ref<const Eigen::VectorXd>& obs) {
-    require_shape("Td3::observe", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
-    observe_into_rsnorm<Scalar>("Td3::observe", rsnorm_, obs);
-  }
-
-  // An action in [-1, 1]^A for one raw observation: pi(s) when deterministic, else
-  // clip(pi(s) + exploration_noise * N(0, 1), -1, 1) with act_dim draws from the agent's engine.
-  // Does not change the RSNorm statistics. A non-finite observation (after conversion to Scalar)
-  // throws std::domain_error and changes nothing (a wrong size std::invalid_argument).
-  Eigen::VectorXd act(const Eigen::Ref<const Eigen::VectorXd>& obs, bool deterministic) {
-    Eigen::VectorXd action(act_dim_);
-    act(obs, deterministic, action);
-    return action;
-  }
-  // The same into `action` (act_dim values); allocation-free once the agent has acted.
-  void act(const Eigen::Ref<const Eigen::VectorXd>& obs, bool deterministic,
-           Eigen::Ref<Eigen::VectorXd> action) {
-    require_shape("Td3::act", "observation", obs.rows(), obs.cols(), obs_dim_, 1);
-    require_shape("Td3::act", "action", action.rows(), action.cols(), act_dim_, 1);
-    action = act_checked(obs, deterministic).col(0).template cast<double>();
-  }
-
-  // Actions for N raw observations at once (a vectorised environment): obs_dim x N -> act_dim x N,
-  // column j for observation j, in one pass through the actor; the contract of Sac::act_batch.
-  // Same checks and guarantees as act(). The exploration noise is act_dim x N standard normals
-  // drawn column by column from the agent's engine: exactly the draws of N calls
-  // act(obs.col(0)), ..., act(obs.col(N - 1)) in that order, and the engine ends where they would
-  // leave it. Does not change the RSNorm statistics. Bits: with N = 1 the result is act()'s bit
-  // for bit; for N > 1 each column agrees with the single calls to rounding (Eigen's
-  // matrix-vector and matrix-matrix kernels sum in different orders).
-  Eigen::MatrixXd act_batch(const Eigen::Ref<const Eigen::MatrixXd>& obs, bool deterministic) {
-    require_shape("Td3::act_batch", "observations", obs, obs_dim_, kAnyDim);
-    require(obs.cols() > 0, "Td3::act_batch", "no observations (0 columns)");
-    return act_checked(obs, deterministic).template cast<double>();
-  }
 
   // One update on one batch of raw transitions (see the class comment). Columns are samples;
   // reward and terminated are 1 x B. Every input is checked before anything changes: a wrong
@@ -280,29 +249,22 @@ class Td3 {
     return c;
   }
 
-  // The shared part of act and act_batch: converts to Scalar and checks, normalises, runs the
-  // actor and checks its actions, then (stochastic) adds exploration_noise times one noise column
-  // per observation (drawn column by column) and clips to [-1, 1]. Returns a buffer of the agent
-  // or the actor (act_dim x N); allocation-free once N has been seen.
+  friend class AgentActing<Td3<Scalar>, Scalar>;
+  // AgentActing's step: normalises (normalize_for_acting), runs the actor and checks its actions,
+  // then (stochastic) adds exploration_noise times one noise column per observation (drawn column
+  // by column) and clips to [-1, 1]. Returns a buffer of the agent or the actor (act_dim x N);
+  // allocation-free once N has been seen.
   template <typename Obs>
   const Matrix<Scalar>& act_checked(const Eigen::MatrixBase<Obs>& obs, bool deterministic) {
-    act_obs_.resize(obs_dim_, obs.cols());
-    act_obs_ = obs.template cast<Scalar>();
-    if (!act_obs_.allFinite())
-      throw std::domain_error(
-          "Td3::act: observation contains NaN or infinite values (or values beyond the range of "
-          "the agent's scalar); nothing changed");
-    const Matrix<Scalar>& a = actor_.infer(rsnorm_.infer(act_obs_));
-    if (!a.allFinite())
-      throw std::domain_error(
-          "Td3::act: the action is not finite (the observation is so large that the networks "
-          "overflow the agent's scalar); nothing changed");
+    const Matrix<Scalar>& a = actor_.infer(this->normalize_for_acting(obs));
+    if (!a.allFinite()) this->throw_non_finite_action();
     if (deterministic) return a;
-    act_noise_.resize(act_dim_, obs.cols());
-    fill_standard_normal(act_noise_, rng_);
+    Matrix<Scalar>& noise = this->act_noise_;
+    noise.resize(act_dim_, obs.cols());
+    fill_standard_normal(noise, rng_);
     const auto sigma = static_cast<Scalar>(config_.exploration_noise);
     act_out_.resize(act_dim_, obs.cols());
-    act_out_ = (a.array() + sigma * act_noise_.array()).max(Scalar(-1)).min(Scalar(1)).matrix();
+    act_out_ = (a.array() + sigma * noise.array()).max(Scalar(-1)).min(Scalar(1)).matrix();
     return act_out_;
   }
 
@@ -316,8 +278,8 @@ class Td3 {
   std::vector<std::unique_ptr<AdamW<Scalar>>> critic_opts_;
   std::int64_t updates_ = 0, actor_updates_ = 0;
 
-  // act()'s and act_batch()'s buffers, resized only when the number of observations changes.
-  Matrix<Scalar> act_obs_, act_noise_, act_out_;
+  // The stochastic actions of act() and act_batch(), resized only when N changes.
+  Matrix<Scalar> act_out_;
   Matrix<Scalar> obs_n_, next_n_, target_noise_, critic_in_, min_q_, target_, q_, d_q_, d_action_;
 };
 
