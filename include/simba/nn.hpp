@@ -1,6 +1,6 @@
 // Umbrella header for networks: the core (types, parameter store, initialisers, random engines,
-// errors, checkpoints), named tensors and safetensors (io/), the layers, the models and the
-// optimisers. Nothing of the RL stack, the toy tasks or the analyses (their FFT and
+// errors, checkpoints), the layers, the models and the optimisers. Weights in and out by name
+// (safetensors, ONNX) are simba/io.hpp, kept out of this header for its compile cost. Nothing of the RL stack, the toy tasks or the analyses (their FFT and
 // decompositions): include simba/rl.hpp, simba/envs.hpp or simba/analysis.hpp for those, or
 // simba/simba.hpp for everything.
 // A test (simba_umbrella_includes_all_headers) fails when a header of these folders is missing.
@@ -22,11 +22,6 @@
 #include "simba/core/parameter_store.hpp"
 #include "simba/core/random.hpp"
 #include "simba/core/types.hpp"
-#include "simba/io/named_tensors.hpp"
-#include "simba/io/onnx.hpp"
-#include "simba/io/protobuf.hpp"
-#include "simba/io/safetensors.hpp"
-#include "simba/io/tensor.hpp"
 #include "simba/layers/layer.hpp"
 #include "simba/layers/layer_norm.hpp"
 #include "simba/layers/linear.hpp"

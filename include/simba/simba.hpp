@@ -7,6 +7,7 @@
 
 #include "simba/analysis.hpp"
 #include "simba/envs.hpp"
+#include "simba/io.hpp"
 #include "simba/nn.hpp"
 #include "simba/rl.hpp"
 #include "simba/rl/critic_plasticity.hpp"

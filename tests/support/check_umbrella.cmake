@@ -1,17 +1,20 @@
 # cmake -DINCLUDE_DIR=<include root> -P check_umbrella.cmake
 cmake_policy(SET CMP0057 NEW)  # if(IN_LIST) in script mode
 # The umbrella headers, one per purpose, must each include exactly the headers of their folders:
-#   simba/nn.hpp        core/, layers/, models/, optim/, io/, nn/
+#   simba/nn.hpp        core/, layers/, models/, optim/, nn/
+#   simba/io.hpp        io/ (named tensors, safetensors, ONNX; kept out of simba/nn.hpp for its
+#                       compile cost)
 #   simba/analysis.hpp  analysis/
 #   simba/envs.hpp      rl/envs/ (the toy tasks)
 #   simba/rl.hpp        rl/ but rl/envs/ and the two bridges below
 #   simba/simbav2.hpp   v2/ (SimbaV2's layers, kept out of simba/nn.hpp for its compile cost)
-#   simba/simba.hpp     the five above and the bridges, and nothing else
+#   simba/simba.hpp     the six above and the bridges, and nothing else
 # The bridges join the RL stack with a costlier part, so simba/rl.hpp leaves them out:
 # rl/env_registry.hpp (every toy task) and rl/critic_plasticity.hpp (the SVD of the analyses).
-set(umbrellas nn analysis envs rl simbav2)
+set(umbrellas nn io analysis envs rl simbav2)
 set(bridges simba/rl/env_registry.hpp simba/rl/critic_plasticity.hpp)
-set(folders_nn "core|layers|models|optim|io|nn")
+set(folders_nn "core|layers|models|optim|nn")
+set(folders_io "io")
 set(folders_analysis "analysis")
 set(folders_envs "rl/envs")
 set(folders_rl "rl")
