@@ -20,6 +20,9 @@ if(subdirs)
   message(FATAL_ERROR "simba added subdirectories in a subproject: ${subdirs}")
 endif()
 get_property(targets DIRECTORY ${SIMBA_SOURCE_DIR} PROPERTY BUILDSYSTEM_TARGETS)
+# simba_dmc (simba::dmc, the DeepMind Control tasks) is a library target too, defined where MuJoCo
+# is found.
+list(REMOVE_ITEM targets simba_dmc)
 if(NOT targets STREQUAL "simba")
   message(FATAL_ERROR "simba defined targets other than 'simba' in a subproject: ${targets}")
 endif()
