@@ -1,9 +1,9 @@
 // Umbrella header for networks: the core (types, parameter store, initialisers, random engines,
 // errors, checkpoints), the layers, the models and the optimisers. Weights in and out by name
-// (safetensors, ONNX) are simba/io.hpp, kept out of this header for its compile cost. Nothing of the RL stack, the toy tasks or the analyses (their FFT and
-// decompositions): include simba/rl.hpp, simba/envs.hpp or simba/analysis.hpp for those, or
-// simba/simba.hpp for everything.
-// A test (simba_umbrella_includes_all_headers) fails when a header of these folders is missing.
+// (safetensors, ONNX) are simba/io.hpp, kept out of this header for its compile cost. Nothing of
+// the RL stack, the toy tasks or the analyses (their FFT and decompositions): include simba/rl.hpp,
+// simba/envs.hpp or simba/analysis.hpp for those, or simba/simba.hpp for everything. A test
+// (simba_umbrella_includes_all_headers) fails when a header of these folders is missing.
 #pragma once
 
 #include "simba/core/atomic_file.hpp"
