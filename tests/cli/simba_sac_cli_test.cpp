@@ -159,7 +159,7 @@ TEST_F(SimbaSacCli, DmcTasksHaveTheAuthorsPresetOrAreRefusedWithoutMuJoCo) {
   EXPECT_EQ(json_value(summary, "critic.hidden"), "512");
   EXPECT_EQ(json_value(summary, "critic.depth"), "2");
   EXPECT_EQ(json_value(summary, "gamma"), "0.99");
-  EXPECT_EQ(json_value(summary, "replay_ratio"), "2");
+  EXPECT_EQ(json_value(summary, "replay_ratio"), "2.0");  // a real, written as one
   EXPECT_EQ(json_value(summary, "warmup_steps"), "5000");
   EXPECT_EQ(json_value(summary, "batch_size"), "256");
   EXPECT_EQ(json_value(summary, "actor_lr"), "0.0001");
